@@ -1,0 +1,21 @@
+/* The `ins` command line: one function per subcommand (CLI.md). Each returns the process
+ * exit status: 0 success, 2 a user error (already reported in one line), 1 an internal one. */
+#ifndef INS_CLI_H
+#define INS_CLI_H
+
+#include "ins.h"
+
+#define CLI_EXIT_OK 0
+#define CLI_EXIT_INTERNAL 1
+#define CLI_EXIT_USAGE 2
+
+int cmd_model_info(int argc, char **argv);
+
+/* Print "ins CMD: message" on stderr and return CLI_EXIT_USAGE. */
+int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* Map a library status to an exit code, printing its message. */
+int cli_status_error(const char *cmd, ins_status s);
+/* Parse a whole decimal integer in [lo, hi]; 0 on failure. */
+int cli_parse_int(const char *s, long lo, long hi, long *out);
+
+#endif

@@ -1,0 +1,13 @@
+# libins, built twice from the same sources: `ins` (float, the product) and `ins64`
+# (double, for the finite-difference gradient tests).
+set(INS_SOURCES
+  adam.c arena.c broyden.c checkpoint.c config.c geometry.c layers.c lbs.c mlp.c model.c
+  pin.c pose.c query.c repose.c rng.c status.c)
+
+foreach(lib IN ITEMS ins ins64)
+  add_library(${lib} STATIC ${INS_SOURCES})
+  target_include_directories(${lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${lib} PUBLIC ins::blas ins::openmp ins::jansson ins::zlib m)
+  set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endforeach()
+target_compile_definitions(ins64 PUBLIC INS_DOUBLE)

@@ -1,0 +1,220 @@
+/* libins: Invertible Neural Skinning networks (see docs/DESIGN.md).
+ *
+ * The library is compiled twice from the same sources: `ins` with ins_real = float (the
+ * product) and `ins64` with ins_real = double (define INS_DOUBLE before including this
+ * header) for finite-difference gradient checks.
+ *
+ * Conventions: arrays are row-major, shapes written as [N, 3]; a pose is J rigid bone
+ * transforms [J, 3, 4] (rotation | translation) mapping the rest pose to the posed frame.
+ * Functions that a user's data can make fail return an ins_status and leave a message in
+ * ins_last_error(); programming errors abort through INS_ASSERT. Nothing here calls exit().
+ */
+#ifndef INS_H
+#define INS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef INS_DOUBLE
+typedef double ins_real;
+#else
+typedef float ins_real;
+#endif
+
+#define INS_MAX_BONES 64
+#define INS_MAX_PIN_LAYERS 32
+#define INS_MAX_MLP_LAYERS 12
+
+typedef enum {
+    INS_OK = 0,
+    INS_ERR_INVALID,   /* a bad argument or value a user can cause (NaN pose, bad option) */
+    INS_ERR_IO,        /* a file could not be read or written */
+    INS_ERR_FORMAT,    /* a file is corrupt, truncated or of another kind */
+    INS_ERR_MISMATCH,  /* a file is valid but does not fit (other variant, other skeleton) */
+    INS_ERR_NOMEM,
+    INS_ERR_NUMERIC    /* NaN/Inf appeared in a computation */
+} ins_status;
+
+const char *ins_status_str(ins_status s);
+/* The message of the last failure in this thread (one line, no newline). */
+const char *ins_last_error(void);
+
+/* ---- configuration ---------------------------------------------------------------- */
+
+typedef enum {
+    INS_VARIANT_INS = 0,
+    INS_VARIANT_SNARF,     /* no PINs, pose-conditioned occupancy */
+    INS_VARIANT_SNARF_NC,  /* no PINs, occupancy not pose-conditioned */
+    INS_VARIANT_NO_SIREN,  /* occupancy with Softplus(beta=100) instead of sine */
+    INS_VARIANT_NO_LBSNET, /* rigid skinning by the nearest bone of the rest skeleton */
+    INS_VARIANT_NO_PINS,   /* INS without the two PINs */
+    INS_VARIANT_COUNT
+} ins_variant;
+
+typedef enum { INS_PRESET_TINY = 0, INS_PRESET_SMALL, INS_PRESET_PAPER, INS_PRESET_COUNT } ins_preset;
+
+typedef struct {
+    ins_preset preset;
+    ins_variant variant;
+    int n_bones;          /* J */
+    int pose_dim;         /* size of the pose code z */
+    int bone_hidden;      /* per-bone MLP width */
+    int bone_layers;      /* per-bone MLP linear layers (all followed by Softplus) */
+    int bone_feat;        /* per-bone feature size; J * bone_feat -> pose_dim */
+    int pin_layers;       /* coupling layers per PIN (0: no PINs) */
+    int embed_dim;        /* space embedding size */
+    int map_hidden;       /* operation-map MLP width */
+    int map_layers;       /* hidden layers of each operation map */
+    int lbs_hidden;       /* LBS network width (0: rigid nearest-bone skinning) */
+    int lbs_layers;       /* hidden layers of the LBS network */
+    int occ_hidden;       /* occupancy width */
+    int occ_layers;       /* hidden layers of the occupancy network */
+    int occ_siren;        /* 1: sine activations, 0: Softplus(beta=100) */
+    int occ_pose_cond;    /* 1: occupancy also takes z (SNARF) */
+    float embed_omega;    /* sine frequency of the PIN space embedding */
+    float occ_omega;      /* SIREN frequency omega_0 of the occupancy network */
+    float lbs_softmax_scale;
+    /* training */
+    float lr_pin, lr_rest;
+    float warmup_factor;
+    int warmup_steps;
+    float clip_norm;
+    int batch_frames;
+    int points_per_batch;
+    int train_init_bones; /* root-finding inits in training (<= J); all bones at test time */
+} ins_config;
+
+const char *ins_preset_name(ins_preset p);
+const char *ins_variant_name(ins_variant v);
+/* Parse a name; INS_ERR_INVALID for an unknown one. */
+ins_status ins_preset_parse(const char *name, ins_preset *out);
+ins_status ins_variant_parse(const char *name, ins_variant *out);
+/* Fill cfg for a preset, variant and skeleton size. */
+ins_status ins_config_preset(ins_config *cfg, ins_preset p, ins_variant v, int n_bones);
+
+/* ---- model -------------------------------------------------------------------------- */
+
+typedef enum {
+    INS_PART_BONE_ENCODER = 0,
+    INS_PART_PIN_C,
+    INS_PART_PIN_D,
+    INS_PART_LBS,
+    INS_PART_OCCUPANCY,
+    INS_PART_COUNT
+} ins_part;
+
+typedef struct {
+    char name[64];      /* e.g. "pin_c.3.map_r.1.weight" */
+    int ndim;
+    int shape[2];
+    size_t offset;      /* into the parameter buffer */
+    size_t size;
+    ins_part part;
+} ins_tensor_info;
+
+typedef struct ins_model ins_model;
+
+/* Build a model and initialise its weights from seed (deterministic). The rest skeleton
+ * (joints [J,3], parents [J], -1 for the root) is needed by the rigid no-lbsnet variant and
+ * stored in checkpoints; NULL joints give all joints at the origin. */
+ins_status ins_model_create(ins_model **out, const ins_config *cfg, uint64_t seed,
+                            const float *rest_joints, const int *parents);
+void ins_model_free(ins_model *m);
+
+const ins_config *ins_model_config(const ins_model *m);
+size_t ins_model_num_params(const ins_model *m);
+size_t ins_model_part_params(const ins_model *m, ins_part part);
+ins_real *ins_model_params(ins_model *m);       /* [num_params], read-write */
+ins_real *ins_model_grads(ins_model *m);        /* [num_params], accumulated by backward */
+int ins_model_num_tensors(const ins_model *m);
+const ins_tensor_info *ins_model_tensor(const ins_model *m, int i);
+const float *ins_model_rest_joints(const ins_model *m); /* [J,3] */
+const int *ins_model_parents(const ins_model *m);       /* [J] */
+void ins_model_zero_grad(ins_model *m);
+/* Fill every weight (including the zero-initialised last layers of the PINs) with random
+ * values of the given scale: used by tests to exercise non-identity PINs. */
+void ins_model_randomize(ins_model *m, uint64_t seed, ins_real scale);
+
+/* ---- poses -------------------------------------------------------------------------- */
+
+/* A pose prepared for a model: bone transforms, their inverses and the pose code z. */
+typedef struct {
+    int n_bones;
+    ins_real bones[INS_MAX_BONES][12];     /* [R | t] row-major 3x4 */
+    ins_real bones_inv[INS_MAX_BONES][12];
+    ins_real *z;                           /* [pose_dim] pose code, owned */
+    void *enc;                             /* bone-encoder activations for backward, owned */
+} ins_pose;
+
+/* bones: [J, 3, 4]. Fails with INS_ERR_INVALID on NaN/Inf or a non-rigid rotation. */
+ins_status ins_pose_prepare(ins_pose *pose, const ins_model *m, const ins_real *bones);
+void ins_pose_free(ins_pose *pose);
+
+/* ---- query pass: deformed point -> occupancy ---------------------------------------- */
+
+typedef enum { INS_COMBINE_MAX = 0, INS_COMBINE_BLEND } ins_combine;
+
+typedef struct {          /* all zero: defaults */
+    const int *init_bones;  /* [n_init] bone indices for initial guesses; NULL: all bones */
+    int n_init;
+    ins_combine combine;    /* MAX at evaluation, BLEND (softmax weight 5) in training */
+    ins_real tol;           /* Broyden residual threshold; 0: 1e-5 */
+    int max_iter;           /* 0: 50 */
+} ins_query_opts;
+
+typedef struct {          /* any pointer may be NULL; K = number of inits */
+    ins_real *logit;        /* [N] combined occupancy logit */
+    ins_real *cand_q;       /* [N, K, 3] root q* of each candidate */
+    ins_real *cand_xc;      /* [N, K, 3] canonical point H_c(q*) */
+    ins_real *cand_logit;   /* [N, K] occupancy logit of each candidate */
+    unsigned char *cand_valid; /* [N, K] */
+} ins_query_out;
+
+typedef struct {
+    long points;            /* points queried */
+    long no_root;           /* points with no valid candidate (counted as outside) */
+    long candidates;        /* candidates tried */
+    long valid;             /* candidates whose root converged */
+    long iterations;        /* Broyden iterations summed over all candidates */
+} ins_query_stats;
+
+/* The logit given to points with no valid root: clearly outside. */
+#define INS_NO_ROOT_LOGIT (-20.0)
+
+ins_status ins_query(const ins_model *m, const ins_pose *pose, const ins_real *xd, int n,
+                     const ins_query_opts *opts, ins_query_out *out, ins_query_stats *stats);
+
+/* ---- repose pass: canonical point -> deformed point (no root finding) ------------------ */
+ins_status ins_repose(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
+                      ins_real *xd);
+
+/* ---- training ------------------------------------------------------------------------- */
+
+/* Mean binary cross-entropy of the query pass over F frames of n points each, and its
+ * gradient accumulated (+=) into ins_model_grads (implicit differentiation through the
+ * roots; see SPEC 3). bones: [F, J, 3, 4], points: [F, n, 3], labels: [F, n] in {0,1}.
+ * Deterministic: the same bits for any thread count. */
+ins_status ins_loss_backward(ins_model *m, int n_frames, const ins_real *bones,
+                             const ins_real *points, const ins_real *labels, int n,
+                             const ins_query_opts *opts, double *loss, ins_query_stats *stats);
+
+/* Adam with two learning-rate groups (PINs / rest), linear warm-up and L2 clipping of the
+ * whole gradient, all from the config. Advances the step counter. Returns the gradient norm
+ * before clipping in *grad_norm (may be NULL); INS_ERR_NUMERIC if it is not finite (the
+ * weights are then left unchanged). */
+ins_status ins_adam_step(ins_model *m, double *grad_norm);
+long ins_model_step(const ins_model *m);
+ins_real *ins_model_adam_m(ins_model *m);
+ins_real *ins_model_adam_v(ins_model *m);
+
+/* ---- checkpoints (safetensors) --------------------------------------------------------- */
+
+/* Atomic: written to a temporary file in the same directory, then renamed. */
+ins_status ins_checkpoint_save(const ins_model *m, const char *path);
+/* Loads a model with its config, step and optimizer moments. */
+ins_status ins_checkpoint_load(ins_model **out, const char *path);
+
+/* Number of threads used by the parallel passes (OpenMP); 0 leaves the default. */
+void ins_set_threads(int n);
+
+#endif

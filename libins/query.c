@@ -1,0 +1,351 @@
+/* The query pass (SPEC 1): deformed point -> H_d -> roots of LBS by Broyden -> H_c ->
+ * occupancy, for a tile of points of one frame; and its backward with the implicit
+ * differentiation of SPEC 3 (never through the Broyden iterations). */
+#include "ins_impl.h"
+
+#include <cblas.h>
+#include <omp.h>
+#include <string.h>
+
+#define BLEND_WEIGHT 5 /* softmax weight of the training-time candidate blend (SNARF's) */
+
+typedef struct {
+    const ins_model *m;
+    const ins_pose *pose;
+    const int *init;
+    int K;
+    ins_combine combine;
+    ins_broyden_opts bro;
+    /* training only: labels and where gradients go */
+    const ins_real *labels;
+    ins_real inv_total;
+    ins_real *G;
+    ins_real *dz;
+    double loss;
+} tile_job;
+
+static ins_real sigmoid(ins_real x)
+{
+    return 1 / (1 + r_exp(-x));
+}
+
+/* Binary cross-entropy of a logit, computed stably. */
+static double bce(double logit, double label)
+{
+    return fmax(logit, 0) - logit * label + log1p(exp(-fabs(logit)));
+}
+
+/* Solve J^T u = g for a 3x3 J; u = 0 where J is singular (then no gradient flows). */
+static void solve_transposed(ins_real *u, const ins_real *J, const ins_real *g)
+{
+    ins_real Jt[9], inv[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) Jt[i * 3 + j] = J[j * 3 + i];
+    if (!ins_mat3_inverse(inv, Jt)) {
+        u[0] = u[1] = u[2] = 0;
+        return;
+    }
+    for (int i = 0; i < 3; i++) u[i] = inv[i * 3] * g[0] + inv[i * 3 + 1] * g[1] + inv[i * 3 + 2] * g[2];
+}
+
+static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, ins_query_out *out,
+                     ins_query_stats *st)
+{
+    const ins_model *m = job->m;
+    const ins_real *P = m->params;
+    const ins_real *z = job->pose->z;
+    const ins_real(*bones)[12] = (const ins_real(*)[12])job->pose->bones;
+    const ins_real(*bones_inv)[12] = (const ins_real(*)[12])job->pose->bones_inv;
+    int K = job->K, train = job->G != NULL;
+
+    /* 1. x' = H_d(x_d) */
+    ins_pin_acts acts_d, acts_c;
+    ins_real *xp = ins_arena_alloc(ar, (size_t)n * 3);
+    ins_pin_forward(xp, train ? &acts_d : NULL, ar, P, &m->pin_d, z, xd, n);
+
+    /* 2. roots q*_k of LBS(q) = x' from every init bone */
+    ins_real *q = ins_arena_alloc(ar, (size_t)n * K * 3);
+    unsigned char *valid = (unsigned char *)ins_arena_alloc(ar, (size_t)n * K);
+    long iters = 0;
+    ins_broyden_solve(q, valid, &iters, ar, P, &m->lbs, bones, bones_inv, xp, n, job->init, K,
+                      &job->bro);
+
+    /* 3. canonical points and occupancy of the valid candidates, gathered */
+    int *vidx = (int *)ins_arena_alloc(ar, (size_t)n * K);
+    int nv = 0;
+    for (int c = 0; c < n * K; c++)
+        if (valid[c]) vidx[nv++] = c;
+    ins_real *qv = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
+    for (int i = 0; i < nv; i++) memcpy(qv + 3 * i, q + 3 * vidx[i], sizeof(ins_real) * 3);
+    ins_real *xc = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
+    ins_pin_forward(xc, train ? &acts_c : NULL, ar, P, &m->pin_c, z, qv, nv);
+    ins_mlp_acts occ_acts;
+    const ins_real *s = ins_mlp_forward(&occ_acts, ar, P, &m->occ, xc, z, nv);
+
+    /* 4. combine the candidates of each point */
+    ins_real *logit = ins_arena_alloc(ar, (size_t)n);
+    ins_real *blend_w = ins_arena_zalloc(ar, (size_t)nv + 1); /* d logit / d s per candidate */
+    int i0 = 0;
+    long no_root = 0;
+    for (int r = 0; r < n; r++) {
+        int i1 = i0;
+        while (i1 < nv && vidx[i1] / K == r) i1++;
+        if (i1 == i0) {
+            logit[r] = INS_NO_ROOT_LOGIT;
+            no_root++;
+        } else if (job->combine == INS_COMBINE_MAX) {
+            int best = i0;
+            for (int i = i0 + 1; i < i1; i++)
+                if (s[i] > s[best]) best = i;
+            logit[r] = s[best];
+            blend_w[best] = 1;
+        } else {
+            ins_real mx = s[i0], sum = 0, l = 0;
+            for (int i = i0 + 1; i < i1; i++) mx = s[i] > mx ? s[i] : mx;
+            for (int i = i0; i < i1; i++) {
+                blend_w[i] = r_exp(BLEND_WEIGHT * (s[i] - mx));
+                sum += blend_w[i];
+            }
+            for (int i = i0; i < i1; i++) {
+                blend_w[i] /= sum;
+                l += blend_w[i] * s[i];
+            }
+            logit[r] = l;
+            /* d l / d s_i = a_i (1 + w (s_i - l)) */
+            for (int i = i0; i < i1; i++) blend_w[i] *= 1 + BLEND_WEIGHT * (s[i] - l);
+        }
+        i0 = i1;
+    }
+
+    if (out->logit) memcpy(out->logit, logit, sizeof(ins_real) * n);
+    if (out->cand_valid) memcpy(out->cand_valid, valid, (size_t)n * K);
+    if (out->cand_q) memcpy(out->cand_q, q, sizeof(ins_real) * 3 * n * K);
+    if (out->cand_xc || out->cand_logit) {
+        if (out->cand_xc) memset(out->cand_xc, 0, sizeof(ins_real) * 3 * n * K);
+        for (int c = 0; out->cand_logit && c < n * K; c++) out->cand_logit[c] = INS_NO_ROOT_LOGIT;
+        for (int i = 0; i < nv; i++) {
+            if (out->cand_xc) memcpy(out->cand_xc + 3 * vidx[i], xc + 3 * i, sizeof(ins_real) * 3);
+            if (out->cand_logit) out->cand_logit[vidx[i]] = s[i];
+        }
+    }
+    st->points += n;
+    st->no_root += no_root;
+    st->candidates += (long)n * K;
+    st->valid += nv;
+    st->iterations += iters;
+    if (!train) return;
+
+    /* 5. loss and backward */
+    ins_real *ds = ins_arena_alloc(ar, (size_t)nv + 1);
+    i0 = 0;
+    for (int r = 0; r < n; r++) {
+        job->loss += bce(logit[r], job->labels[r]);
+        ins_real dl = (sigmoid(logit[r]) - job->labels[r]) * job->inv_total;
+        while (i0 < nv && vidx[i0] / K == r) {
+            ds[i0] = blend_w[i0] * dl;
+            i0++;
+        }
+    }
+    ins_real *dxc = ins_arena_zalloc(ar, (size_t)nv * 3 + 3);
+    ins_mlp_backward(dxc, job->G, job->dz, ds, &occ_acts, ar, P, &m->occ, xc, z, nv);
+    ins_real *dq = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
+    ins_pin_backward(dq, job->G, job->dz, dxc, &acts_c, ar, P, &m->pin_c, z, nv);
+
+    /* implicit differentiation: J^T u = dL/dq*; dL/dx' = u; LBS weights see -u at fixed q* */
+    ins_lbs_acts lacts;
+    ins_lbs_weights(&lacts, ar, P, &m->lbs, qv, nv);
+    ins_real *Jac = ins_arena_alloc(ar, (size_t)nv * 9 + 9);
+    ins_lbs_jacobian(Jac, &lacts, ar, P, &m->lbs, qv, bones, nv);
+    ins_real *u = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
+    ins_real *dxp = ins_arena_zalloc(ar, (size_t)n * 3);
+    for (int i = 0; i < nv; i++) {
+        solve_transposed(u + 3 * i, Jac + 9 * i, dq + 3 * i);
+        for (int a = 0; a < 3; a++) {
+            dxp[3 * (vidx[i] / K) + a] += u[3 * i + a];
+            u[3 * i + a] = -u[3 * i + a];
+        }
+    }
+    ins_lbs_backward_params(job->G, u, &lacts, ar, P, &m->lbs, qv, bones, nv);
+    ins_pin_backward(dxp, job->G, job->dz, dxp, &acts_d, ar, P, &m->pin_d, z, n);
+}
+
+static ins_status check_opts(const ins_model *m, const ins_query_opts *o, const int **init,
+                             int *K, int *all)
+{
+    int J = m->cfg.n_bones;
+    if (o && o->init_bones) {
+        if (o->n_init < 1 || o->n_init > J)
+            return ins_fail(INS_ERR_INVALID, "%d initial bones: expected 1 to %d", o->n_init, J);
+        for (int i = 0; i < o->n_init; i++)
+            if (o->init_bones[i] < 0 || o->init_bones[i] >= J)
+                return ins_fail(INS_ERR_INVALID, "initial bone %d is not a bone (0..%d)",
+                                o->init_bones[i], J - 1);
+        *init = o->init_bones;
+        *K = o->n_init;
+    } else {
+        for (int b = 0; b < J; b++) all[b] = b;
+        *init = all;
+        *K = J;
+    }
+    return INS_OK;
+}
+
+static tile_job make_job(const ins_model *m, const ins_pose *pose, const ins_query_opts *o,
+                         const int *init, int K)
+{
+    tile_job j = {0};
+    j.m = m;
+    j.pose = pose;
+    j.init = init;
+    j.K = K;
+    j.combine = o ? o->combine : INS_COMBINE_MAX;
+    j.bro.tol = o && o->tol > 0 ? o->tol : (ins_real)1e-5;
+    j.bro.max_iter = o && o->max_iter > 0 ? o->max_iter : 50;
+    return j;
+}
+
+static ins_status check_points(const ins_real *x, long n)
+{
+    for (long i = 0; i < 3 * n; i++)
+        if (!isfinite(x[i]))
+            return ins_fail(INS_ERR_INVALID, "point %ld is not finite (NaN or Inf)", i / 3);
+    return INS_OK;
+}
+
+static void add_stats(ins_query_stats *a, const ins_query_stats *b)
+{
+    a->points += b->points;
+    a->no_root += b->no_root;
+    a->candidates += b->candidates;
+    a->valid += b->valid;
+    a->iterations += b->iterations;
+}
+
+static ins_query_out tile_out(const ins_query_out *o, long start, int K)
+{
+    ins_query_out t = {0};
+    if (!o) return t;
+    if (o->logit) t.logit = o->logit + start;
+    if (o->cand_q) t.cand_q = o->cand_q + start * K * 3;
+    if (o->cand_xc) t.cand_xc = o->cand_xc + start * K * 3;
+    if (o->cand_logit) t.cand_logit = o->cand_logit + start * K;
+    if (o->cand_valid) t.cand_valid = o->cand_valid + start * K;
+    return t;
+}
+
+ins_status ins_query(const ins_model *m, const ins_pose *pose, const ins_real *xd, int n,
+                     const ins_query_opts *opts, ins_query_out *out, ins_query_stats *stats)
+{
+    int all[INS_MAX_BONES], K;
+    const int *init;
+    ins_status s = check_opts(m, opts, &init, &K, all);
+    if (s || (s = check_points(xd, n))) return s;
+    openblas_set_num_threads(1); /* parallel over tiles, not inside each product */
+    tile_job job = make_job(m, pose, opts, init, K);
+    int n_tiles = (n + INS_TILE - 1) / INS_TILE;
+    ins_query_stats total = {0};
+#pragma omp parallel
+    {
+        ins_arena ar = {0};
+        ins_query_stats local = {0};
+#pragma omp for schedule(dynamic, 1)
+        for (int t = 0; t < n_tiles; t++) {
+            long start = (long)t * INS_TILE;
+            int len = n - start < INS_TILE ? (int)(n - start) : INS_TILE;
+            ins_query_out o = tile_out(out, start, K);
+            tile_job j = job;
+            ins_arena_reset(&ar);
+            tile_run(&j, &ar, xd + start * 3, len, &o, &local);
+        }
+#pragma omp critical
+        add_stats(&total, &local);
+        ins_arena_free(&ar);
+    }
+    if (stats) add_stats(stats, &total);
+    return INS_OK;
+}
+
+ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const ins_real *points,
+                             const ins_real *labels, int n, const ins_query_opts *opts,
+                             double *loss, ins_query_stats *stats)
+{
+    int all[INS_MAX_BONES], K;
+    const int *init;
+    ins_status s = check_opts(m, opts, &init, &K, all);
+    if (s || (s = check_points(points, (long)F * n))) return s;
+    if (F < 1 || n < 1) return ins_fail(INS_ERR_INVALID, "no points to train on");
+    for (long i = 0; i < (long)F * n; i++)
+        if (labels[i] != 0 && labels[i] != 1)
+            return ins_fail(INS_ERR_INVALID, "label %ld is not 0 or 1", i);
+    int J = m->cfg.n_bones, Pd = m->cfg.pose_dim;
+    ins_pose *poses = calloc(F, sizeof *poses);
+    if (!poses) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    for (int f = 0; f < F; f++)
+        if ((s = ins_pose_prepare(&poses[f], m, bones + (size_t)f * J * 12))) {
+            for (int g = 0; g < f; g++) ins_pose_free(&poses[g]);
+            free(poses);
+            return s;
+        }
+    openblas_set_num_threads(1);
+    int tiles_per_frame = (n + INS_TILE - 1) / INS_TILE, n_tiles = F * tiles_per_frame;
+    size_t np = m->n_params;
+    ins_real *slot_g = calloc((size_t)INS_GRAD_SLOTS * np + 1, sizeof(ins_real));
+    ins_real *slot_dz = calloc((size_t)INS_GRAD_SLOTS * F * Pd + 1, sizeof(ins_real));
+    double slot_loss[INS_GRAD_SLOTS] = {0};
+    ins_query_stats slot_stats[INS_GRAD_SLOTS] = {{0}};
+    if (!slot_g || !slot_dz) {
+        free(slot_g);
+        free(slot_dz);
+        for (int f = 0; f < F; f++) ins_pose_free(&poses[f]);
+        free(poses);
+        return ins_fail(INS_ERR_NOMEM, "out of memory for gradient buffers");
+    }
+    ins_real inv_total = (ins_real)(1.0 / ((double)F * n));
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) {
+        ins_arena ar = {0};
+        for (int t = sl; t < n_tiles; t += INS_GRAD_SLOTS) {
+            int f = t / tiles_per_frame;
+            long start = (long)(t % tiles_per_frame) * INS_TILE;
+            int len = n - start < INS_TILE ? (int)(n - start) : INS_TILE;
+            tile_job j = make_job(m, &poses[f], opts, init, K);
+            j.labels = labels + (size_t)f * n + start;
+            j.inv_total = inv_total;
+            j.G = slot_g + (size_t)sl * np;
+            j.dz = slot_dz + ((size_t)sl * F + f) * Pd;
+            ins_query_out o = {0};
+            ins_arena_reset(&ar);
+            tile_run(&j, &ar, points + ((size_t)f * n + start) * 3, len, &o, &slot_stats[sl]);
+            slot_loss[sl] += j.loss;
+        }
+        ins_arena_free(&ar);
+    }
+    /* reduce the slots in a fixed order: the same bits for any thread count */
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < np; i++) {
+        ins_real acc = 0;
+        for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) acc += slot_g[(size_t)sl * np + i];
+        m->grads[i] += acc;
+    }
+    double total = 0;
+    ins_real *dz = calloc(Pd > 0 ? Pd : 1, sizeof(ins_real));
+    for (int f = 0; f < F; f++) {
+        for (int k = 0; k < Pd; k++) {
+            ins_real acc = 0;
+            for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) acc += slot_dz[((size_t)sl * F + f) * Pd + k];
+            dz[k] = acc;
+        }
+        ins_bone_encoder_backward(m->grads, dz, &poses[f], m);
+    }
+    for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) {
+        total += slot_loss[sl];
+        if (stats) add_stats(stats, &slot_stats[sl]);
+    }
+    if (loss) *loss = total / ((double)F * n);
+    free(dz);
+    free(slot_g);
+    free(slot_dz);
+    for (int f = 0; f < F; f++) ins_pose_free(&poses[f]);
+    free(poses);
+    return INS_OK;
+}

@@ -1,0 +1,35 @@
+/* Central finite differences for the gradient tests (double-precision build). */
+#ifndef INS_GRADCHECK_H
+#define INS_GRADCHECK_H
+
+#include "ins_impl.h"
+
+/* Returns ||fd - analytic|| / max(||fd||, ||analytic||) over entries idx[0..n) of x
+ * (all of them if idx is NULL), perturbing x[i] by +-h and calling f(ctx). */
+static inline double gradcheck(ins_real *x, size_t n, const size_t *idx, const ins_real *analytic,
+                               double (*f)(void *), void *ctx, double h)
+{
+    double num = 0, na = 0, nf = 0;
+    for (size_t k = 0; k < n; k++) {
+        size_t i = idx ? idx[k] : k;
+        ins_real x0 = x[i];
+        x[i] = x0 + h;
+        double fp = f(ctx);
+        x[i] = x0 - h;
+        double fm = f(ctx);
+        x[i] = x0;
+        double fd = (fp - fm) / (2 * h), an = analytic[i];
+        num += (fd - an) * (fd - an);
+        na += an * an;
+        nf += fd * fd;
+    }
+    double den = sqrt(na > nf ? na : nf);
+    return den > 0 ? sqrt(num) / den : sqrt(num);
+}
+
+static inline void fill_uniform(ins_real *x, size_t n, double lo, double hi, ins_rng *r)
+{
+    for (size_t i = 0; i < n; i++) x[i] = lo + (hi - lo) * ins_rng_uniform(r);
+}
+
+#endif

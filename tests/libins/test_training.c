@@ -1,0 +1,150 @@
+/* Training mechanics: the same bits for any thread count, Adam's groups, warm-up and
+ * clipping, and a loss that falls when it is optimised. */
+#include <check.h>
+#include <omp.h>
+#include <string.h>
+
+#include "testmodel.h"
+
+#define F 2
+#define N 300 /* several tiles per frame, a partial last tile */
+
+typedef struct {
+    ins_real bones[F][TEST_BONES][12];
+    ins_real pts[F * N * 3], labels[F * N];
+} batch;
+
+/* Points inside a sphere of radius 0.35 around the origin are labelled inside. */
+static void make_batch(batch *b, uint64_t seed)
+{
+    ins_rng r = {seed};
+    for (int f = 0; f < F; f++) test_random_pose(b->bones[f], TEST_BONES, &r, 0.3, 0.05);
+    test_uniform(b->pts, F * N * 3, -.6, .6, &r);
+    for (int i = 0; i < F * N; i++) {
+        const ins_real *p = b->pts + 3 * i;
+        b->labels[i] = p[0] * p[0] + p[1] * p[1] + p[2] * p[2] < .35 * .35;
+    }
+}
+
+static void grads_with_threads(ins_model *m, const batch *b, int threads, ins_real *out, double *loss)
+{
+    omp_set_num_threads(threads);
+    ins_model_zero_grad(m);
+    ins_query_opts o = {.combine = INS_COMBINE_BLEND};
+    ck_assert_int_eq(ins_loss_backward(m, F, &b->bones[0][0][0], b->pts, b->labels, N, &o, loss, NULL), INS_OK);
+    memcpy(out, ins_model_grads(m), sizeof(ins_real) * ins_model_num_params(m));
+}
+
+START_TEST(same_bits_any_thread_count)
+{
+    ins_model *m = test_model(INS_PRESET_SMALL, INS_VARIANT_INS, 21, 1);
+    batch *b = malloc(sizeof *b);
+    make_batch(b, 22);
+    size_t n = ins_model_num_params(m);
+    ins_real *g1 = malloc(sizeof(ins_real) * n), *g2 = malloc(sizeof(ins_real) * n), *g3 = malloc(sizeof(ins_real) * n);
+    double l1, l2, l3;
+    grads_with_threads(m, b, 1, g1, &l1);
+    grads_with_threads(m, b, 2, g2, &l2);
+    grads_with_threads(m, b, 3, g3, &l3);
+    ck_assert(l1 == l2 && l1 == l3);
+    ck_assert(memcmp(g1, g2, sizeof(ins_real) * n) == 0);
+    ck_assert(memcmp(g1, g3, sizeof(ins_real) * n) == 0);
+    double norm = 0;
+    for (size_t i = 0; i < n; i++) norm += g1[i] * g1[i];
+    ck_assert(norm > 0);
+    /* and the query pass */
+    ins_pose pose;
+    ck_assert_int_eq(ins_pose_prepare(&pose, m, &b->bones[0][0][0]), INS_OK);
+    ins_real *o1 = malloc(sizeof(ins_real) * N), *o2 = malloc(sizeof(ins_real) * N);
+    ins_real *r1 = malloc(sizeof(ins_real) * 3 * N), *r2 = malloc(sizeof(ins_real) * 3 * N);
+    omp_set_num_threads(1);
+    ck_assert_int_eq(ins_query(m, &pose, b->pts, N, NULL, &(ins_query_out){.logit = o1}, NULL), INS_OK);
+    ck_assert_int_eq(ins_repose(m, &pose, b->pts, N, r1), INS_OK);
+    omp_set_num_threads(2);
+    ck_assert_int_eq(ins_query(m, &pose, b->pts, N, NULL, &(ins_query_out){.logit = o2}, NULL), INS_OK);
+    ck_assert_int_eq(ins_repose(m, &pose, b->pts, N, r2), INS_OK);
+    ck_assert(memcmp(o1, o2, sizeof(ins_real) * N) == 0);
+    ck_assert(memcmp(r1, r2, sizeof(ins_real) * 3 * N) == 0);
+    ins_pose_free(&pose);
+    free(o1), free(o2), free(r1), free(r2), free(g1), free(g2), free(g3), free(b);
+    ins_model_free(m);
+}
+END_TEST
+
+/* One Adam step by hand for a PIN weight and an occupancy weight, with clipping on. */
+START_TEST(adam_groups_warmup_clip)
+{
+    ins_model *m = test_model(INS_PRESET_TINY, INS_VARIANT_INS, 31, 1);
+    size_t n = ins_model_num_params(m);
+    ins_real *p0 = malloc(sizeof(ins_real) * n);
+    memcpy(p0, m->params, sizeof(ins_real) * n);
+    ins_rng r = {32};
+    test_uniform(m->grads, n, -1, 1, &r); /* norm far above clip_norm = 4 */
+    double gn = 0;
+    for (size_t i = 0; i < n; i++) gn += (double)m->grads[i] * m->grads[i];
+    gn = sqrt(gn);
+    ck_assert(gn > m->cfg.clip_norm);
+    size_t i_pin = m->tensors[0].offset, i_occ = 0;
+    for (int t = 0; t < m->n_tensors; t++) {
+        if (m->tensors[t].part == INS_PART_PIN_C && i_pin == m->tensors[0].offset) i_pin = m->tensors[t].offset;
+        if (m->tensors[t].part == INS_PART_OCCUPANCY) i_occ = m->tensors[t].offset;
+    }
+    ins_real g_pin = m->grads[i_pin], g_occ = m->grads[i_occ];
+    double norm;
+    ck_assert_int_eq(ins_adam_step(m, &norm), INS_OK);
+    ck_assert(fabs(norm - gn) < 1e-3 * gn);
+    double warm = m->cfg.warmup_factor + (1 - m->cfg.warmup_factor) / m->cfg.warmup_steps;
+    /* first Adam step moves each weight by lr * g/|g| (bias-corrected) */
+    double clip = m->cfg.clip_norm / gn, eps = 1e-8;
+    double want_pin = p0[i_pin] - m->cfg.lr_pin * warm * (g_pin * clip) / (fabs(g_pin * clip) + eps);
+    double want_occ = p0[i_occ] - m->cfg.lr_rest * warm * (g_occ * clip) / (fabs(g_occ * clip) + eps);
+    ck_assert_msg(fabs(m->params[i_pin] - want_pin) < 1e-7, "PIN weight %g, expected %g", m->params[i_pin], want_pin);
+    ck_assert_msg(fabs(m->params[i_occ] - want_occ) < 1e-7, "occupancy weight %g, expected %g", m->params[i_occ], want_occ);
+    ck_assert_int_eq(ins_model_step(m), 1);
+    /* a NaN gradient is refused and changes nothing */
+    memcpy(p0, m->params, sizeof(ins_real) * n);
+    m->grads[3] = NAN;
+    ck_assert_int_eq(ins_adam_step(m, NULL), INS_ERR_NUMERIC);
+    ck_assert(memcmp(p0, m->params, sizeof(ins_real) * n) == 0);
+    ck_assert_int_eq(ins_model_step(m), 1);
+    free(p0);
+    ins_model_free(m);
+}
+END_TEST
+
+START_TEST(loss_falls)
+{
+    ins_model *m = test_model(INS_PRESET_TINY, INS_VARIANT_INS, 41, 0);
+    batch *b = malloc(sizeof *b);
+    make_batch(b, 42);
+    ins_query_opts o = {.combine = INS_COMBINE_BLEND};
+    double first = 0, last = 0;
+    for (int step = 0; step < 100; step++) {
+        ins_model_zero_grad(m);
+        double loss;
+        ck_assert_int_eq(ins_loss_backward(m, F, &b->bones[0][0][0], b->pts, b->labels, N, &o, &loss, NULL), INS_OK);
+        ck_assert_int_eq(ins_adam_step(m, NULL), INS_OK);
+        if (step == 0) first = loss;
+        last = loss;
+    }
+    ck_assert_msg(last < 0.7 * first, "loss went from %g to %g", first, last);
+    free(b);
+    ins_model_free(m);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("training");
+    TCase *tc = tcase_create("mechanics");
+    tcase_set_timeout(tc, 300);
+    tcase_add_test(tc, same_bits_any_thread_count);
+    tcase_add_test(tc, adam_groups_warmup_clip);
+    tcase_add_test(tc, loss_falls);
+    suite_add_tcase(s, tc);
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? 1 : 0;
+}
