@@ -77,3 +77,9 @@ void ins_arena_restore(ins_arena *a, ins_arena_mark m)
     m.chunk->used = m.used;
     a->cur = m.chunk;
 }
+
+ins_arena *ins_thread_arena(void)
+{
+    static _Thread_local ins_arena arena;
+    return &arena;
+}

@@ -51,6 +51,8 @@ ins_real *ins_arena_alloc(ins_arena *a, size_t n);  /* uninitialised */
 ins_real *ins_arena_zalloc(ins_arena *a, size_t n); /* zeroed */
 void ins_arena_reset(ins_arena *a);
 void ins_arena_free(ins_arena *a);
+/* This thread's arena, kept between calls so the steady state allocates nothing. */
+ins_arena *ins_thread_arena(void);
 /* Free everything allocated after a mark (for loops that would otherwise grow the arena). */
 typedef struct {
     ins_chunk *chunk;
@@ -210,6 +212,7 @@ struct ins_model {
     ins_pin pin_c, pin_d;
     ins_lbs lbs;
     ins_mlp occ;
+    ins_real *slot_grads; /* [INS_GRAD_SLOTS, n_params], allocated on first backward */
     float rest_joints[INS_MAX_BONES * 3];
     int parents[INS_MAX_BONES];
 };

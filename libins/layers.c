@@ -37,15 +37,17 @@ void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_re
             for (int j = 0; j < o; j++) db[j] += dout[(size_t)r * o + j];
 }
 
-/* PyTorch's Softplus: linear above beta*x > 20, so the reference agrees to the last bit
- * where it matters. */
+/* PyTorch's Softplus: linear above beta*x > 20, so the reference agrees where it matters.
+ * Below -20, log1p(e) = e to within e/2 (< 1e-9 relative): skip the log. */
 #define SOFTPLUS_THRESHOLD 20
 
 void ins_softplus_forward(ins_real *out, const ins_real *pre, ins_real beta, size_t n)
 {
     for (size_t i = 0; i < n; i++) {
         ins_real bx = beta * pre[i];
-        out[i] = bx > SOFTPLUS_THRESHOLD ? pre[i] : r_log1p(r_exp(bx)) / beta;
+        if (bx > SOFTPLUS_THRESHOLD) out[i] = pre[i];
+        else if (bx < -SOFTPLUS_THRESHOLD) out[i] = r_exp(bx) / beta;
+        else out[i] = r_log1p(r_exp(bx)) / beta;
     }
 }
 

@@ -217,6 +217,7 @@ void ins_model_free(ins_model *m)
     free(m->grads);
     free(m->adam_m);
     free(m->adam_v);
+    free(m->slot_grads);
     free(m);
 }
 

@@ -246,7 +246,7 @@ ins_status ins_query(const ins_model *m, const ins_pose *pose, const ins_real *x
     ins_query_stats total = {0};
 #pragma omp parallel
     {
-        ins_arena ar = {0};
+        ins_arena *ar = ins_thread_arena();
         ins_query_stats local = {0};
 #pragma omp for schedule(dynamic, 1)
         for (int t = 0; t < n_tiles; t++) {
@@ -254,12 +254,11 @@ ins_status ins_query(const ins_model *m, const ins_pose *pose, const ins_real *x
             int len = n - start < INS_TILE ? (int)(n - start) : INS_TILE;
             ins_query_out o = tile_out(out, start, K);
             tile_job j = job;
-            ins_arena_reset(&ar);
-            tile_run(&j, &ar, xd + start * 3, len, &o, &local);
+            ins_arena_reset(ar);
+            tile_run(&j, ar, xd + start * 3, len, &o, &local);
         }
 #pragma omp critical
         add_stats(&total, &local);
-        ins_arena_free(&ar);
     }
     if (stats) add_stats(stats, &total);
     return INS_OK;
@@ -289,12 +288,12 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
     openblas_set_num_threads(1);
     int tiles_per_frame = (n + INS_TILE - 1) / INS_TILE, n_tiles = F * tiles_per_frame;
     size_t np = m->n_params;
-    ins_real *slot_g = calloc((size_t)INS_GRAD_SLOTS * np + 1, sizeof(ins_real));
+    if (!m->slot_grads) m->slot_grads = malloc(sizeof(ins_real) * ((size_t)INS_GRAD_SLOTS * np + 1));
+    ins_real *slot_g = m->slot_grads;
     ins_real *slot_dz = calloc((size_t)INS_GRAD_SLOTS * F * Pd + 1, sizeof(ins_real));
     double slot_loss[INS_GRAD_SLOTS] = {0};
     ins_query_stats slot_stats[INS_GRAD_SLOTS] = {{0}};
     if (!slot_g || !slot_dz) {
-        free(slot_g);
         free(slot_dz);
         for (int f = 0; f < F; f++) ins_pose_free(&poses[f]);
         free(poses);
@@ -303,7 +302,8 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
     ins_real inv_total = (ins_real)(1.0 / ((double)F * n));
 #pragma omp parallel for schedule(dynamic, 1)
     for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) {
-        ins_arena ar = {0};
+        ins_arena *ar = ins_thread_arena();
+        memset(slot_g + (size_t)sl * np, 0, sizeof(ins_real) * np);
         for (int t = sl; t < n_tiles; t += INS_GRAD_SLOTS) {
             int f = t / tiles_per_frame;
             long start = (long)(t % tiles_per_frame) * INS_TILE;
@@ -314,11 +314,10 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
             j.G = slot_g + (size_t)sl * np;
             j.dz = slot_dz + ((size_t)sl * F + f) * Pd;
             ins_query_out o = {0};
-            ins_arena_reset(&ar);
-            tile_run(&j, &ar, points + ((size_t)f * n + start) * 3, len, &o, &slot_stats[sl]);
+            ins_arena_reset(ar);
+            tile_run(&j, ar, points + ((size_t)f * n + start) * 3, len, &o, &slot_stats[sl]);
             slot_loss[sl] += j.loss;
         }
-        ins_arena_free(&ar);
     }
     /* reduce the slots in a fixed order: the same bits for any thread count */
 #pragma omp parallel for schedule(static)
@@ -343,7 +342,6 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
     }
     if (loss) *loss = total / ((double)F * n);
     free(dz);
-    free(slot_g);
     free(slot_dz);
     for (int f = 0; f < F; f++) ins_pose_free(&poses[f]);
     free(poses);

@@ -17,21 +17,20 @@ ins_status ins_repose(const ins_model *m, const ins_pose *pose, const ins_real *
     int n_tiles = (n + INS_TILE - 1) / INS_TILE;
 #pragma omp parallel
     {
-        ins_arena ar = {0};
+        ins_arena *ar = ins_thread_arena();
 #pragma omp for schedule(dynamic, 1)
         for (int t = 0; t < n_tiles; t++) {
             long start = (long)t * INS_TILE;
             int len = n - start < INS_TILE ? (int)(n - start) : INS_TILE;
-            ins_arena_reset(&ar);
-            ins_real *q = ins_arena_alloc(&ar, (size_t)len * 3);
-            ins_pin_inverse(q, &ar, P, &m->pin_c, pose->z, xc + start * 3, len);
+            ins_arena_reset(ar);
+            ins_real *q = ins_arena_alloc(ar, (size_t)len * 3);
+            ins_pin_inverse(q, ar, P, &m->pin_c, pose->z, xc + start * 3, len);
             ins_lbs_acts acts;
-            const ins_real *w = ins_lbs_weights(&acts, &ar, P, &m->lbs, q, len);
-            ins_real *xp = ins_arena_alloc(&ar, (size_t)len * 3);
+            const ins_real *w = ins_lbs_weights(&acts, ar, P, &m->lbs, q, len);
+            ins_real *xp = ins_arena_alloc(ar, (size_t)len * 3);
             ins_lbs_blend(xp, NULL, w, q, bones, len, m->cfg.n_bones);
-            ins_pin_inverse(xd + start * 3, &ar, P, &m->pin_d, pose->z, xp, len);
+            ins_pin_inverse(xd + start * 3, ar, P, &m->pin_d, pose->z, xp, len);
         }
-        ins_arena_free(&ar);
     }
     return INS_OK;
 }

@@ -1,0 +1,3 @@
+# Benchmarks: programs that print tables (never run as tests).
+add_executable(ins_bench ins_bench.c)
+target_link_libraries(ins_bench PRIVATE ins)
