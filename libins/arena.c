@@ -2,6 +2,7 @@
  * steady state allocates nothing, and never moved so handed-out pointers stay valid. */
 #include "ins_impl.h"
 
+#include <pthread.h>
 #include <string.h>
 
 #define CHUNK_MIN (1u << 18)  /* elements */
@@ -78,8 +79,28 @@ void ins_arena_restore(ins_arena *a, ins_arena_mark m)
     a->cur = m.chunk;
 }
 
+/* One arena per thread, freed when the thread ends (OpenMP may retire pool threads). */
+static pthread_key_t arena_key;
+static pthread_once_t arena_once = PTHREAD_ONCE_INIT;
+
+static void arena_destroy(void *p)
+{
+    ins_arena_free(p);
+    free(p);
+}
+
+static void arena_key_make(void)
+{
+    INS_ASSERT(pthread_key_create(&arena_key, arena_destroy) == 0);
+}
+
 ins_arena *ins_thread_arena(void)
 {
-    static _Thread_local ins_arena arena;
-    return &arena;
+    pthread_once(&arena_once, arena_key_make);
+    ins_arena *a = pthread_getspecific(arena_key);
+    if (!a) {
+        a = calloc(1, sizeof *a);
+        INS_ASSERT(a != NULL && pthread_setspecific(arena_key, a) == 0);
+    }
+    return a;
 }
