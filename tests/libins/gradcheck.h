@@ -27,6 +27,40 @@ static inline double gradcheck(ins_real *x, size_t n, const size_t *idx, const i
     return den > 0 ? sqrt(num) / den : sqrt(num);
 }
 
+/* As gradcheck, for a loss that is smooth almost everywhere (a root may appear or vanish
+ * under a perturbation): an entry whose differences at h and h/2 disagree straddles a jump
+ * and is left out; *skipped counts those. */
+static inline double gradcheck_piecewise(ins_real *x, size_t n, const size_t *idx,
+                                         const ins_real *analytic, double (*f)(void *), void *ctx,
+                                         double h, int *skipped)
+{
+    double num = 0, na = 0, nf = 0;
+    for (size_t k = 0; k < n; k++) {
+        size_t i = idx ? idx[k] : k;
+        ins_real x0 = x[i];
+        double fd[2];
+        for (int s = 0; s < 2; s++) {
+            double hs = s ? h / 2 : h;
+            x[i] = x0 + hs;
+            double fp = f(ctx);
+            x[i] = x0 - hs;
+            double fm = f(ctx);
+            fd[s] = (fp - fm) / (2 * hs);
+        }
+        x[i] = x0;
+        if (fabs(fd[0] - fd[1]) > 1e-3 * fmax(fabs(fd[0]), fabs(fd[1])) + 1e-9) {
+            (*skipped)++;
+            continue;
+        }
+        double an = analytic[i];
+        num += (fd[1] - an) * (fd[1] - an);
+        na += an * an;
+        nf += fd[1] * fd[1];
+    }
+    double den = sqrt(na > nf ? na : nf);
+    return den > 0 ? sqrt(num) / den : sqrt(num);
+}
+
 static inline void fill_uniform(ins_real *x, size_t n, double lo, double hi, ins_rng *r)
 {
     for (size_t i = 0; i < n; i++) x[i] = lo + (hi - lo) * ins_rng_uniform(r);

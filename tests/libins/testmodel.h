@@ -4,6 +4,9 @@
 
 #include "ins_impl.h"
 
+#include <stdio.h>
+#include <string.h>
+
 #define TEST_BONES 5
 
 static const float test_joints[3 * TEST_BONES] = {0, 0, 0, 0, .3f, 0, 0, .6f, 0, .2f, .5f, 0, -.2f, .5f, 0};
@@ -43,6 +46,57 @@ static inline void test_random_pose(ins_real (*bones)[12], int J, ins_rng *r, do
 static inline void test_uniform(ins_real *x, size_t n, double lo, double hi, ins_rng *r)
 {
     for (size_t i = 0; i < n; i++) x[i] = (ins_real)(lo + (hi - lo) * ins_rng_uniform(r));
+}
+
+static inline ins_real *test_tensor(ins_model *m, const char *name)
+{
+    for (int i = 0; i < ins_model_num_tensors(m); i++)
+        if (strcmp(ins_model_tensor(m, i)->name, name) == 0)
+            return ins_model_params(m) + ins_model_tensor(m, i)->offset;
+    fprintf(stderr, "test model has no tensor %s\n", name);
+    abort();
+}
+
+/* A randomly initialised LBS network gives nearly one bone everywhere, so every point has
+ * one root and all candidates coincide: the blend over candidates would go untested. Give
+ * the network a channel carrying q + 1 through the first three hidden units of every layer
+ * (exactly linear there: Softplus(100) is the identity above 0.2) and last-layer logits
+ * kappa d_b . q with a different direction d_b per bone, so that the bones own different
+ * regions of space, and mild poses fold the map into several roots near their borders. The
+ * channel and the other hidden units do not feed each other; all other weights keep their
+ * random values. */
+static inline void test_skeleton_like_lbs(ins_model *m, double kappa)
+{
+    const ins_config *c = ins_model_config(m);
+    int H = c->lbs_hidden, L = c->lbs_layers, J = c->n_bones;
+    INS_ASSERT(H >= 3 && L >= 1 && J == 5);
+    static const double dir[5][3] = {{0, 0, 0}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
+    static const double offset[5] = {0.15, 0, 0, 0, 0}; /* the middle to bone 0 */
+    char name[64];
+    ins_real *W = test_tensor(m, "lbs.0.weight"), *b = test_tensor(m, "lbs.0.bias");
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) W[i * 3 + j] = i == j;
+        b[i] = 1;
+    }
+    for (int l = 1; l < L; l++) {
+        snprintf(name, sizeof name, "lbs.%d.weight", l);
+        W = test_tensor(m, name);
+        snprintf(name, sizeof name, "lbs.%d.bias", l);
+        b = test_tensor(m, name);
+        for (int i = 0; i < H; i++)
+            for (int j = 0; j < H; j++)
+                if (i < 3 || j < 3) W[i * H + j] = i == j;
+        for (int i = 0; i < 3; i++) b[i] = 0;
+    }
+    snprintf(name, sizeof name, "lbs.%d.weight", L);
+    W = test_tensor(m, name);
+    snprintf(name, sizeof name, "lbs.%d.bias", L);
+    b = test_tensor(m, name);
+    for (int k = 0; k < J; k++) {
+        double sum = 0;
+        for (int j = 0; j < 3; j++) W[k * H + j] = (ins_real)(kappa * dir[k][j]), sum += dir[k][j];
+        b[k] = (ins_real)(kappa * (offset[k] - sum)); /* cancels the +1 of the channel */
+    }
 }
 
 #endif

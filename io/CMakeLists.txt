@@ -1,0 +1,29 @@
+# ins_io: file formats (PLY/OBJ, OpenEXR, Draco, glTF) behind one C header, ins_io.h.
+add_library(ins_io STATIC
+  error.c
+  memory.c
+  atomic_file.c
+  read_file.c
+  exr_image.c
+  mesh_precheck.c
+  mesh_openmesh.cpp
+  draco_mesh.cpp
+  gltf_probe.cpp
+)
+target_include_directories(ins_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(ins_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Order matters: ins::gltf before ins::draco (libdraco exports a second copy of
+# tinygltf's symbols; the first library on the link line wins). gltf_probe.cpp
+# checks this at run time.
+target_link_libraries(ins_io PRIVATE
+  ins::openmesh
+  ins::openexr
+  ins::gltf
+  ins::draco
+  ${CMAKE_DL_LIBS}
+  m
+)
+add_library(ins::io ALIAS ins_io)
+# OpenMesh's VectorT has an empty default constructor by design; gcc 12 then warns
+# inside OpenMesh's own templates, which we cannot change.
+set_source_files_properties(mesh_openmesh.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -1,0 +1,100 @@
+// Loading a .glb with TinyGLTF and counting what it holds.
+//
+// Debian ships TinyGLTF compiled as libtinygltf.so, so no file of ours defines
+// TINYGLTF_IMPLEMENTATION. Debian's libdraco.so also exports its own copy of
+// tinygltf's functions, built against other struct layouts; the dynamic linker
+// binds each symbol to the first library on the link line that defines it, so
+// ins::gltf must come before ins::draco there. check_linkage() turns a wrong order
+// into a clear error instead of memory corruption.
+#include "ins_io_impl.h"
+
+#include <tiny_gltf.h>
+
+#include <dlfcn.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+namespace {
+
+// Which shared object our calls into tinygltf reach, or "" if unknown.
+std::string tinygltf_origin()
+{
+    Dl_info info;
+    void *fn = reinterpret_cast<void *>(&tinygltf::ReadWholeFile);
+    if (dladdr(fn, &info) == 0 || !info.dli_fname) {
+        return "";
+    }
+    return info.dli_fname;
+}
+
+ins_io_status check_linkage()
+{
+    std::string origin = tinygltf_origin();
+    if (origin.find("libdraco") != std::string::npos) {
+        return ins_io_fail(INS_IO_STATUS_INTERNAL,
+                           "tinygltf calls resolve to %s: link ins::gltf before ins::draco",
+                           origin.c_str());
+    }
+    return INS_IO_STATUS_OK;
+}
+
+// Counting needs no pixels: accept every image without decoding it.
+bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int, int,
+                const unsigned char *, int, void *)
+{
+    return true;
+}
+
+std::string first_line(const std::string &text)
+{
+    size_t end = text.find('\n');
+    return end == std::string::npos ? text : text.substr(0, end);
+}
+
+ins_io_status probe(const char *path, ins_io_gltf_counts *out)
+{
+    ins_io_status status = check_linkage();
+    if (status != INS_IO_STATUS_OK) {
+        return status;
+    }
+    // TinyGLTF says only "File open error"; name the real reason first.
+    FILE *f = std::fopen(path, "rb");
+    if (!f) {
+        return ins_io_fail(INS_IO_STATUS_IO_ERROR, "%s: %s", path, std::strerror(errno));
+    }
+    std::fclose(f);
+
+    tinygltf::TinyGLTF loader;
+    loader.SetImageLoader(skip_image, nullptr);
+    tinygltf::Model model;
+    std::string err, warn;
+    if (!loader.LoadBinaryFromFile(&model, &err, &warn, path)) {
+        return ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: not a readable .glb: %s", path,
+                           err.empty() ? "unknown error" : first_line(err).c_str());
+    }
+    out->meshes = model.meshes.size();
+    out->nodes = model.nodes.size();
+    out->skins = model.skins.size();
+    out->animations = model.animations.size();
+    out->skin_joints = 0;
+    for (const tinygltf::Skin &skin : model.skins) {
+        out->skin_joints += skin.joints.size();
+    }
+    return INS_IO_STATUS_OK;
+}
+
+} // namespace
+
+extern "C" ins_io_status ins_io_gltf_probe(const char *path, ins_io_gltf_counts *out)
+{
+    INS_IO_ASSERT(path && out);
+    std::memset(out, 0, sizeof *out);
+    ins_io_status status = ins_io_guard(path, [&] { return probe(path, out); });
+    if (status != INS_IO_STATUS_OK) {
+        std::memset(out, 0, sizeof *out);
+    }
+    return status;
+}

@@ -1,0 +1,203 @@
+/* Syntax checks run before OpenMesh reads a PLY or OBJ file.
+ *
+ * OpenMesh's readers trust their input: a damaged PLY header makes them loop forever
+ * or crash, and an OBJ face whose indices outrun the vertices written so far makes
+ * them write past an array. These checks accept exactly the grammar OpenMesh can
+ * read safely, so a corrupt file becomes a clear error instead.
+ */
+#include "ins_io_impl.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { MAX_HEADER_LINES = 100000 };
+
+/* Splits `line` in place into at most `max` whitespace-separated words. */
+static int split_words(char *line, char **words, int max)
+{
+    int n = 0;
+    for (char *save = NULL, *w = strtok_r(line, " \t\r\n", &save); w && n < max;
+         w = strtok_r(NULL, " \t\r\n", &save)) {
+        words[n++] = w;
+    }
+    return n;
+}
+
+static int is_ply_type(const char *t)
+{
+    static const char *const types[] = {"char",   "uchar",  "short",   "ushort",  "int",
+                                        "uint",   "float",  "double",  "int8",    "uint8",
+                                        "int16",  "uint16", "int32",   "uint32",  "float32",
+                                        "float64"};
+    for (size_t i = 0; i < sizeof types / sizeof types[0]; i++) {
+        if (strcmp(t, types[i]) == 0) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static int is_count(const char *s)
+{
+    char *end;
+    errno = 0;
+    long long v = strtoll(s, &end, 10);
+    return *s && *end == '\0' && errno == 0 && v >= 0 && v <= 0x7fffffff;
+}
+
+static ins_io_status check_ply(const char *path, FILE *f)
+{
+    char *line = NULL;
+    size_t cap = 0;
+    ins_io_status status = INS_IO_STATUS_OK;
+    int have_format = 0, have_element = 0, done = 0;
+    for (int n = 0; status == INS_IO_STATUS_OK && !done && n < MAX_HEADER_LINES; n++) {
+        if (getline(&line, &cap, f) < 0) {
+            break;
+        }
+        char *w[6];
+        int k = split_words(line, w, 6);
+        if (n == 0) {
+            if (k != 1 || strcmp(w[0], "ply") != 0) {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: not a PLY file", path);
+            }
+        } else if (k == 0) {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: blank line %d in PLY header", path,
+                                 n + 1);
+        } else if (strcmp(w[0], "comment") == 0 || strcmp(w[0], "obj_info") == 0) {
+            /* free text */
+        } else if (strcmp(w[0], "format") == 0) {
+            have_format = k == 3 && strcmp(w[2], "1.0") == 0 &&
+                          (strcmp(w[1], "ascii") == 0 || strcmp(w[1], "binary_little_endian") == 0 ||
+                           strcmp(w[1], "binary_big_endian") == 0);
+            if (!have_format) {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: bad PLY format line", path);
+            }
+        } else if (strcmp(w[0], "element") == 0) {
+            have_element = k == 3 && is_count(w[2]);
+            if (!have_element) {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: bad PLY element line %d", path,
+                                     n + 1);
+            }
+        } else if (strcmp(w[0], "property") == 0) {
+            int ok = have_element && ((k == 3 && is_ply_type(w[1])) ||
+                                      (k == 5 && strcmp(w[1], "list") == 0 && is_ply_type(w[2]) &&
+                                       is_ply_type(w[3])));
+            if (!ok) {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: bad PLY property line %d", path,
+                                     n + 1);
+            }
+        } else if (strcmp(w[0], "end_header") == 0 && k == 1) {
+            done = 1;
+        } else {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: unknown PLY header line %d", path,
+                                 n + 1);
+        }
+    }
+    free(line);
+    if (status == INS_IO_STATUS_OK && (!done || !have_format)) {
+        status = ins_io_fail(INS_IO_STATUS_BAD_FILE,
+                             "%s: PLY header has no %s (truncated or not PLY)", path,
+                             have_format ? "end_header" : "format line");
+    }
+    return status;
+}
+
+/* A whole word that reads as a finite float. OpenMesh reads OBJ numbers with
+ * `stream >> float`, which fails on nan, inf and anything beyond FLT_MAX, and then
+ * skips the vertex, which shifts every later index. */
+static int is_number(const char *s)
+{
+    char *end;
+    errno = 0;
+    float v = strtof(s, &end);
+    int overflow = errno == ERANGE && fabsf(v) > 1.0f;
+    return end != s && *end == '\0' && isfinite(v) && !overflow;
+}
+
+/* One index of an OBJ face corner: non-zero, and within the `count` defined so far
+ * (negative indices count back from the latest). */
+static int is_index(const char *s, size_t len, long long count)
+{
+    if (len == 0 || len > 18) {
+        return 0;
+    }
+    char buf[20];
+    memcpy(buf, s, len);
+    buf[len] = '\0';
+    char *end;
+    long long v = strtoll(buf, &end, 10);
+    return *end == '\0' && v != 0 && (v > 0 ? v <= count : -v <= count);
+}
+
+/* "v", "v/t", "v//n" or "v/t/n". */
+static int is_corner(const char *corner, long long nv, long long nt, long long nn)
+{
+    const char *s1 = strchr(corner, '/');
+    if (!s1) {
+        return is_index(corner, strlen(corner), nv);
+    }
+    const char *s2 = strchr(s1 + 1, '/');
+    const char *t_end = s2 ? s2 : s1 + 1 + strlen(s1 + 1);
+    int ok = is_index(corner, (size_t)(s1 - corner), nv);
+    if (t_end > s1 + 1) {
+        ok = ok && is_index(s1 + 1, (size_t)(t_end - s1 - 1), nt);
+    } else {
+        ok = ok && s2; /* "v/" alone is not a corner */
+    }
+    if (s2) {
+        ok = ok && is_index(s2 + 1, strlen(s2 + 1), nn);
+    }
+    return ok;
+}
+
+static ins_io_status check_obj(const char *path, FILE *f)
+{
+    char *line = NULL;
+    size_t cap = 0;
+    long long nv = 0, nt = 0, nn = 0, lineno = 0;
+    ins_io_status status = INS_IO_STATUS_OK;
+    while (status == INS_IO_STATUS_OK && getline(&line, &cap, f) >= 0) {
+        lineno++;
+        char *w[32];
+        int k = split_words(line, w, 32);
+        if (k == 0 || w[0][0] == '#') {
+            continue;
+        }
+        int ok = 1;
+        if (strcmp(w[0], "v") == 0 || strcmp(w[0], "vt") == 0 || strcmp(w[0], "vn") == 0) {
+            int lo = w[0][1] == 't' ? 1 : 3, hi = w[0][1] == '\0' ? 7 : 3;
+            ok = k - 1 >= lo && k - 1 <= hi;
+            for (int i = 1; ok && i < k; i++) {
+                ok = is_number(w[i]);
+            }
+            long long *count = w[0][1] == '\0' ? &nv : w[0][1] == 't' ? &nt : &nn;
+            ++*count;
+        } else if (strcmp(w[0], "f") == 0) {
+            ok = k >= 4 && k < 32; /* polygons of up to 30 corners */
+            for (int i = 1; ok && i < k; i++) {
+                ok = is_corner(w[i], nv, nt, nn);
+            }
+        }
+        if (!ok) {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s:%lld: malformed \"%s\" line", path,
+                                 lineno, w[0]);
+        }
+    }
+    free(line);
+    return status;
+}
+
+ins_io_status ins_io_mesh_precheck(const char *path, int is_ply)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        return ins_io_fail(INS_IO_STATUS_IO_ERROR, "%s: %s", path, strerror(errno));
+    }
+    ins_io_status status = is_ply ? check_ply(path, f) : check_obj(path, f);
+    fclose(f);
+    return status;
+}

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Installs everything ins needs to build, test and benchmark, on Debian 12, as root.
+# Safe to run again: when every package is already installed it does nothing,
+# so it also works on a machine that cannot reach the package registry.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config     # toolchain; gcc brings libgomp for OpenMP
+  check libsubunit-dev                 # unit tests (Check's pkg-config needs subunit)
+  libopenblas-dev                      # cblas_sgemm / cblas_dgemm
+  libjansson-dev zlib1g-dev libpng-dev # JSON output, PNG plots and textures
+  libtinygltf-dev                      # glTF 2.0 read/write
+  libdraco-dev libeigen3-dev           # Draco compression; its headers include Eigen
+  libopenexr-dev                       # vertex-animation textures (OpenEXR 3 C API)
+  libopenmesh-dev                      # PLY / OBJ
+  python3-numpy python3-torch          # reference dumps for gradient tests
+  python3-skimage                      # reference marching cubes for benchmarks
+  assimp-testmodels                    # CMU motion-capture BVH clips
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if [[ "$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null)" != installed ]]; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]} == 0)); then
+  exit 0
+fi
+if ((EUID != 0)); then
+  echo "install-deps: missing packages: ${missing[*]}; run this script as root" >&2
+  exit 1
+fi
+
+echo "install-deps: installing ${missing[*]}" >&2
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

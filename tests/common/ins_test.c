@@ -1,0 +1,91 @@
+/* Small helpers shared by the Check test suites. */
+#include "ins_test.h"
+
+#include <dirent.h>
+#include <ftw.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+const char *ins_test_data_path(const char *name)
+{
+    static char path[4096];
+    const char *dir = getenv("INS_SHARED_DATA");
+    if (!dir || !dir[0]) {
+        printf("SKIP: %s: INS_SHARED_DATA is not set\n", name);
+        return NULL;
+    }
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    if (access(path, R_OK) != 0) {
+        printf("SKIP: %s not found (shared data is absent from a fresh clone)\n", path);
+        return NULL;
+    }
+    return path;
+}
+
+char *ins_test_path_join(const char *dir, const char *name)
+{
+    size_t n = strlen(dir) + strlen(name) + 2;
+    char *path = malloc(n);
+    ck_assert_ptr_nonnull(path);
+    snprintf(path, n, "%s/%s", dir, name);
+    return path;
+}
+
+char *ins_test_temp_dir_make(void)
+{
+    const char *tmp = getenv("TMPDIR");
+    char *dir = ins_test_path_join(tmp && tmp[0] ? tmp : "/tmp", "ins-test-XXXXXX");
+    ck_assert_msg(mkdtemp(dir) != NULL, "cannot make a temporary directory %s", dir);
+    return dir;
+}
+
+static int remove_entry(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+    (void)st;
+    (void)flag;
+    (void)ftw;
+    return remove(path);
+}
+
+void ins_test_temp_dir_remove(char *dir)
+{
+    if (!dir) {
+        return;
+    }
+    /* Depth first, not following links: children before their directory. */
+    nftw(dir, remove_entry, 16, FTW_DEPTH | FTW_PHYS);
+    free(dir);
+}
+
+void ins_test_write_file(const char *path, const void *data, size_t size)
+{
+    FILE *f = fopen(path, "wb");
+    ck_assert_msg(f != NULL, "cannot create %s", path);
+    ck_assert_uint_eq(fwrite(data, 1, size, f), size);
+    ck_assert_int_eq(fclose(f), 0);
+}
+
+int ins_test_count_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    ck_assert_msg(d != NULL, "cannot list %s", dir);
+    int n = 0;
+    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0) {
+            n++;
+        }
+    }
+    closedir(d);
+    return n;
+}
+
+int ins_test_run_suite(Suite *suite)
+{
+    SRunner *runner = srunner_create(suite);
+    srunner_run_all(runner, CK_NORMAL);
+    int failed = srunner_ntests_failed(runner);
+    srunner_free(runner);
+    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}

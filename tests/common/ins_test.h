@@ -1,0 +1,32 @@
+/* Small helpers shared by the Check test suites. */
+#ifndef INS_TEST_H
+#define INS_TEST_H
+
+#include <check.h>
+
+/* Path of `name` in the shared test data directory ($INS_SHARED_DATA), or NULL when
+ * that variable is unset or the file is not readable; then it prints a line saying
+ * the test is skipped and why. The string lives until the next call. Use:
+ *     const char *glb = ins_test_data_path("CesiumMan.glb");
+ *     if (!glb) return;  // skipped: data absent (a fresh clone has none)  */
+const char *ins_test_data_path(const char *name);
+
+/* Makes a new empty directory under $TMPDIR (or /tmp) and returns its path, which
+ * ins_test_temp_dir_remove() deletes with everything in it and frees. Fails the
+ * current test if the directory cannot be made. */
+char *ins_test_temp_dir_make(void);
+void ins_test_temp_dir_remove(char *dir);
+
+/* "dir/name" in a malloc'd string (the caller frees). */
+char *ins_test_path_join(const char *dir, const char *name);
+
+/* Writes `size` bytes to `path` (plain, not atomic); fails the test on error. */
+void ins_test_write_file(const char *path, const void *data, size_t size);
+
+/* Number of entries in `dir`, not counting "." and "..". */
+int ins_test_count_entries(const char *dir);
+
+/* Runs `suite` and returns the process exit status: 0 when every case passed. */
+int ins_test_run_suite(Suite *suite);
+
+#endif /* INS_TEST_H */
