@@ -9,5 +9,8 @@ foreach(lib IN ITEMS ins ins64)
   target_include_directories(${lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${lib} PUBLIC ins::blas ins::openmp ins::jansson ins::zlib m)
   set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # Nothing reads libm's errno or traps on floating-point exceptions; without both the
+  # elementwise loops (layers.c) cannot call vector math or select branch-free.
+  target_compile_options(${lib} PRIVATE -fno-math-errno -fno-trapping-math)
 endforeach()
 target_compile_definitions(ins64 PUBLIC INS_DOUBLE)

@@ -21,12 +21,16 @@
 #ifdef INS_DOUBLE
 #define r_exp exp
 #define r_log1p log1p
+#define r_log log
+#define r_fabs fabs
 #define r_sin sin
 #define r_cos cos
 #define r_sqrt sqrt
 #else
 #define r_exp expf
 #define r_log1p log1pf
+#define r_log logf
+#define r_fabs fabsf
 #define r_sin sinf
 #define r_cos cosf
 #define r_sqrt sqrtf

@@ -7,9 +7,25 @@
 
 #ifdef INS_DOUBLE
 #define GEMM cblas_dgemm
+#define VECTOR_KERNEL
 #else
 #define GEMM cblas_sgemm
+/* Elementwise kernels are most of the time outside the products: let the compiler call
+ * glibc's vector math (libmvec) in them, with an AVX2 clone picked at load time. */
+float expf(float) __attribute__((simd("notinbranch")));
+float logf(float) __attribute__((simd("notinbranch")));
+float sinf(float) __attribute__((simd("notinbranch")));
+float cosf(float) __attribute__((simd("notinbranch")));
+#define VECTOR_KERNEL __attribute__((target_clones("avx2", "default")))
 #endif
+
+/* log(1 + t) for t >= 0 to a few ulp, through log (much faster than log1p): the rounding
+ * of 1 + t is divided back out. */
+static inline ins_real log1p_pos(ins_real t)
+{
+    ins_real u = 1 + t, d = u - 1, l = r_log(u); /* unconditional, so loops vectorise */
+    return d == 0 ? t : l * (t / d);
+}
 
 void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, int ldw,
                         const ins_real *bias, int n, int ix, int o)
@@ -38,22 +54,25 @@ void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_re
 }
 
 /* PyTorch's Softplus: linear above beta*x > 20, so the reference agrees where it matters.
- * Below -20, log1p(e) = e to within e/2 (< 1e-9 relative): skip the log. */
+ * Below that, max(bx, 0) + log1p(exp(-|bx|)), which cannot overflow. */
 #define SOFTPLUS_THRESHOLD 20
 
+VECTOR_KERNEL
 void ins_softplus_forward(ins_real *out, const ins_real *pre, ins_real beta, size_t n)
 {
+#pragma omp simd
     for (size_t i = 0; i < n; i++) {
         ins_real bx = beta * pre[i];
-        if (bx > SOFTPLUS_THRESHOLD) out[i] = pre[i];
-        else if (bx < -SOFTPLUS_THRESHOLD) out[i] = r_exp(bx) / beta;
-        else out[i] = r_log1p(r_exp(bx)) / beta;
+        ins_real soft = ((bx > 0 ? bx : 0) + log1p_pos(r_exp(-r_fabs(bx)))) / beta;
+        out[i] = bx > SOFTPLUS_THRESHOLD ? pre[i] : soft;
     }
 }
 
+VECTOR_KERNEL
 void ins_softplus_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre,
                            ins_real beta, size_t n)
 {
+#pragma omp simd
     for (size_t i = 0; i < n; i++) {
         ins_real bx = beta * pre[i];
         ins_real s = bx > SOFTPLUS_THRESHOLD ? 1 : 1 / (1 + r_exp(-bx));
@@ -61,14 +80,18 @@ void ins_softplus_backward(ins_real *dpre, const ins_real *dout, const ins_real 
     }
 }
 
+VECTOR_KERNEL
 void ins_sine_forward(ins_real *out, const ins_real *pre, ins_real omega, size_t n)
 {
+#pragma omp simd
     for (size_t i = 0; i < n; i++) out[i] = r_sin(omega * pre[i]);
 }
 
+VECTOR_KERNEL
 void ins_sine_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre,
                        ins_real omega, size_t n)
 {
+#pragma omp simd
     for (size_t i = 0; i < n; i++) dpre[i] = dout[i] * omega * r_cos(omega * pre[i]);
 }
 
