@@ -160,16 +160,52 @@ ins_status ins_skeleton_check(const int *parents, int J)
     return INS_OK;
 }
 
+/* Sizes a config may hold: a checkpoint's config comes from a file. */
+#define MAX_WIDTH 4096
+
+static ins_status check_range(const char *what, long v, long lo, long hi)
+{
+    if (v < lo || v > hi)
+        return ins_fail(INS_ERR_INVALID, "config %s = %ld is outside %ld..%ld", what, v, lo, hi);
+    return INS_OK;
+}
+
+static ins_status config_check(const ins_config *c)
+{
+    ins_status s;
+    if ((s = check_range("n_bones", c->n_bones, 1, INS_MAX_BONES)) ||
+        (s = check_range("pose_dim", c->pose_dim, 1, MAX_WIDTH)) ||
+        (s = check_range("bone_hidden", c->bone_hidden, 1, MAX_WIDTH)) ||
+        (s = check_range("bone_layers", c->bone_layers, 1, INS_MAX_MLP_LAYERS)) ||
+        (s = check_range("bone_feat", c->bone_feat, 1, MAX_WIDTH)) ||
+        (s = check_range("pin_layers", c->pin_layers, 0, INS_MAX_PIN_LAYERS)) ||
+        (s = check_range("embed_dim", c->embed_dim, 1, MAX_WIDTH)) ||
+        (s = check_range("map_hidden", c->map_hidden, 1, MAX_WIDTH)) ||
+        (s = check_range("map_layers", c->map_layers, 0, INS_MAX_MLP_LAYERS - 1)) ||
+        (s = check_range("lbs_hidden", c->lbs_hidden, 0, MAX_WIDTH)) ||
+        (s = check_range("lbs_layers", c->lbs_layers, c->lbs_hidden > 0, INS_MAX_MLP_LAYERS - 1)) ||
+        (s = check_range("occ_hidden", c->occ_hidden, 1, MAX_WIDTH)) ||
+        (s = check_range("occ_layers", c->occ_layers, 0, INS_MAX_MLP_LAYERS - 1)) ||
+        (s = check_range("occ_siren", c->occ_siren, 0, 1)) ||
+        (s = check_range("occ_pose_cond", c->occ_pose_cond, 0, 1)) ||
+        (s = check_range("train_init_bones", c->train_init_bones, 1, c->n_bones)) ||
+        (s = check_range("batch_frames", c->batch_frames, 1, 1 << 16)) ||
+        (s = check_range("points_per_batch", c->points_per_batch, 1, 1 << 24)))
+        return s;
+    if (!(c->embed_omega > 0 && c->occ_omega > 0 && c->lbs_softmax_scale > 0 && c->lr_pin >= 0 &&
+          c->lr_rest >= 0 && c->warmup_factor >= 0 && c->warmup_factor <= 1 && c->clip_norm >= 0))
+        return ins_fail(INS_ERR_INVALID, "config has a frequency, scale or learning rate out of range");
+    if ((long)c->bone_feat * c->n_bones > MAX_WIDTH * 16)
+        return ins_fail(INS_ERR_INVALID, "config bone_feat * n_bones is too large");
+    return INS_OK;
+}
+
 ins_status ins_model_create(ins_model **out, const ins_config *cfg, uint64_t seed,
                             const float *rest_joints, const int *parents)
 {
     *out = NULL;
-    if (cfg->n_bones < 1 || cfg->n_bones > INS_MAX_BONES)
-        return ins_fail(INS_ERR_INVALID, "%d bones: a skeleton needs 1 to %d", cfg->n_bones,
-                        INS_MAX_BONES);
-    if (cfg->pin_layers > INS_MAX_PIN_LAYERS)
-        return ins_fail(INS_ERR_INVALID, "%d coupling layers: at most %d", cfg->pin_layers,
-                        INS_MAX_PIN_LAYERS);
+    ins_status cs = config_check(cfg);
+    if (cs) return cs;
     int J = cfg->n_bones;
     if (parents) {
         ins_status s = ins_skeleton_check(parents, J);

@@ -2,6 +2,7 @@
 #include "ins_impl.h"
 
 #include <stdarg.h>
+#include <string.h>
 
 static _Thread_local char last_error[512];
 
@@ -26,9 +27,12 @@ const char *ins_last_error(void)
 
 ins_status ins_fail(ins_status s, const char *fmt, ...)
 {
+    /* through a copy: the arguments may include ins_last_error() itself */
+    char msg[sizeof last_error];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(last_error, sizeof last_error, fmt, ap);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    memcpy(last_error, msg, sizeof msg);
     return s;
 }

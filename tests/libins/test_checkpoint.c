@@ -1,4 +1,5 @@
 /* Checkpoints: a bit-exact round trip, and every kind of damage refused with a message. */
+#define _GNU_SOURCE /* memmem */
 #include <check.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -115,6 +116,12 @@ START_TEST(damage_refused)
     expect_refused(g, len, -1, 8 + 1, "JSON");               /* broken JSON */
     expect_refused(g, len, -1, len - 5, "checksum");         /* a flipped weight */
     expect_refused(g, len, -1, 8 + (long)hl + 3, "checksum");
+    /* a config that cannot be built (the CRC covers the data, not the header) */
+    const char *key = "n_bones\\\":5";
+    unsigned char *hit = memmem(g, len, key, strlen(key));
+    ck_assert_ptr_nonnull(hit);
+    hit[strlen(key) - 1] = '0';
+    expect_refused(g, len, -1, -1, "n_bones");
     free(g);
     char missing[300];
     path_in(missing, "does-not-exist.safetensors");
