@@ -1,20 +1,12 @@
-/* Checkpoints in the safetensors format: an 8-byte little-endian header length, a JSON
- * header naming every tensor (dtype, shape, byte range), then the raw little-endian data.
- * numpy and PyTorch users can read them with a few lines. The metadata carries the config,
- * the step and a CRC-32 of the data, so a corrupt file is refused instead of loaded. */
+/* Checkpoints are safetensors files (safetensors.c): numpy and PyTorch users read them with
+ * a few lines. The metadata carries the config, the step and a CRC-32 of the data, so a
+ * corrupt file is refused instead of loaded. */
 #include "ins_impl.h"
 
-#include <errno.h>
 #include <jansson.h>
 #include <string.h>
-#include <unistd.h>
 #include <zlib.h>
 
-#if __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
-#error "checkpoints are written in host byte order, which must be little-endian"
-#endif
-
-#define HEADER_MAX (64u << 20)
 #define FORMAT_NAME "ins-checkpoint-1"
 
 #ifdef INS_DOUBLE
@@ -88,13 +80,10 @@ static ins_status config_from_json(ins_config *c, const char *text)
     return s;
 }
 
+/* A checkpoint tensor: where it comes from when saving, where it goes when loading. */
 typedef struct {
-    const char *name;
-    const char *dtype;
-    int ndim, shape[2];
-    const void *data;
+    ins_st_entry st;
     void *dst;
-    size_t bytes;
 } entry;
 
 /* Every tensor of a checkpoint, in file order. *n entries into a caller array. */
@@ -107,22 +96,15 @@ static int list_entries(entry *e, ins_model *m, char (*names)[80])
         for (int i = 0; i < m->n_tensors; i++, k++) {
             const ins_tensor_info *t = &m->tensors[i];
             snprintf(names[k], 80, "%s%s", prefix[g], t->name);
-            e[k] = (entry){names[k], REAL_DTYPE, t->ndim, {t->shape[0], t->shape[1]},
-                           buf[g] + t->offset, buf[g] + t->offset, t->size * sizeof(ins_real)};
+            e[k] = (entry){{names[k], REAL_DTYPE, t->ndim, {t->shape[0], t->shape[1]},
+                            buf[g] + t->offset, t->size * sizeof(ins_real)},
+                           buf[g] + t->offset};
         }
     int J = m->cfg.n_bones;
-    e[k++] = (entry){"skeleton.rest_joints", "F32", 2, {J, 3}, m->rest_joints, m->rest_joints,
-                     sizeof(float) * 3 * J};
-    e[k++] = (entry){"skeleton.parents", "I32", 1, {J, 0}, m->parents, m->parents,
-                     sizeof(int) * J};
+    e[k++] = (entry){{"skeleton.rest_joints", "F32", 2, {J, 3}, m->rest_joints, sizeof(float) * 3 * J},
+                     m->rest_joints};
+    e[k++] = (entry){{"skeleton.parents", "I32", 1, {J}, m->parents, sizeof(int) * J}, m->parents};
     return k;
-}
-
-static ins_status write_all(FILE *f, const void *p, size_t n, const char *path)
-{
-    if (n && fwrite(p, 1, n, f) != n)
-        return ins_fail(INS_ERR_IO, "cannot write %s: %s", path, strerror(errno));
-    return INS_OK;
 }
 
 ins_status ins_checkpoint_save(const ins_model *mc, const char *path)
@@ -131,185 +113,98 @@ ins_status ins_checkpoint_save(const ins_model *mc, const char *path)
     int cap = 3 * m->n_tensors + 2;
     entry *e = calloc(cap, sizeof *e);
     char(*names)[80] = calloc(cap, sizeof *names);
-    if (!e || !names) {
-        free(e);
-        free(names);
+    ins_st_entry *st = calloc(cap, sizeof *st);
+    if (!e || !names || !st) {
+        free(e), free(names), free(st);
         return ins_fail(INS_ERR_NOMEM, "out of memory");
     }
     int n = list_entries(e, m, names);
     uLong crc = crc32(0, Z_NULL, 0);
-    json_t *h = json_object();
-    size_t off = 0;
     for (int i = 0; i < n; i++) {
-        json_t *t = json_object(), *shape = json_array();
-        for (int d = 0; d < e[i].ndim; d++) json_array_append_new(shape, json_integer(e[i].shape[d]));
-        json_object_set_new(t, "dtype", json_string(e[i].dtype));
-        json_object_set_new(t, "shape", shape);
-        json_object_set_new(t, "data_offsets", json_pack("[II]", (json_int_t)off, (json_int_t)(off + e[i].bytes)));
-        json_object_set_new(h, e[i].name, t);
-        crc = crc32(crc, e[i].data, (uInt)e[i].bytes);
-        off += e[i].bytes;
+        st[i] = e[i].st;
+        crc = crc32(crc, st[i].data, (uInt)st[i].bytes);
     }
     char *cfg = config_to_json(&m->cfg), step[32], crcs[16];
     snprintf(step, sizeof step, "%ld", m->step);
     snprintf(crcs, sizeof crcs, "%08lx", (unsigned long)crc);
-    json_object_set_new(h, "__metadata__", json_pack("{ssssssss}", "format", FORMAT_NAME, "config", cfg,
-                                                     "step", step, "crc32", crcs));
+    const char *meta[] = {"format", FORMAT_NAME, "config", cfg, "step", step, "crc32", crcs};
+    ins_status s = cfg ? ins_st_write(path, st, n, meta, 4) : ins_fail(INS_ERR_NOMEM, "out of memory");
     free(cfg);
-    char *text = json_dumps(h, JSON_COMPACT | JSON_PRESERVE_ORDER);
-    json_decref(h);
-    size_t hl = strlen(text), padded = (hl + 7) & ~(size_t)7; /* data 8-byte aligned */
+    free(e), free(names), free(st);
+    return s;
+}
 
-    char *tmp = malloc(strlen(path) + 16);
-    sprintf(tmp, "%s.tmp.XXXXXX", path);
-    int fd = mkstemp(tmp);
-    ins_status s = INS_OK;
-    FILE *f = fd >= 0 ? fdopen(fd, "wb") : NULL;
-    if (!f) s = ins_fail(INS_ERR_IO, "cannot create %s: %s", path, strerror(errno));
-    if (!s) {
-        uint64_t len = padded;
-        s = write_all(f, &len, 8, path);
-        if (!s) s = write_all(f, text, hl, path);
-        for (size_t i = hl; !s && i < padded; i++) s = write_all(f, " ", 1, path);
-        for (int i = 0; !s && i < n; i++) s = write_all(f, e[i].data, e[i].bytes, path);
-        if (!s && (fflush(f) != 0 || fsync(fileno(f)) != 0))
-            s = ins_fail(INS_ERR_IO, "cannot write %s: %s", path, strerror(errno));
+/* One tensor of the file against what the model expects. */
+static ins_status check_entry(const entry *e, const ins_st_file *f, const char *path)
+{
+    ins_st_tensor t;
+    if (!ins_st_get(f, e->st.name, &t)) return ins_fail(INS_ERR_MISMATCH, "%s: tensor '%s' is missing", path, e->st.name);
+    if (strcmp(t.dtype, e->st.dtype) != 0)
+        return ins_fail(INS_ERR_MISMATCH, "%s: tensor '%s' has dtype %s, expected %s", path, e->st.name,
+                        t.dtype, e->st.dtype);
+    int same = t.ndim == e->st.ndim;
+    for (int d = 0; same && d < t.ndim; d++) same = t.shape[d] == e->st.shape[d];
+    if (!same) return ins_fail(INS_ERR_MISMATCH, "%s: tensor '%s' has the wrong shape", path, e->st.name);
+    memcpy(e->dst, t.data, e->st.bytes);
+    return INS_OK;
+}
+
+static ins_status parse(ins_model **out, const ins_st_file *f, const char *path)
+{
+    const char *fmt = ins_st_meta(f, "format"), *cfgs = ins_st_meta(f, "config");
+    const char *steps = ins_st_meta(f, "step"), *crcs = ins_st_meta(f, "crc32");
+    if (!fmt || strcmp(fmt, FORMAT_NAME) != 0 || !cfgs || !steps || !crcs)
+        return ins_fail(INS_ERR_FORMAT, "%s is a safetensors file but not an ins checkpoint", path);
+    ins_config cfg;
+    ins_status s = config_from_json(&cfg, cfgs);
+    if (s) return s;
+    ins_model *m;
+    if ((s = ins_model_create(&m, &cfg, 0, NULL, NULL)))
+        return ins_fail(INS_ERR_FORMAT, "%s: checkpoint config is unusable: %s", path, ins_last_error());
+    int cap = 3 * m->n_tensors + 2;
+    entry *e = calloc(cap, sizeof *e);
+    char(*names)[80] = calloc(cap, sizeof *names);
+    if (!e || !names) s = ins_fail(INS_ERR_NOMEM, "out of memory");
+    int n = s ? 0 : list_entries(e, m, names);
+    size_t total = 0;
+    uLong crc = crc32(0, Z_NULL, 0);
+    for (int i = 0; !s && i < n; i++) {
+        s = check_entry(&e[i], f, path);
+        crc = crc32(crc, e[i].dst, (uInt)e[i].st.bytes);
+        total += e[i].st.bytes;
     }
-    if (f && fclose(f) != 0 && !s) s = ins_fail(INS_ERR_IO, "cannot write %s: %s", path, strerror(errno));
-    if (!f && fd >= 0) close(fd);
-    if (!s && rename(tmp, path) != 0) s = ins_fail(INS_ERR_IO, "cannot rename onto %s: %s", path, strerror(errno));
-    if (s && fd >= 0) unlink(tmp);
-    free(tmp);
-    free(text);
+    if (!s && ins_st_num_tensors(f) != n)
+        s = ins_fail(INS_ERR_MISMATCH, "%s: checkpoint has tensors this model does not know", path);
+    if (!s && total != ins_st_data_bytes(f))
+        s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint data has %zu bytes, expected %zu", path,
+                     ins_st_data_bytes(f), total);
+    char want[16];
+    snprintf(want, sizeof want, "%08lx", (unsigned long)crc);
+    if (!s && strcmp(want, crcs) != 0)
+        s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint data is corrupt (checksum mismatch)", path);
+    char *end = NULL;
+    long step = strtol(steps, &end, 10);
+    if (!s && (*end || end == steps || step < 0)) s = ins_fail(INS_ERR_FORMAT, "%s: bad step in checkpoint", path);
+    if (!s && ins_skeleton_check(m->parents, m->cfg.n_bones))
+        s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint skeleton is broken: %s", path, ins_last_error());
     free(e);
     free(names);
-    return s;
-}
-
-static ins_status read_file(unsigned char **buf, size_t *len, const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return ins_fail(INS_ERR_IO, "cannot open %s: %s", path, strerror(errno));
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    if (n < 0) {
-        fclose(f);
-        return ins_fail(INS_ERR_IO, "cannot read %s", path);
+    if (s) {
+        ins_model_free(m);
+        return s;
     }
-    *buf = malloc(n ? (size_t)n : 1);
-    if (!*buf) {
-        fclose(f);
-        return ins_fail(INS_ERR_NOMEM, "out of memory reading %s", path);
-    }
-    size_t got = fread(*buf, 1, (size_t)n, f);
-    fclose(f);
-    if (got != (size_t)n) {
-        free(*buf);
-        return ins_fail(INS_ERR_IO, "cannot read %s", path);
-    }
-    *len = (size_t)n;
+    m->step = step;
+    *out = m;
     return INS_OK;
-}
-
-/* Check one header entry against what the model expects. */
-static ins_status check_entry(const entry *e, json_t *t, size_t data_len, const char *path,
-                              size_t *begin)
-{
-    if (!json_is_object(t)) return ins_fail(INS_ERR_MISMATCH, "%s: tensor '%s' is missing", path, e->name);
-    const char *dt = json_string_value(json_object_get(t, "dtype"));
-    json_t *shape = json_object_get(t, "shape"), *offs = json_object_get(t, "data_offsets");
-    if (!dt || strcmp(dt, e->dtype) != 0)
-        return ins_fail(INS_ERR_MISMATCH, "%s: tensor '%s' has dtype %s, expected %s", path, e->name,
-                        dt ? dt : "?", e->dtype);
-    if (!json_is_array(shape) || (int)json_array_size(shape) != e->ndim)
-        return ins_fail(INS_ERR_MISMATCH, "%s: tensor '%s' has the wrong shape", path, e->name);
-    for (int d = 0; d < e->ndim; d++)
-        if (json_integer_value(json_array_get(shape, d)) != e->shape[d])
-            return ins_fail(INS_ERR_MISMATCH, "%s: tensor '%s' has the wrong shape", path, e->name);
-    json_int_t a = json_integer_value(json_array_get(offs, 0)), b = json_integer_value(json_array_get(offs, 1));
-    if (!json_is_array(offs) || a < 0 || b < a || (size_t)b > data_len || (size_t)(b - a) != e->bytes)
-        return ins_fail(INS_ERR_FORMAT, "%s: tensor '%s' has bad data offsets (truncated file?)", path,
-                        e->name);
-    *begin = (size_t)a;
-    return INS_OK;
-}
-
-static ins_status parse(ins_model **out, unsigned char *buf, size_t len, const char *path)
-{
-    if (len < 8) return ins_fail(INS_ERR_FORMAT, "%s is not a checkpoint (too short)", path);
-    uint64_t hl;
-    memcpy(&hl, buf, 8);
-    if (hl == 0 || hl > HEADER_MAX || hl > len - 8)
-        return ins_fail(INS_ERR_FORMAT, "%s is not a checkpoint (bad header length)", path);
-    json_error_t err;
-    json_t *h = json_loadb((const char *)buf + 8, (size_t)hl, 0, &err);
-    if (!json_is_object(h)) {
-        json_decref(h);
-        return ins_fail(INS_ERR_FORMAT, "%s: checkpoint header is not valid JSON", path);
-    }
-    json_t *meta = json_object_get(h, "__metadata__");
-    const char *fmt = json_string_value(json_object_get(meta, "format"));
-    const char *cfgs = json_string_value(json_object_get(meta, "config"));
-    const char *steps = json_string_value(json_object_get(meta, "step"));
-    const char *crcs = json_string_value(json_object_get(meta, "crc32"));
-    ins_status s = INS_OK;
-    ins_config cfg;
-    if (!fmt || strcmp(fmt, FORMAT_NAME) != 0 || !cfgs || !steps || !crcs)
-        s = ins_fail(INS_ERR_FORMAT, "%s is a safetensors file but not an ins checkpoint", path);
-    if (!s) s = config_from_json(&cfg, cfgs);
-    ins_model *m = NULL;
-    if (!s && (s = ins_model_create(&m, &cfg, 0, NULL, NULL)))
-        s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint config is unusable: %s", path, ins_last_error());
-    const unsigned char *data = buf + 8 + hl;
-    size_t data_len = len - 8 - hl;
-    if (!s) {
-        int cap = 3 * m->n_tensors + 2;
-        entry *e = calloc(cap, sizeof *e);
-        char(*names)[80] = calloc(cap, sizeof *names);
-        int n = list_entries(e, m, names);
-        size_t total = 0;
-        uLong crc = crc32(0, Z_NULL, 0);
-        for (int i = 0; !s && i < n; i++) {
-            size_t begin = 0;
-            s = check_entry(&e[i], json_object_get(h, e[i].name), data_len, path, &begin);
-            if (!s) {
-                memcpy(e[i].dst, data + begin, e[i].bytes);
-                crc = crc32(crc, data + begin, (uInt)e[i].bytes);
-                total += e[i].bytes;
-            }
-        }
-        if (!s && (size_t)json_object_size(h) != (size_t)n + 1)
-            s = ins_fail(INS_ERR_MISMATCH, "%s: checkpoint has tensors this model does not know", path);
-        if (!s && total != data_len)
-            s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint data has %zu bytes, expected %zu", path, data_len, total);
-        char want[16];
-        snprintf(want, sizeof want, "%08lx", (unsigned long)crc);
-        if (!s && strcmp(want, crcs) != 0)
-            s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint data is corrupt (checksum mismatch)", path);
-        char *end = NULL;
-        long step = steps ? strtol(steps, &end, 10) : -1;
-        if (!s && (!end || *end || step < 0)) s = ins_fail(INS_ERR_FORMAT, "%s: bad step in checkpoint", path);
-        if (!s) m->step = step;
-        if (!s && ins_skeleton_check(m->parents, m->cfg.n_bones))
-            s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint skeleton is broken: %s", path, ins_last_error());
-        free(e);
-        free(names);
-    }
-    json_decref(h);
-    if (s) ins_model_free(m);
-    else *out = m;
-    return s;
 }
 
 ins_status ins_checkpoint_load(ins_model **out, const char *path)
 {
     *out = NULL;
-    unsigned char *buf = NULL;
-    size_t len = 0;
-    ins_status s = read_file(&buf, &len, path);
+    ins_st_file *f;
+    ins_status s = ins_st_read(&f, path);
     if (s) return s;
-    s = parse(out, buf, len, path);
-    free(buf);
+    s = parse(out, f, path);
+    ins_st_free(f);
     return s;
 }

@@ -214,6 +214,39 @@ ins_status ins_checkpoint_save(const ins_model *m, const char *path);
 /* Loads a model with its config, step and optimizer moments. */
 ins_status ins_checkpoint_load(ins_model **out, const char *path);
 
+/* ---- safetensors files (checkpoints; datasets use them too) ---------------------------- */
+
+typedef struct ins_st_file ins_st_file;
+typedef struct {
+    char dtype[8];      /* "F32", "F64", "I32", "I64", "U8", "I8" */
+    int ndim;           /* 0..4 */
+    int64_t shape[4];
+    const void *data;   /* inside the file's buffer: valid until ins_st_free */
+    size_t bytes;
+} ins_st_tensor;
+typedef struct {
+    const char *name;
+    const char *dtype;
+    int ndim;
+    int64_t shape[4];
+    const void *data;
+    size_t bytes;
+} ins_st_entry;
+
+/* Reads and checks a whole file: every tensor's dtype, shape and byte range. */
+ins_status ins_st_read(ins_st_file **out, const char *path);
+/* 1 and the tensor if the file has it, else 0. */
+int ins_st_get(const ins_st_file *f, const char *name, ins_st_tensor *out);
+int ins_st_num_tensors(const ins_st_file *f);
+size_t ins_st_data_bytes(const ins_st_file *f);
+/* A metadata string, or NULL. */
+const char *ins_st_meta(const ins_st_file *f, const char *key);
+void ins_st_free(ins_st_file *f);
+/* Writes entries in order, with metadata as n_meta key/value pairs meta[2i], meta[2i+1];
+ * atomically (temporary file in the same directory, fsync, rename). */
+ins_status ins_st_write(const char *path, const ins_st_entry *entries, int n,
+                        const char *const *meta, int n_meta);
+
 /* Number of threads used by the parallel passes (OpenMP); 0 leaves the default. */
 void ins_set_threads(int n);
 
