@@ -38,6 +38,8 @@ typedef enum {
 const char *ins_status_str(ins_status s);
 /* The message of the last failure in this thread (one line, no newline). */
 const char *ins_last_error(void);
+/* Sets that message and returns s (`return ins_fail(...)`); for libraries built on libins. */
+ins_status ins_fail(ins_status s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /* ---- configuration ---------------------------------------------------------------- */
 

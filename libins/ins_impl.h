@@ -36,8 +36,6 @@
 #define r_sqrt sqrtf
 #endif
 
-/* Set the thread's error message; returns s so callers can `return ins_fail(...)`. */
-ins_status ins_fail(ins_status s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /* Points per tile: the unit of parallel work. Fixed, so results do not depend on the
  * number of threads. */

@@ -1,0 +1,159 @@
+/* Reading a dataset directory (docs/DATASET.md): dataset.json, poses.safetensors and the
+ * per-frame meshes, with every mismatch a user can make reported in one line. */
+#include "ins_train.h"
+
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define DATASET_FORMAT "ins-dataset-1"
+
+struct ins_dataset {
+    char *dir;
+    int n_frames, n_bones;
+    double fps;
+    int correspondence;
+    char (*joint_names)[64];
+    int parents[INS_MAX_BONES];
+    float rest[INS_MAX_BONES * 3];
+    float *bones; /* [F, J, 12] */
+};
+
+static ins_status fail_json(const char *path, const char *what)
+{
+    return ins_fail(INS_ERR_FORMAT, "%s: %s", path, what);
+}
+
+static ins_status read_skeleton(ins_dataset *d, json_t *sk, const char *path)
+{
+    json_t *names = json_object_get(sk, "joints"), *parents = json_object_get(sk, "parents");
+    json_t *rest = json_object_get(sk, "rest");
+    if (!json_is_array(names) || !json_is_array(parents) || !json_is_array(rest))
+        return fail_json(path, "skeleton needs arrays 'joints', 'parents' and 'rest'");
+    int J = (int)json_array_size(names);
+    if (J < 1 || J > INS_MAX_BONES)
+        return ins_fail(INS_ERR_FORMAT, "%s: skeleton has %d joints (1 to %d supported)", path, J, INS_MAX_BONES);
+    if ((int)json_array_size(parents) != J || (int)json_array_size(rest) != J)
+        return ins_fail(INS_ERR_FORMAT, "%s: skeleton has %d joints but %zu parents and %zu rest positions",
+                        path, J, json_array_size(parents), json_array_size(rest));
+    d->n_bones = J;
+    d->joint_names = calloc(J, sizeof *d->joint_names);
+    if (!d->joint_names) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    for (int j = 0; j < J; j++) {
+        const char *nm = json_string_value(json_array_get(names, j));
+        json_t *p = json_array_get(parents, j), *r = json_array_get(rest, j);
+        if (!nm) return ins_fail(INS_ERR_FORMAT, "%s: joint %d has no name", path, j);
+        snprintf(d->joint_names[j], 64, "%s", nm);
+        if (!json_is_integer(p)) return ins_fail(INS_ERR_FORMAT, "%s: parent of joint %d is not an integer", path, j);
+        d->parents[j] = (int)json_integer_value(p);
+        if (d->parents[j] >= j || d->parents[j] < -1 || (j == 0) != (d->parents[j] == -1))
+            return ins_fail(INS_ERR_FORMAT, "%s: joint %d ('%s') has parent %d: parents must come first and only joint 0 is a root",
+                            path, j, nm, d->parents[j]);
+        if (!json_is_array(r) || json_array_size(r) != 3)
+            return ins_fail(INS_ERR_FORMAT, "%s: rest position of joint %d is not 3 numbers", path, j);
+        for (int i = 0; i < 3; i++) {
+            json_t *v = json_array_get(r, i);
+            double x = json_number_value(v);
+            if (!json_is_number(v) || !isfinite(x))
+                return ins_fail(INS_ERR_FORMAT, "%s: rest position of joint %d is not finite", path, j);
+            d->rest[3 * j + i] = (float)x;
+        }
+    }
+    return INS_OK;
+}
+
+static ins_status read_poses(ins_dataset *d)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/poses.safetensors", d->dir);
+    ins_st_file *f;
+    ins_status s = ins_st_read(&f, path);
+    if (s) return s;
+    ins_st_tensor t;
+    if (!ins_st_get(f, "bones", &t)) s = ins_fail(INS_ERR_FORMAT, "%s has no tensor 'bones'", path);
+    else if (strcmp(t.dtype, "F32") || t.ndim != 4 || t.shape[2] != 3 || t.shape[3] != 4)
+        s = ins_fail(INS_ERR_FORMAT, "%s: 'bones' must be F32 [frames, joints, 3, 4]", path);
+    else if (t.shape[0] != d->n_frames || t.shape[1] != d->n_bones)
+        s = ins_fail(INS_ERR_MISMATCH, "%s: 'bones' is for %lld frames of %lld joints, the dataset has %d frames of %d joints",
+                     path, (long long)t.shape[0], (long long)t.shape[1], d->n_frames, d->n_bones);
+    if (!s) {
+        d->bones = malloc(t.bytes);
+        if (!d->bones) s = ins_fail(INS_ERR_NOMEM, "out of memory");
+        else memcpy(d->bones, t.data, t.bytes);
+    }
+    for (size_t i = 0; !s && i < (size_t)d->n_frames * d->n_bones * 12; i++)
+        if (!isfinite(d->bones[i]))
+            s = ins_fail(INS_ERR_INVALID, "%s: frame %zu, bone %zu is not finite (NaN or Inf)", path,
+                         i / (12 * (size_t)d->n_bones), i / 12 % (size_t)d->n_bones);
+    ins_st_free(f);
+    return s;
+}
+
+ins_status ins_dataset_open(ins_dataset **out, const char *dir)
+{
+    *out = NULL;
+    ins_dataset *d = calloc(1, sizeof *d);
+    if (!d || !(d->dir = strdup(dir))) {
+        free(d);
+        return ins_fail(INS_ERR_NOMEM, "out of memory");
+    }
+    char path[4096];
+    snprintf(path, sizeof path, "%s/dataset.json", dir);
+    json_error_t err;
+    json_t *root = json_load_file(path, 0, &err);
+    ins_status s = INS_OK;
+    if (!root) {
+        FILE *f = fopen(path, "r");
+        s = f ? ins_fail(INS_ERR_FORMAT, "%s:%d: %s", path, err.line, err.text)
+              : ins_fail(INS_ERR_IO, "%s is not a dataset (no readable dataset.json)", dir);
+        if (f) fclose(f);
+    }
+    const char *fmt = root ? json_string_value(json_object_get(root, "format")) : NULL;
+    if (!s && (!fmt || strcmp(fmt, DATASET_FORMAT)))
+        s = ins_fail(INS_ERR_FORMAT, "%s: format is not '%s'", path, DATASET_FORMAT);
+    json_t *frames = root ? json_object_get(root, "frames") : NULL;
+    if (!s && (!json_is_integer(frames) || json_integer_value(frames) < 1 || json_integer_value(frames) > 1000000))
+        s = ins_fail(INS_ERR_FORMAT, "%s: 'frames' must be a positive integer", path);
+    if (!s) {
+        d->n_frames = (int)json_integer_value(frames);
+        json_t *fps = json_object_get(root, "fps");
+        d->fps = json_is_number(fps) ? json_number_value(fps) : 30;
+        d->correspondence = json_is_true(json_object_get(root, "correspondence"));
+        s = read_skeleton(d, json_object_get(root, "skeleton"), path);
+    }
+    json_decref(root);
+    if (!s) s = read_poses(d);
+    if (s) ins_dataset_free(d);
+    else *out = d;
+    return s;
+}
+
+void ins_dataset_free(ins_dataset *d)
+{
+    if (!d) return;
+    free(d->dir);
+    free(d->joint_names);
+    free(d->bones);
+    free(d);
+}
+
+int ins_dataset_num_frames(const ins_dataset *d) { return d->n_frames; }
+int ins_dataset_num_bones(const ins_dataset *d) { return d->n_bones; }
+double ins_dataset_fps(const ins_dataset *d) { return d->fps; }
+int ins_dataset_has_correspondence(const ins_dataset *d) { return d->correspondence; }
+const float *ins_dataset_rest_joints(const ins_dataset *d) { return d->rest; }
+const int *ins_dataset_parents(const ins_dataset *d) { return d->parents; }
+const char *ins_dataset_joint_name(const ins_dataset *d, int j) { return d->joint_names[j]; }
+const char *ins_dataset_dir(const ins_dataset *d) { return d->dir; }
+
+const float *ins_dataset_bones(const ins_dataset *d, int frame)
+{
+    return d->bones + (size_t)frame * d->n_bones * 12;
+}
+
+void ins_dataset_frame_path(const ins_dataset *d, int frame, char *buf, size_t size)
+{
+    snprintf(buf, size, "%s/frames/%06d.ply", d->dir, frame);
+}

@@ -1,0 +1,258 @@
+/* The training loop: batches drawn as a function of (seed, step) only, Adam, atomic
+ * checkpoints with the CSV log and loss plot beside them, and a progress bar. */
+#include "ins_train.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "loss_plot.h"
+
+#define CHECKPOINT_EVERY 100
+
+typedef struct {
+    long step;
+    double loss, grad_norm, points_per_s, no_root, seconds;
+} log_row;
+
+typedef struct {
+    log_row *rows;
+    int n, cap;
+} train_log;
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+/* A stream of random numbers for one (seed, step, purpose): SplitMix64 of a hashed key. */
+typedef struct {
+    uint64_t s;
+} stream;
+
+static uint64_t next(stream *r)
+{
+    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static stream stream_for(uint64_t seed, long step, uint64_t purpose)
+{
+    stream r = {seed * 0xD1B54A32D192ED03ull ^ (uint64_t)step * 0x8CB92BA72F3D8DD7ull ^ purpose};
+    next(&r);
+    return r;
+}
+
+static uint64_t below(stream *r, uint64_t n)
+{
+    return next(r) % n; /* n is far below 2^64: the bias is negligible */
+}
+
+void ins_train_init_bones(const ins_model *m, int *init)
+{
+    const ins_config *c = ins_model_config(m);
+    const float *j = ins_model_rest_joints(m);
+    int J = c->n_bones, K = c->train_init_bones;
+    double d[INS_MAX_BONES];
+    for (int b = 0; b < J; b++) d[b] = INFINITY;
+    int pick = 0;
+    for (int k = 0; k < K; k++) {
+        init[k] = pick;
+        int best = -1;
+        for (int b = 0; b < J; b++) {
+            double dx = j[3 * b] - j[3 * pick], dy = j[3 * b + 1] - j[3 * pick + 1], dz = j[3 * b + 2] - j[3 * pick + 2];
+            d[b] = fmin(d[b], dx * dx + dy * dy + dz * dz);
+            if (best < 0 || d[b] > d[best]) best = b;
+        }
+        pick = best;
+    }
+}
+
+static char *with_ext(const char *path, const char *ext)
+{
+    size_t n = strlen(path);
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    if (dot && (!slash || dot > slash)) n = (size_t)(dot - path);
+    char *s = malloc(n + strlen(ext) + 1);
+    if (s) {
+        memcpy(s, path, n);
+        strcpy(s + n, ext);
+    }
+    return s;
+}
+
+static int log_push(train_log *l, log_row r)
+{
+    if (l->n == l->cap) {
+        int cap = l->cap ? 2 * l->cap : 256;
+        log_row *p = realloc(l->rows, sizeof *p * cap);
+        if (!p) return 0;
+        l->rows = p;
+        l->cap = cap;
+    }
+    l->rows[l->n++] = r;
+    return 1;
+}
+
+/* Rows of an earlier run up to the checkpoint's step (later ones died with the run). */
+static void log_load(train_log *l, const char *path, long upto)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) return;
+    char line[512];
+    while (fgets(line, sizeof line, f)) {
+        log_row r;
+        if (sscanf(line, "%ld,%lf,%lf,%lf,%lf,%lf", &r.step, &r.loss, &r.grad_norm, &r.points_per_s,
+                   &r.no_root, &r.seconds) == 6 && r.step <= upto)
+            log_push(l, r);
+    }
+    fclose(f);
+}
+
+static ins_status log_write(const train_log *l, const char *path)
+{
+    size_t plen = strlen(path) + 16;
+    char *tmp = malloc(plen);
+    if (!tmp) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    snprintf(tmp, plen, "%s.tmp.XXXXXX", path);
+    int fd = mkstemp(tmp);
+    FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
+    int ok = f != NULL;
+    if (ok) {
+        fprintf(f, "step,loss,grad_norm,points_per_s,no_root_fraction,seconds\n");
+        for (int i = 0; i < l->n; i++)
+            fprintf(f, "%ld,%.9g,%.9g,%.6g,%.6g,%.6g\n", l->rows[i].step, l->rows[i].loss,
+                    l->rows[i].grad_norm, l->rows[i].points_per_s, l->rows[i].no_root, l->rows[i].seconds);
+        ok = fflush(f) == 0 && fsync(fileno(f)) == 0;
+        ok = fclose(f) == 0 && ok;
+    }
+    ok = ok && rename(tmp, path) == 0;
+    if (!ok && fd >= 0) unlink(tmp);
+    free(tmp);
+    return ok ? INS_OK : ins_fail(INS_ERR_IO, "cannot write the training log %s", path);
+}
+
+static void progress(long step, long total, long first, double loss, double pps, double t0)
+{
+    int width = 30, done = (int)(width * (double)step / total);
+    double elapsed = now() - t0, eta = step > first ? elapsed * (total - step) / (step - first) : 0;
+    fprintf(stderr, "\r  step %ld/%ld [", step, total);
+    for (int i = 0; i < width; i++) fputc(i < done ? '=' : (i == done ? '>' : ' '), stderr);
+    fprintf(stderr, "] loss %.4f  %.0f pts/s  ETA %dm%02ds ", loss, pps, (int)(eta / 60), (int)eta % 60);
+    if (step == total) fputc('\n', stderr);
+    fflush(stderr);
+}
+
+/* Everything written at a checkpoint; the checkpoint last, so the log never runs behind it
+ * when both are there... and a resumed run drops log rows past the checkpoint's step. */
+static ins_status save_all(const ins_model *m, const train_log *l, const char *out,
+                           const char *csv, const char *png)
+{
+    ins_status s = INS_OK;
+    if (csv && *csv) s = log_write(l, csv);
+    if (!s && png && *png) {
+        long *st = malloc(sizeof(long) * (l->n + 1));
+        double *lo = malloc(sizeof(double) * (l->n + 1));
+        if (st && lo) {
+            for (int i = 0; i < l->n; i++) st[i] = l->rows[i].step, lo[i] = l->rows[i].loss;
+            if (!loss_plot_write(png, st, lo, l->n)) s = ins_fail(INS_ERR_IO, "cannot write the loss plot %s", png);
+        }
+        free(st);
+        free(lo);
+    }
+    if (!s) s = ins_checkpoint_save(m, out);
+    return s;
+}
+
+ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samples, void *ctx,
+                         const ins_train_opts *o, ins_train_report *report)
+{
+    const ins_config *c = ins_model_config(m);
+    int J = c->n_bones;
+    if (!o->out) return ins_fail(INS_ERR_INVALID, "no output checkpoint given");
+    if (ins_dataset_num_bones(d) != J)
+        return ins_fail(INS_ERR_MISMATCH, "the model has %d bones, the dataset %d", J, ins_dataset_num_bones(d));
+    int n_frames = o->frames ? o->n_frames : ins_dataset_num_frames(d);
+    int *frames = malloc(sizeof(int) * n_frames), *pick = malloc(sizeof(int) * n_frames);
+    int B = c->batch_frames < n_frames ? c->batch_frames : n_frames;
+    int per = c->points_per_batch / B > 0 ? c->points_per_batch / B : 1;
+    ins_real *bones = malloc(sizeof(ins_real) * B * J * 12);
+    ins_real *pts = malloc(sizeof(ins_real) * 3 * (size_t)B * per), *lab = malloc(sizeof(ins_real) * (size_t)B * per);
+    char *csv = o->log_csv ? NULL : with_ext(o->out, ".csv"), *png = o->loss_png ? NULL : with_ext(o->out, ".png");
+    const char *csv_path = o->log_csv ? o->log_csv : csv, *png_path = o->loss_png ? o->loss_png : png;
+    train_log log = {0};
+    ins_status s = frames && pick && bones && pts && lab && (o->log_csv || csv) && (o->loss_png || png)
+                       ? INS_OK : ins_fail(INS_ERR_NOMEM, "out of memory");
+    for (int i = 0; !s && i < n_frames; i++) {
+        frames[i] = o->frames ? o->frames[i] : i;
+        if (frames[i] < 0 || frames[i] >= ins_dataset_num_frames(d))
+            s = ins_fail(INS_ERR_INVALID, "frame %d is not in the dataset", frames[i]);
+    }
+    int init[INS_MAX_BONES];
+    ins_train_init_bones(m, init);
+    ins_query_opts qo = {.init_bones = init, .n_init = c->train_init_bones, .combine = INS_COMBINE_BLEND};
+    long first = ins_model_step(m), every = o->checkpoint_every > 0 ? o->checkpoint_every : CHECKPOINT_EVERY;
+    if (!s && first > 0 && csv_path && *csv_path) log_load(&log, csv_path, first);
+    double t0 = now(), loss = NAN, no_root = 0;
+    while (!s && ins_model_step(m) < o->steps) {
+        long step = ins_model_step(m) + 1;
+        double ts = now();
+        /* the frames of this batch: a partial shuffle of the training frames */
+        stream r = stream_for(o->seed, step, 1);
+        memcpy(pick, frames, sizeof(int) * n_frames);
+        for (int b = 0; b < B; b++) {
+            int k = b + (int)below(&r, (uint64_t)(n_frames - b)), t = pick[b];
+            pick[b] = pick[k];
+            pick[k] = t;
+        }
+        for (int b = 0; !s && b < B; b++) {
+            const float *P, *L;
+            int n;
+            if ((s = samples(ctx, pick[b], &P, &L, &n))) break;
+            if (n < 1) {
+                s = ins_fail(INS_ERR_INVALID, "frame %d has no sample points", pick[b]);
+                break;
+            }
+            const float *bb = ins_dataset_bones(d, pick[b]);
+            for (int i = 0; i < J * 12; i++) bones[b * J * 12 + i] = bb[i];
+            stream rp = stream_for(o->seed, step, 2 + (uint64_t)b);
+            for (int i = 0; i < per; i++) {
+                int k = (int)below(&rp, (uint64_t)n);
+                size_t at = (size_t)b * per + i;
+                for (int a = 0; a < 3; a++) pts[3 * at + a] = P[3 * k + a];
+                lab[at] = L[k];
+            }
+        }
+        if (s) break;
+        ins_model_zero_grad(m);
+        ins_query_stats st = {0};
+        double gn;
+        if ((s = ins_loss_backward(m, B, bones, pts, lab, per, &qo, &loss, &st))) break;
+        if ((s = ins_adam_step(m, &gn))) {
+            s = ins_fail(s, "training stopped at step %ld: %s; the last checkpoint is intact", step, ins_last_error());
+            break;
+        }
+        double dt = now() - ts;
+        no_root = st.points ? (double)st.no_root / st.points : 0;
+        log_row row = {step, loss, gn, (double)B * per / dt, no_root, now() - t0};
+        if (!log_push(&log, row)) s = ins_fail(INS_ERR_NOMEM, "out of memory");
+        if (o->progress) progress(step, o->steps, first, loss, row.points_per_s, t0);
+        if (!s && (step % every == 0 || step == o->steps)) s = save_all(m, &log, o->out, csv_path, png_path);
+    }
+    if (!s && ins_model_step(m) == first) s = save_all(m, &log, o->out, csv_path, png_path); /* nothing to do: still a checkpoint */
+    if (report) {
+        report->steps_done = ins_model_step(m) - first;
+        report->last_loss = loss;
+        report->seconds = now() - t0;
+        report->no_root_fraction = no_root;
+    }
+    free(frames), free(pick), free(bones), free(pts), free(lab), free(csv), free(png), free(log.rows);
+    return s;
+}
