@@ -2,3 +2,5 @@
 add_executable(ins_bench ins_bench.c)
 target_link_libraries(ins_bench PRIVATE ins)
 target_compile_definitions(ins_bench PRIVATE INS_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_executable(mc_bench mc_bench.c)
+target_link_libraries(mc_bench PRIVATE ins_mesher)

@@ -78,8 +78,9 @@ typedef struct {
     int full_grid;        /* nonzero: evaluate every sample (no coarse-to-fine) */
     int coarse_cells;     /* the coarsest level has at least this many cells on the
                              shortest axis, its spacing a power of two (default 16) */
-    int margin;           /* coarse cells added around each straddling coarse cell before
-                             subdividing (default 1) */
+    int margin;           /* cells added around each straddling cell of a coarse level
+                             before subdividing (default 1); not on the step to the finest
+                             level, where the closure along the surface takes over */
     int batch;            /* most points per callback call (default 65536) */
     int eval_concurrent;  /* nonzero: the callback may be called from several OpenMP
                              threads at once (on different batches) */
@@ -121,7 +122,10 @@ ins_mc_status ins_mc_mesh_field(ins_mc_mesh *mesh, ins_mc_eval_fn eval, void *ct
 /* Frees what the library allocated and zeroes *mesh. NULL or an empty mesh is a no-op. */
 void ins_mc_mesh_free(ins_mc_mesh *mesh);
 
-/* ---- mesh checks (any triangle mesh: triangles [n_triangles, 3] < n_vertices) -------- */
+/* ---- mesh checks on any triangle mesh ------------------------------------------------
+ * triangles [n_triangles, 3] index vertices [n_vertices, 3]; an index >= n_vertices gives
+ * INS_MC_ERR_INVALID (NAN from ins_mc_enclosed_volume). Each call allocates its own
+ * scratch (INS_MC_ERR_NOMEM if it cannot). NULL is allowed for an empty array. */
 
 typedef struct {
     int64_t n_edges;                /* distinct undirected edges */
@@ -147,7 +151,7 @@ ins_mc_status ins_mc_euler_characteristic(int64_t *chi, const uint32_t *triangle
                                           size_t n_triangles, size_t n_vertices);
 
 /* Signed volume enclosed by a closed mesh (divergence theorem, summed in double):
- * positive when the triangles face outward. vertices [n_vertices, 3]. */
+ * positive when the triangles face outward. */
 double ins_mc_enclosed_volume(const float *vertices, size_t n_vertices,
                               const uint32_t *triangles, size_t n_triangles);
 

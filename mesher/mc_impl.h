@@ -71,8 +71,7 @@ typedef struct {
 } mc_brick;
 
 typedef struct {
-    int n[3];        /* samples per axis */
-    int nb[3];       /* bricks per axis: ceil(n / MC_B) */
+    int nb[3];       /* bricks per axis: ceil(samples / MC_B) */
     mc_brick **bricks;
 } mc_store;
 
