@@ -1,4 +1,5 @@
-# ins_io: file formats (PLY/OBJ, OpenEXR, Draco, glTF) behind one C header, ins_io.h.
+# ins_io: file formats (PLY/OBJ, OpenEXR, Draco, glTF, skinned glTF, BVH) behind one C
+# header, ins_io.h.
 add_library(ins_io STATIC
   error.c
   memory.c
@@ -9,6 +10,10 @@ add_library(ins_io STATIC
   mesh_openmesh.cpp
   draco_mesh.cpp
   gltf_probe.cpp
+  skeleton.c
+  weld.c
+  bvh.c
+  gltf_skin.cpp
 )
 target_include_directories(ins_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(ins_io PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,4 +1,5 @@
-/* ins_io: file formats for ins (PLY/OBJ meshes, OpenEXR images, Draco bitstreams, glTF).
+/* ins_io: file formats for ins (PLY/OBJ meshes, OpenEXR images, Draco bitstreams, glTF,
+ * skinned glTF characters and BVH motion capture).
  *
  * A C interface over thin C++ shims (OpenMesh, Draco, TinyGLTF) and OpenEXR's C API.
  *
@@ -193,6 +194,211 @@ typedef struct ins_io_gltf_counts {
 
 /* Loads a binary glTF (.glb) with TinyGLTF and counts its parts into `out`. */
 ins_io_status ins_io_gltf_probe(const char *path, ins_io_gltf_counts *out);
+
+/* ------------------------------------------------------ skeleton, motion */
+
+/* Transforms are affine 3x4 matrices, row-major, rows of [A | t]: a point p maps to
+ * A p + t. A [J,3,4] array holds one per joint, 12 floats each.
+ *
+ * Forward kinematics: G_j = G_parent(j) L_j, with G_j = L_j for a root, where L_j is
+ * joint j's local transform (relative to its parent; a root's relative to the
+ * skeleton's space). Bone transform (docs/DATASET.md): B_j(t) = G_j(t) G_j(rest)^-1,
+ * which maps rest-pose points to frame t. */
+
+/* A tree of joints with its rest pose, shared by the BVH and glTF readers. */
+typedef struct ins_io_skeleton {
+    int num_joints;     /* J >= 1 */
+    char **names;       /* [J] NUL-terminated joint names */
+    int *parents;       /* [J] parent joint, -1 for a root; parents[j] < j */
+    float *rest_local;  /* [J,3,4] rest transforms relative to the parent (roots: to
+                         * the skeleton's space) */
+    float *rest_global; /* [J,3,4] rest transforms in the skeleton's space: forward
+                         * kinematics of rest_local */
+    float *rest_joints; /* [J,3] rest joint positions: rest_global's translations */
+} ins_io_skeleton;
+
+/* Releases what a reader allocated and zeroes `skeleton` (no-op when zeroed). */
+void ins_io_skeleton_free(ins_io_skeleton *skeleton);
+
+/* A sampled animation of a skeleton's joints. */
+typedef struct ins_io_motion {
+    int num_frames; /* F >= 0 */
+    int num_joints; /* J, as the skeleton it animates */
+    double fps;     /* frames per second; 0 for a single pose */
+    float *local;   /* [F,J,3,4] each joint's local transform [R | t] per frame
+                     * (may be NULL when F = 0). R is a rotation for BVH; for glTF
+                     * it is rotation * scale (TRS), a rotation wherever the file's
+                     * scales are 1 */
+} ins_io_motion;
+
+/* Releases what a reader allocated and zeroes `motion` (no-op when zeroed). */
+void ins_io_motion_free(ins_io_motion *motion);
+
+/* Forward kinematics: global[J,3,4] (overwritten) from local[J,3,4], both in the
+ * layout above; computed in double (fails only with INS_IO_STATUS_NO_MEMORY). */
+ins_io_status ins_io_skeleton_globals(const ins_io_skeleton *skeleton, const float *local,
+                                      float *global);
+
+/* Bone transforms of frame `frame` (0 <= frame < motion->num_frames):
+ * bones[J,3,4] (overwritten) = G_j(frame) G_j(rest)^-1 with G(rest) =
+ * skeleton->rest_global. Rigid when the motion's local transforms are (always for
+ * BVH; for glTF when its joints are not scaled relative to the bind pose).
+ * motion->num_joints must equal skeleton->num_joints and `frame` be in range
+ * (contract: aborts otherwise). A singular rest transform or a non-finite result
+ * gives INS_IO_STATUS_BAD_INPUT. Thread-safe; computed in double. */
+ins_io_status ins_io_motion_bones(const ins_io_skeleton *skeleton, const ins_io_motion *motion,
+                                  int frame, float *bones);
+
+/* Linear blend skinning: out[v] = sum_k weights[v,k] * bones[joints[v,k]] (p_v), for
+ * p_v = positions[v]. out [V,3] (overwritten, must not overlap `positions`),
+ * positions [V,3], joints [V,4] joint indices < num_joints, weights [V,4],
+ * bones [num_joints,3,4] (as from ins_io_motion_bones). An index >= num_joints with
+ * a nonzero weight is a contract violation. */
+void ins_io_skin_positions(float *out, const float *positions, const uint16_t *joints,
+                           const float *weights, size_t num_vertices, const float *bones,
+                           int num_joints);
+
+/* ----------------------------------------------------------------- weld */
+
+/* Welds vertices that lie within `tolerance` (Euclidean, >= 0; 0 welds only equal
+ * positions) of each other, transitively. positions [V,3], finite (contract).
+ * map[V] (overwritten) receives each vertex's welded index; welded vertices are
+ * numbered in the order their lowest original vertex appears (so map[v] <= v, and a
+ * caller can give welded vertex w that vertex's position). Returns the number of
+ * welded vertices; 0 for V = 0, or when out of memory (with ins_io_last_error()
+ * set). O(V log V) plus, per cell of a tolerance-sized grid, the square of the
+ * number of vertices in it (a few for meshes split along seams). */
+size_t ins_io_weld_positions(uint32_t *map, const float *positions, size_t num_vertices,
+                             double tolerance);
+
+/* ------------------------------------------------------------------ BVH */
+
+/* The most joints (ROOT and JOINT entries; End Sites are not joints) a BVH file may
+ * have; more gives INS_IO_STATUS_BAD_FILE. */
+#define INS_IO_BVH_MAX_JOINTS 64
+
+/* The largest magnitude accepted for any number in a BVH file (an OFFSET, a root
+ * position, an angle in degrees); beyond it the file is rejected as corrupt. */
+#define INS_IO_BVH_MAX_VALUE 1e6
+
+/* All zero means: lengths kept in the file's units, the frame count enforced. */
+typedef struct ins_io_bvh_options {
+    /* Every length (OFFSETs and position channels) is multiplied by this; 0 means 1.
+     * The CMU clips (cgspeed's conversion) are in the CMU ASF unit, inches / 0.45
+     * (5.6444 cm): 0.056444 gives metres, and 01_01's rest skeleton is then 1.45 m
+     * from its lowest End Site (toe) to its highest (head). */
+    double scale;
+    /* When > 0, overrides `scale`: lengths are scaled so that the rest skeleton's
+     * height, the Y extent of its joints and End Sites, equals this (in the units
+     * the caller wants). */
+    double height;
+    /* Nonzero: frame lines beyond the "Frames:" count are ignored instead of being
+     * an error (some exporters write one more, e.g. assimp's Boxing_Toes.bvh). */
+    int ignore_extra_frames;
+} ins_io_bvh_options;
+
+/* Reads a Biovision hierarchy file. `skeleton` (overwritten) gets the ROOT and
+ * JOINT entries in file order (so a parent comes before its children; several
+ * ROOTs give several roots), rest_local = [I | OFFSET]. `motion` (overwritten)
+ * gets every frame: a joint's local transform is R = R_1 R_2 R_3, the rotation
+ * channels' axis rotations (degrees) multiplied in the order CHANNELS lists them,
+ * and t = its position channels when it has them (they replace the OFFSET, as
+ * exporters that give every joint 6 channels expect), else its OFFSET. fps =
+ * 1 / Frame Time. `options` may be NULL.
+ *
+ * Errors (INS_IO_STATUS_BAD_FILE, message "PATH:LINE: problem"): an unknown keyword,
+ * a missing or extra brace, CHANNELS other than 3 rotations or 3 positions + 3
+ * rotations (or a count that does not match the names listed), a number that is
+ * not finite or exceeds INS_IO_BVH_MAX_VALUE, more than INS_IO_BVH_MAX_JOINTS
+ * joints, a frame line with the wrong number of values, and fewer or more frame
+ * lines than "Frames:" says (each frame is one line; see ignore_extra_frames). On
+ * failure both outputs are zeroed. */
+ins_io_status ins_io_bvh_read(const char *path, const ins_io_bvh_options *options,
+                              ins_io_skeleton *skeleton, ins_io_motion *motion);
+
+/* ----------------------------------------------------- skinned glTF */
+
+/* An 8-bit RGBA image. */
+typedef struct ins_io_texture {
+    uint8_t *pixels; /* [height, width, 4] RGBA, row 0 at the top (glTF's v = 0) */
+    int width;
+    int height;
+} ins_io_texture;
+
+/* Releases `texture->pixels` and zeroes `texture`. */
+void ins_io_texture_free(ins_io_texture *texture);
+
+/* All zero means: 30 fps, the file's first animation, texture decoded. */
+typedef struct ins_io_gltf_options {
+    double fps;                 /* animation sampling rate; 0 means 30 */
+    const char *animation_name; /* select the animation by name; NULL: by index */
+    int animation_index;        /* 0-based, used when animation_name is NULL */
+    int skip_texture;           /* nonzero: do not decode images (texture stays empty) */
+} ins_io_gltf_options;
+
+/* A skinned character from a glTF 2.0 file: the first node (in node order) that has
+ * both a mesh and a skin. Everything is in that mesh node's space, where the mesh's
+ * vertices are stored (the glTF spec ignores the skinned mesh node's own transform;
+ * mesh_to_world gives its default global transform for placing the result). */
+typedef struct ins_io_gltf_character {
+    /* The mesh as the file has it: the primitives (TRIANGLES) concatenated,
+     * vertices split along UV seams. uvs (TEXCOORD_0) NULL when none has them. */
+    ins_io_mesh mesh;
+    float *normals;    /* [V,3] or NULL when no primitive has normals */
+    uint16_t *joints;  /* [V,4] skeleton joint indices (not the skin's order) */
+    float *weights;    /* [V,4] sorted largest first, summing to 1; unused slots 0.
+                        * JOINTS_1/WEIGHTS_1, when present, compete for the 4 slots */
+
+    /* The mesh welded: vertices within 1e-6 of the bounding-box diagonal merged
+     * (ins_io_weld_positions), faces rewritten, faces made degenerate dropped;
+     * uvs NULL. Welded vertex w has the position of its lowest original vertex. */
+    ins_io_mesh welded;
+    uint32_t *weld_map;      /* [V] the welded vertex of each original vertex */
+    uint16_t *welded_joints; /* [W,4] */
+    float *welded_weights;   /* [W,4] as `weights`; where merged vertices disagree,
+                              * the mean of their weights, 4 largest kept, renormalised */
+
+    /* The skin's joints as a skeleton, parents restricted to the skin's joints (a
+     * joint's parent is its nearest ancestor node in the skin). Order: the skin's,
+     * or by depth when the skin lists a child before its parent. The rest pose is
+     * the bind pose: rest_global = inverse bind matrix^-1, so rest_joints are where
+     * the mesh is bound, and B = G(t) IBM from ins_io_motion_bones. */
+    ins_io_skeleton skeleton;
+    int *joint_nodes;          /* [J] the glTF node of each skeleton joint */
+    float *inverse_bind;       /* [J,3,4] the skin's inverse bind matrices, skeleton order */
+    float mesh_to_world[12];   /* [3,4] the mesh node's global transform, default pose */
+
+    /* The nodes' own (un-animated) transforms as a one-frame motion (fps 0): the
+     * pose the file shows without animation, usually but not necessarily the bind
+     * pose. */
+    ins_io_motion node_pose;
+    /* The selected animation sampled at options->fps from t = 0 to its last key
+     * (frames = floor(duration * fps) + 1), LINEAR (slerp for rotations), STEP or
+     * CUBICSPLINE; a property without a channel keeps the node's value. Animated
+     * nodes above the skeleton's roots are followed too. 0 frames when the file has
+     * no animation. */
+    ins_io_motion motion;
+    int animation;           /* index of the sampled animation, -1 when none */
+    int num_animations;
+    char **animation_names;  /* [num_animations], "" for an unnamed one */
+
+    /* The base-colour texture of the first primitive whose material has one,
+     * decoded to RGBA8; pixels NULL when there is none or options->skip_texture. */
+    ins_io_texture texture;
+} ins_io_gltf_character;
+
+/* Releases everything in `character` and zeroes it (no-op when zeroed). */
+void ins_io_gltf_character_free(ins_io_gltf_character *character);
+
+/* Loads the skinned character of a .glb (or .gltf with its resources beside it)
+ * into `out` (overwritten; zeroed on failure). `options` may be NULL. Errors:
+ * INS_IO_STATUS_IO_ERROR (cannot open), INS_IO_STATUS_BAD_FILE (not glTF, truncated,
+ * no node with a mesh and a skin, accessors out of bounds, a vertex without skin
+ * weight, a joint index outside the skin, non-finite data),
+ * INS_IO_STATUS_UNSUPPORTED (non-triangle primitives, Draco-compressed meshes),
+ * INS_IO_STATUS_BAD_INPUT (an animation name or index the file does not have). */
+ins_io_status ins_io_gltf_character_read(const char *path, const ins_io_gltf_options *options,
+                                         ins_io_gltf_character *out);
 
 #ifdef __cplusplus
 }

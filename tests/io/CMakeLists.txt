@@ -4,3 +4,10 @@ ins_add_check_test(test_io_mesh SOURCES test_mesh.c LIBS ins_io)
 ins_add_check_test(test_io_exr SOURCES test_exr.c LIBS ins_io ins::openexr)
 ins_add_check_test(test_io_draco SOURCES test_draco.c LIBS ins_io)
 ins_add_check_test(test_io_gltf SOURCES test_gltf.c LIBS ins_io)
+ins_add_check_test(test_io_skeleton SOURCES test_skeleton.c LIBS ins_io m)
+# The CMU clip comes from Debian's assimp-testmodels (scripts/install-deps.sh); the
+# test skips when it is absent.
+set(INS_BVH_DIR "/usr/share/assimp/models/BVH" CACHE PATH "Directory of test BVH clips (may be absent)")
+ins_add_check_test(test_io_bvh SOURCES test_bvh.c LIBS ins_io m)
+set_property(TEST test_io_bvh APPEND PROPERTY ENVIRONMENT "INS_BVH_DIR=${INS_BVH_DIR}")
+ins_add_check_test(test_io_gltf_skin SOURCES test_gltf_skin.c LIBS ins_io m)
