@@ -14,6 +14,8 @@ typedef struct {
 
 static const command commands[] = {
     {"model-info", cmd_model_info, "parameter counts of a preset and variant"},
+    {"train", cmd_train, "train a model on a dataset"},
+    {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames"},
 };
 
 static void usage(FILE *f)

@@ -2,6 +2,7 @@
  * checkpoints with the CSV log and loss plot beside them, and a progress bar. */
 #include "ins_train.h"
 
+#include <glob.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -139,6 +140,22 @@ static ins_status log_write(const train_log *l, const char *path)
     return ok ? INS_OK : ins_fail(INS_ERR_IO, "cannot write the training log %s", path);
 }
 
+/* Temporary files a killed run left beside an output ("OUT.tmp.XXXXXX"). */
+static void remove_stale_temps(const char *path)
+{
+    if (!path || !*path) return;
+    size_t n = strlen(path) + 16;
+    char *pattern = malloc(n);
+    if (!pattern) return;
+    snprintf(pattern, n, "%s.tmp.??????", path);
+    glob_t g;
+    if (glob(pattern, 0, NULL, &g) == 0) {
+        for (size_t i = 0; i < g.gl_pathc; i++) unlink(g.gl_pathv[i]);
+        globfree(&g);
+    }
+    free(pattern);
+}
+
 static void progress(long step, long total, long first, double loss, double pps, double t0)
 {
     int width = 30, done = (int)(width * (double)step / total);
@@ -200,6 +217,9 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
     ins_query_opts qo = {.init_bones = init, .n_init = c->train_init_bones, .combine = INS_COMBINE_BLEND};
     long first = ins_model_step(m), every = o->checkpoint_every > 0 ? o->checkpoint_every : CHECKPOINT_EVERY;
     if (!s && first > 0 && csv_path && *csv_path) log_load(&log, csv_path, first);
+    remove_stale_temps(o->out);
+    remove_stale_temps(csv_path);
+    remove_stale_temps(png_path);
     double t0 = now(), loss = NAN, no_root = 0;
     while (!s && ins_model_step(m) < o->steps) {
         long step = ins_model_step(m) + 1;

@@ -1,1 +1,3 @@
 ins_add_check_test(test_train SOURCES test_train.c LIBS ins_train)
+# The command line: a toy dataset, outputs, refusals, SIGKILL and resume.
+add_test(NAME cli_train COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_train_cli.sh $<TARGET_FILE:ins_cli>)

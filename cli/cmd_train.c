@@ -1,0 +1,158 @@
+/* ins train --data DIR --preset NAME [--variant V] [--steps N] [--seed S] [--frames LIST]
+ *           --out MODEL.safetensors [--resume] [--checkpoint-every N] [--progress] [--json] */
+#include "cli.h"
+
+#include <getopt.h>
+#include <jansson.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "frame_samples.h"
+#include "ins_train.h"
+
+static const char *help =
+    "usage: ins train --data DIR --preset tiny|small|paper [--variant V] [--steps N] [--seed S]\n"
+    "                 [--frames LIST] --out MODEL.safetensors [--resume] [--checkpoint-every N]\n"
+    "                 [--progress] [--json]\n"
+    "Train an INS model (or a baseline variant) on a dataset (docs/DATASET.md).\n"
+    "  --variant V           ins (default), snarf, snarf-nc, no-siren, no-lbsnet, no-pins\n"
+    "  --steps N             total optimiser steps (default: tiny 300, small 3000, paper 100000)\n"
+    "  --seed S              initialisation and batch seed (default 1)\n"
+    "  --frames LIST         training frames, e.g. 0-7,12 (default: all)\n"
+    "  --resume              continue from MODEL.safetensors to --steps; the result is the same\n"
+    "                        bits as a run that never stopped\n"
+    "  --checkpoint-every N  steps between checkpoints (default 100)\n"
+    "  --progress            progress bar on standard error even when it is not a terminal\n"
+    "  --json                one JSON object on standard output\n"
+    "Writes MODEL.safetensors, MODEL.csv (the loss log) and MODEL.png (the loss curve).\n";
+
+/* Training samples are the same for every run, so each frame's cache is made once. */
+#define TRAIN_SAMPLE_SEED 1
+
+static long default_steps(ins_preset p)
+{
+    return p == INS_PRESET_TINY ? 300 : p == INS_PRESET_SMALL ? 3000 : 100000;
+}
+
+/* The checkpoint must be for this dataset's skeleton and the variant asked for. */
+static int check_resumable(const ins_model *m, const ins_dataset *d, const char *preset,
+                           const char *variant, const char *out)
+{
+    const ins_config *c = ins_model_config(m);
+    int J = ins_dataset_num_bones(d);
+    if (c->n_bones != J)
+        return cli_usage_error("train", "%s has %d bones, the dataset %d", out, c->n_bones, J);
+    if (memcmp(ins_model_rest_joints(m), ins_dataset_rest_joints(d), sizeof(float) * 3 * J) ||
+        memcmp(ins_model_parents(m), ins_dataset_parents(d), sizeof(int) * J))
+        return cli_usage_error("train", "%s was trained on another skeleton than this dataset's", out);
+    if (preset && strcmp(preset, ins_preset_name(c->preset)))
+        return cli_usage_error("train", "%s is a '%s' model, not '%s'", out, ins_preset_name(c->preset), preset);
+    if (variant && strcmp(variant, ins_variant_name(c->variant)))
+        return cli_usage_error("train", "%s is a '%s' model, not '%s'", out, ins_variant_name(c->variant), variant);
+    return 0;
+}
+
+int cmd_train(int argc, char **argv)
+{
+    static const struct option opts[] = {{"data", required_argument, 0, 'd'},
+                                         {"preset", required_argument, 0, 'p'},
+                                         {"variant", required_argument, 0, 'v'},
+                                         {"steps", required_argument, 0, 's'},
+                                         {"seed", required_argument, 0, 'S'},
+                                         {"frames", required_argument, 0, 'f'},
+                                         {"out", required_argument, 0, 'o'},
+                                         {"resume", no_argument, 0, 'r'},
+                                         {"checkpoint-every", required_argument, 0, 'c'},
+                                         {"progress", no_argument, 0, 'P'},
+                                         {"json", no_argument, 0, 'j'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
+    long steps = -1, seed = 1, every = 100;
+    int resume = 0, progress = isatty(2), json = 0, c;
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'd': data = optarg; break;
+        case 'p': preset = optarg; break;
+        case 'v': variant = optarg; break;
+        case 'f': frames = optarg; break;
+        case 'o': out = optarg; break;
+        case 'r': resume = 1; break;
+        case 'P': progress = 1; break;
+        case 'j': json = 1; break;
+        case 's':
+            if (!cli_parse_int(optarg, 1, 100000000, &steps)) return cli_usage_error("train", "--steps must be a positive integer");
+            break;
+        case 'S':
+            if (!cli_parse_int(optarg, 0, 0x7fffffff, &seed)) return cli_usage_error("train", "--seed must be a non-negative integer");
+            break;
+        case 'c':
+            if (!cli_parse_int(optarg, 1, 100000000, &every)) return cli_usage_error("train", "--checkpoint-every must be a positive integer");
+            break;
+        case 'h': fputs(help, stdout); return CLI_EXIT_OK;
+        default: return cli_usage_error("train", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
+        }
+    }
+    if (optind < argc) return cli_usage_error("train", "unexpected argument '%s'", argv[optind]);
+    if (!data) return cli_usage_error("train", "--data DIR is required");
+    if (!out) return cli_usage_error("train", "--out MODEL.safetensors is required");
+    if (!preset && !resume) return cli_usage_error("train", "--preset is required (tiny, small or paper)");
+    ins_preset p = INS_PRESET_SMALL;
+    ins_variant v = INS_VARIANT_INS;
+    ins_status s;
+    if ((preset && (s = ins_preset_parse(preset, &p))) || (variant && (s = ins_variant_parse(variant, &v))))
+        return cli_status_error("train", s);
+    int exists = access(out, F_OK) == 0;
+    if (exists && !resume)
+        return cli_usage_error("train", "%s exists: pass --resume to continue it, or choose another --out", out);
+    ins_dataset *d;
+    if ((s = ins_dataset_open(&d, data))) return cli_status_error("train", s);
+    int rc = CLI_EXIT_OK, *fl = NULL, nf = 0;
+    ins_model *m = NULL;
+    ins_frame_samples *fs = NULL;
+    if (frames && (s = ins_frames_parse(frames, ins_dataset_num_frames(d), &fl, &nf))) rc = cli_status_error("train", s);
+    if (!rc && resume && exists) {
+        if ((s = ins_checkpoint_load(&m, out))) rc = cli_status_error("train", s);
+        else rc = check_resumable(m, d, preset, variant, out);
+        if (!rc) p = ins_model_config(m)->preset;
+    } else if (!rc) {
+        ins_config cfg;
+        if ((s = ins_config_preset(&cfg, p, v, ins_dataset_num_bones(d))) ||
+            (s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))))
+            rc = cli_status_error("train", s);
+    }
+    if (!rc && (s = ins_frame_samples_open(&fs, d, TRAIN_SAMPLE_SEED, 0, progress))) rc = cli_status_error("train", s);
+    ins_train_report rep = {0};
+    if (!rc) {
+        ins_train_opts o = {.out = out,
+                            .steps = steps > 0 ? steps : default_steps(p),
+                            .seed = (uint64_t)seed,
+                            .frames = fl,
+                            .n_frames = nf,
+                            .checkpoint_every = (int)every,
+                            .progress = progress};
+        if (ins_model_step(m) > o.steps)
+            rc = cli_usage_error("train", "%s is already at step %ld, past --steps %ld", out, ins_model_step(m), o.steps);
+        else if ((s = ins_train_run(m, d, ins_frame_samples_get, fs, &o, &rep)))
+            rc = cli_status_error("train", s);
+    }
+    if (!rc && json) {
+        json_t *o = json_pack("{sssIsIsfsfsf}", "model", out, "step", (json_int_t)ins_model_step(m), "steps_run",
+                              (json_int_t)rep.steps_done, "loss", rep.last_loss, "seconds", rep.seconds,
+                              "no_root_fraction", rep.no_root_fraction);
+        char *t = json_dumps(o, JSON_PRESERVE_ORDER);
+        puts(t);
+        free(t);
+        json_decref(o);
+    } else if (!rc && progress) {
+        fprintf(stderr, "ins train: %s at step %ld, loss %.4f (%.1f s)\n", out, ins_model_step(m), rep.last_loss, rep.seconds);
+    }
+    ins_frame_samples_free(fs);
+    ins_model_free(m);
+    free(fl);
+    ins_dataset_free(d);
+    return rc;
+}

@@ -1,0 +1,62 @@
+#!/bin/sh
+# ins train end to end on a toy dataset: outputs, refusals, and a run killed with SIGKILL
+# then resumed ends with the same checkpoint bytes as a run that never stopped.
+set -eu
+ins=$1
+here=$(dirname "$0")
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+/usr/bin/python3 "$here/make_toy_dataset.py" "$tmp/data" 4
+
+"$ins" train --data "$tmp/data" --preset tiny --steps 40 --checkpoint-every 10 --out "$tmp/a.safetensors" --json > "$tmp/a.json"
+/usr/bin/python3 -c 'import json,sys; o=json.load(open(sys.argv[1])); assert o["step"] == 40 and o["steps_run"] == 40, o' "$tmp/a.json"
+for f in a.safetensors a.csv a.png; do [ -s "$tmp/$f" ] || { echo "missing $f"; exit 1; }; done
+[ "$(wc -l < "$tmp/a.csv")" = 41 ] || { echo "a.csv should have 40 rows"; exit 1; }
+ls "$tmp/data/cache" | grep -q samples || { echo "no sample cache written"; exit 1; }
+
+# an existing output is not overwritten without --resume
+before=$(cksum < "$tmp/a.safetensors")
+set +e
+"$ins" train --data "$tmp/data" --preset tiny --steps 40 --out "$tmp/a.safetensors" 2> "$tmp/err"; rc=$?
+set -e
+[ "$rc" = 2 ] && grep -q "exists" "$tmp/err" && [ "$(cksum < "$tmp/a.safetensors")" = "$before" ] || { echo "overwrote or wrong error: $rc $(cat "$tmp/err")"; exit 1; }
+# resuming with another variant is refused
+set +e
+"$ins" train --data "$tmp/data" --preset tiny --variant snarf --steps 50 --resume --out "$tmp/a.safetensors" 2> "$tmp/err"; rc=$?
+set -e
+[ "$rc" = 2 ] && grep -q "snarf" "$tmp/err" || { echo "variant mismatch not refused: $rc"; exit 1; }
+
+# killed at random moments, resumed each time: the same bytes at the end
+"$ins" train --data "$tmp/data" --preset tiny --steps 40 --checkpoint-every 3 --out "$tmp/b.safetensors" &
+pid=$!
+for delay in 0.4 0.7 0.5; do
+  sleep $delay
+  kill -9 $pid 2>/dev/null || true
+  wait $pid 2>/dev/null || true
+  if [ -e "$tmp/b.safetensors" ]; then resume=--resume; else resume=; fi
+  "$ins" train --data "$tmp/data" --preset tiny --steps 40 --checkpoint-every 3 --out "$tmp/b.safetensors" $resume &
+  pid=$!
+done
+wait $pid
+if ls "$tmp" | grep -q '\.tmp\.'; then echo "temporary files left behind:"; ls "$tmp"; exit 1; fi
+cmp "$tmp/a.safetensors" "$tmp/b.safetensors" || { echo "resumed run differs from the uninterrupted one"; exit 1; }
+[ "$(wc -l < "$tmp/b.csv")" = 41 ] || { echo "b.csv should have 40 rows"; cat "$tmp/b.csv"; exit 1; }
+# training raises IoU: a few steps, then many more (resumed), on fresh evaluation points
+"$ins" train --data "$tmp/data" --preset tiny --steps 5 --out "$tmp/c.safetensors"
+"$ins" eval --model "$tmp/c.safetensors" --data "$tmp/data" --points 20000 --json > "$tmp/e1.json"
+"$ins" train --data "$tmp/data" --preset tiny --steps 150 --resume --out "$tmp/c.safetensors"
+"$ins" eval --model "$tmp/c.safetensors" --data "$tmp/data" --points 20000 --json > "$tmp/e2.json"
+/usr/bin/python3 - "$tmp/e1.json" "$tmp/e2.json" "$tmp/c.csv" <<'PY'
+import csv, json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+for k in ("frames", "iou_bbox", "iou_surface", "no_root_fraction", "corr_error"):
+    assert k in b, k
+rows = list(csv.DictReader(open(sys.argv[3])))
+first = sum(float(r["loss"]) for r in rows[:5]) / 5
+last = sum(float(r["loss"]) for r in rows[-5:]) / 5
+print("loss %.4f -> %.4f, iou_surface %.3f -> %.3f, iou_bbox %.3f -> %.3f" % (
+    first, last, a["iou_surface"], b["iou_surface"], a["iou_bbox"], b["iou_bbox"]))
+assert last < 0.8 * first, "loss did not fall"
+assert b["iou_surface"] > a["iou_surface"] + 0.05 and b["iou_bbox"] > a["iou_bbox"], "IoU did not rise"
+PY
+echo "train cli: ok"

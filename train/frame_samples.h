@@ -1,0 +1,24 @@
+/* Each frame's training points (SPEC 4), made by sample/ from the frame's mesh and cached
+ * in the dataset's cache/ directory, kept in memory once loaded. */
+#ifndef INS_FRAME_SAMPLES_H
+#define INS_FRAME_SAMPLES_H
+
+#include "ins_train.h"
+
+typedef struct ins_frame_samples ins_frame_samples;
+
+/* seed: the sampling seed (training uses a fixed one so caches are shared between runs;
+ * evaluation another, for fresh points). points: per frame, 0 for the default 200000.
+ * progress: one line per frame sampled, on standard error. */
+ins_status ins_frame_samples_open(ins_frame_samples **out, const ins_dataset *d, uint64_t seed,
+                                  size_t points, int progress);
+/* An ins_samples_fn: ctx is the ins_frame_samples. */
+ins_status ins_frame_samples_get(void *ctx, int frame, const float **points,
+                                 const float **labels, int *n);
+/* The whole set of a frame (labels as 0/1 bytes, kinds surface/uniform), loading it. */
+ins_status ins_frame_samples_set(ins_frame_samples *fs, int frame, const float **points,
+                                 const unsigned char **labels, const unsigned char **kinds,
+                                 size_t *n);
+void ins_frame_samples_free(ins_frame_samples *fs);
+
+#endif
