@@ -1,13 +1,14 @@
 /* The loss curve as a small PNG next to the checkpoint: log-scale loss against step,
- * drawn into an RGB buffer and written with libpng, atomically. */
+ * drawn into an RGB buffer and written with libpng, atomically (io/). */
 #include "loss_plot.h"
+
+#include "ins_io.h"
 
 #include <math.h>
 #include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #define W 640
 #define H 360
@@ -55,22 +56,14 @@ int loss_plot_write(const char *path, const long *steps, const double *loss, int
         double yb = H - MARGIN - (log10(loss[i]) - lo) / (hi - lo) * (H - 2 * MARGIN);
         line(img, xa, ya, xb, yb, curve);
     }
-    size_t plen = strlen(path) + 16;
-    char *tmp = malloc(plen);
-    int ok = tmp != NULL;
-    FILE *f = NULL;
-    if (ok) {
-        snprintf(tmp, plen, "%s.tmp.XXXXXX", path);
-        int fd = mkstemp(tmp);
-        f = fd >= 0 ? fdopen(fd, "wb") : NULL;
-        ok = f != NULL;
-    }
+    ins_io_atomic_file f;
+    int ok = ins_io_atomic_open(&f, path) == INS_IO_STATUS_OK;
     png_structp png = ok ? png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL) : NULL;
     png_infop info = png ? png_create_info_struct(png) : NULL;
     ok = ok && png && info;
     if (ok && setjmp(png_jmpbuf(png))) ok = 0;
     else if (ok) {
-        png_init_io(png, f);
+        png_init_io(png, f.stream);
         png_set_IHDR(png, info, W, H, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                      PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
         png_write_info(png, info);
@@ -78,12 +71,8 @@ int loss_plot_write(const char *path, const long *steps, const double *loss, int
         png_write_end(png, NULL);
     }
     if (png) png_destroy_write_struct(&png, info ? &info : NULL);
-    if (f) ok = fflush(f) == 0 && fsync(fileno(f)) == 0 && ok, ok = fclose(f) == 0 && ok;
-    if (tmp) {
-        if (ok) ok = rename(tmp, path) == 0;
-        if (!ok) unlink(tmp);
-    }
-    free(tmp);
+    if (ok) ok = ins_io_atomic_commit(&f) == INS_IO_STATUS_OK;
+    else ins_io_atomic_abort(&f);
     free(img);
     return ok;
 }

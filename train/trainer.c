@@ -10,6 +10,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "ins_io.h"
 #include "loss_plot.h"
 
 #define CHECKPOINT_EVERY 100
@@ -119,25 +120,18 @@ static void log_load(train_log *l, const char *path, long upto)
 
 static ins_status log_write(const train_log *l, const char *path)
 {
-    size_t plen = strlen(path) + 16;
-    char *tmp = malloc(plen);
-    if (!tmp) return ins_fail(INS_ERR_NOMEM, "out of memory");
-    snprintf(tmp, plen, "%s.tmp.XXXXXX", path);
-    int fd = mkstemp(tmp);
-    FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
-    int ok = f != NULL;
-    if (ok) {
-        fprintf(f, "step,loss,grad_norm,points_per_s,no_root_fraction,seconds\n");
-        for (int i = 0; i < l->n; i++)
-            fprintf(f, "%ld,%.9g,%.9g,%.6g,%.6g,%.6g\n", l->rows[i].step, l->rows[i].loss,
-                    l->rows[i].grad_norm, l->rows[i].points_per_s, l->rows[i].no_root, l->rows[i].seconds);
-        ok = fflush(f) == 0 && fsync(fileno(f)) == 0;
-        ok = fclose(f) == 0 && ok;
+    ins_io_atomic_file f;
+    if (ins_io_atomic_open(&f, path)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+    fprintf(f.stream, "step,loss,grad_norm,points_per_s,no_root_fraction,seconds\n");
+    for (int i = 0; i < l->n; i++)
+        fprintf(f.stream, "%ld,%.9g,%.9g,%.6g,%.6g,%.6g\n", l->rows[i].step, l->rows[i].loss,
+                l->rows[i].grad_norm, l->rows[i].points_per_s, l->rows[i].no_root, l->rows[i].seconds);
+    if (ferror(f.stream)) {
+        ins_io_atomic_abort(&f);
+        return ins_fail(INS_ERR_IO, "cannot write the training log %s", path);
     }
-    ok = ok && rename(tmp, path) == 0;
-    if (!ok && fd >= 0) unlink(tmp);
-    free(tmp);
-    return ok ? INS_OK : ins_fail(INS_ERR_IO, "cannot write the training log %s", path);
+    if (ins_io_atomic_commit(&f)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+    return INS_OK;
 }
 
 /* Temporary files a killed run left beside an output ("OUT.tmp.XXXXXX"). */
