@@ -6,9 +6,7 @@
 // binds each symbol to the first library on the link line that defines it, so
 // ins::gltf must come before ins::draco there. check_linkage() turns a wrong order
 // into a clear error instead of memory corruption.
-#include "ins_io_impl.h"
-
-#include <tiny_gltf.h>
+#include "gltf_common.h"
 
 #include <dlfcn.h>
 
@@ -17,10 +15,10 @@
 #include <cstring>
 #include <string>
 
-namespace {
+namespace ins_gltf {
 
 // Which shared object our calls into tinygltf reach, or "" if unknown.
-std::string tinygltf_origin()
+static std::string tinygltf_origin()
 {
     Dl_info info;
     void *fn = reinterpret_cast<void *>(&tinygltf::ReadWholeFile);
@@ -41,7 +39,6 @@ ins_io_status check_linkage()
     return INS_IO_STATUS_OK;
 }
 
-// Counting needs no pixels: accept every image without decoding it.
 bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int, int,
                 const unsigned char *, int, void *)
 {
@@ -53,6 +50,14 @@ std::string first_line(const std::string &text)
     size_t end = text.find('\n');
     return end == std::string::npos ? text : text.substr(0, end);
 }
+
+} // namespace ins_gltf
+
+namespace {
+
+using ins_gltf::check_linkage;
+using ins_gltf::first_line;
+using ins_gltf::skip_image;
 
 ins_io_status probe(const char *path, ins_io_gltf_counts *out)
 {

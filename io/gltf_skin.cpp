@@ -15,9 +15,8 @@
 // message; the extern "C" function catches it (and everything else) at the boundary.
 #include "skeleton_impl.h"
 
-#include <tiny_gltf.h>
+#include "gltf_common.h"
 
-#include <dlfcn.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -54,30 +53,9 @@ struct gltf_error {
     throw gltf_error{ins_io_fail(status, "%s", message)};
 }
 
-ins_io_status check_linkage()
-{
-    Dl_info info;
-    void *fn = reinterpret_cast<void *>(&tinygltf::ReadWholeFile);
-    if (dladdr(fn, &info) != 0 && info.dli_fname &&
-        std::strstr(info.dli_fname, "libdraco") != nullptr) {
-        return ins_io_fail(INS_IO_STATUS_INTERNAL,
-                           "tinygltf calls resolve to %s: link ins::gltf before ins::draco",
-                           info.dli_fname);
-    }
-    return INS_IO_STATUS_OK;
-}
-
-bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int, int,
-                const unsigned char *, int, void *)
-{
-    return true;
-}
-
-std::string first_line(const std::string &text)
-{
-    size_t end = text.find('\n');
-    return end == std::string::npos ? text : text.substr(0, end);
-}
+using ins_gltf::check_linkage;
+using ins_gltf::first_line;
+using ins_gltf::skip_image;
 
 // ------------------------------------------------------------- affine 3x4
 

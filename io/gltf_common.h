@@ -1,0 +1,27 @@
+// Private to io/: what both tinygltf readers (gltf_probe.cpp, gltf_skin.cpp) share.
+#ifndef INS_GLTF_COMMON_H
+#define INS_GLTF_COMMON_H
+
+#include "ins_io_impl.h"
+
+#include <tiny_gltf.h>
+
+#include <string>
+
+namespace ins_gltf {
+
+// Debian's libdraco.so exports its own copy of tinygltf's functions, built against other
+// struct layouts; the dynamic linker binds each symbol to the first library on the link
+// line, so ins::gltf must come before ins::draco. This turns a wrong order into an error.
+ins_io_status check_linkage();
+
+// An image loader that accepts every image without decoding it.
+bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int, int,
+                const unsigned char *, int, void *);
+
+// The first line of tinygltf's (multi-line) error text.
+std::string first_line(const std::string &text);
+
+} // namespace ins_gltf
+
+#endif
