@@ -23,6 +23,8 @@ static const char *help =
     "  --resume              continue from MODEL.safetensors to --steps; the result is the same\n"
     "                        bits as a run that never stopped\n"
     "  --checkpoint-every N  steps between checkpoints (default 100)\n"
+    "  --init-lbs-from-skin  start the LBS network from the dataset's rest skin weights\n"
+    "                        (rest/skin.safetensors) instead of random weights\n"
     "  --progress            progress bar on standard error even when it is not a terminal\n"
     "  --json                one JSON object on standard output\n"
     "Writes MODEL.safetensors, MODEL.csv (the loss log) and MODEL.png (the loss curve).\n";
@@ -33,6 +35,24 @@ static const char *help =
 static long default_steps(ins_preset p)
 {
     return p == INS_PRESET_TINY ? 300 : p == INS_PRESET_SMALL ? 3000 : 100000;
+}
+
+/* Steps and learning rate of the skin-weight fit: enough to match smooth weights closely. */
+#define LBS_FIT_STEPS 500
+#define LBS_FIT_LR 3e-3f
+
+static int init_lbs_from_skin(ins_model *m, const ins_dataset *d, int progress)
+{
+    float *p, *w;
+    int n;
+    ins_status s = ins_dataset_rest_skin(d, &p, &w, &n);
+    double ce = 0;
+    if (!s) s = ins_lbs_fit(m, p, w, n, LBS_FIT_STEPS, LBS_FIT_LR, &ce);
+    free(p);
+    free(w);
+    if (s) return cli_status_error("train", s);
+    if (progress) fprintf(stderr, "  LBS network fitted to %d skin-weighted vertices (cross-entropy %.4f)\n", n, ce);
+    return 0;
 }
 
 /* The checkpoint must be for this dataset's skeleton and the variant asked for. */
@@ -65,12 +85,13 @@ int cmd_train(int argc, char **argv)
                                          {"resume", no_argument, 0, 'r'},
                                          {"checkpoint-every", required_argument, 0, 'c'},
                                          {"progress", no_argument, 0, 'P'},
+                                         {"init-lbs-from-skin", no_argument, 0, 'L'},
                                          {"json", no_argument, 0, 'j'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
     long steps = -1, seed = 1, every = 100;
-    int resume = 0, progress = isatty(2), json = 0, c;
+    int resume = 0, progress = isatty(2), json = 0, init_lbs = 0, c;
     optind = 1;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -82,6 +103,7 @@ int cmd_train(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'r': resume = 1; break;
         case 'P': progress = 1; break;
+        case 'L': init_lbs = 1; break;
         case 'j': json = 1; break;
         case 's':
             if (!cli_parse_int(optarg, 1, 100000000, &steps)) return cli_usage_error("train", "--steps must be a positive integer");
@@ -123,6 +145,7 @@ int cmd_train(int argc, char **argv)
         if ((s = ins_config_preset(&cfg, p, v, ins_dataset_num_bones(d))) ||
             (s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))))
             rc = cli_status_error("train", s);
+        else if (init_lbs) rc = init_lbs_from_skin(m, d, progress);
     }
     if (!rc && (s = ins_frame_samples_open(&fs, d, TRAIN_SAMPLE_SEED, 0, progress))) rc = cli_status_error("train", s);
     ins_train_report rep = {0};

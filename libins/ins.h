@@ -209,6 +209,13 @@ long ins_model_step(const ins_model *m);
 ins_real *ins_model_adam_m(ins_model *m);
 ins_real *ins_model_adam_v(ins_model *m);
 
+/* Initialise the LBS network from known skin weights: fit w(q) to weights [n, J] (rows
+ * normalised here) at rest-pose points [n, 3] by cross-entropy, with `steps` full-batch
+ * Adam steps of learning rate lr on the LBS network alone. *loss: the final mean
+ * cross-entropy. Since the PINs start as the identity, rest space is q space then. */
+ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *weights, int n,
+                       int steps, ins_real lr, double *loss);
+
 /* ---- checkpoints (safetensors) --------------------------------------------------------- */
 
 /* Atomic: written to a temporary file in the same directory, then renamed. */

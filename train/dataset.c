@@ -2,6 +2,8 @@
  * per-frame meshes, with every mismatch a user can make reported in one line. */
 #include "ins_train.h"
 
+#include "ins_io.h"
+
 #include <jansson.h>
 #include <math.h>
 #include <stdio.h>
@@ -156,4 +158,45 @@ const float *ins_dataset_bones(const ins_dataset *d, int frame)
 void ins_dataset_frame_path(const ins_dataset *d, int frame, char *buf, size_t size)
 {
     snprintf(buf, size, "%s/frames/%06d.ply", d->dir, frame);
+}
+
+ins_status ins_dataset_rest_skin(const ins_dataset *d, float **points, float **weights, int *n)
+{
+    *points = *weights = NULL;
+    *n = 0;
+    char mesh_path[4096], skin_path[4096];
+    snprintf(mesh_path, sizeof mesh_path, "%s/rest/mesh.ply", d->dir);
+    snprintf(skin_path, sizeof skin_path, "%s/rest/skin.safetensors", d->dir);
+    ins_io_mesh mesh = {0};
+    if (ins_io_mesh_read(mesh_path, &mesh))
+        return ins_fail(INS_ERR_IO, "the dataset has no readable rest mesh: %s", ins_io_last_error());
+    ins_st_file *f;
+    ins_status s = ins_st_read(&f, skin_path);
+    if (s) {
+        ins_io_mesh_free(&mesh);
+        return s;
+    }
+    ins_st_tensor t;
+    if (!ins_st_get(f, "weights", &t) || strcmp(t.dtype, "F32") || t.ndim != 2)
+        s = ins_fail(INS_ERR_FORMAT, "%s has no F32 [vertices, joints] tensor 'weights'", skin_path);
+    else if (t.shape[0] != (int64_t)mesh.num_vertices || t.shape[1] != d->n_bones)
+        s = ins_fail(INS_ERR_MISMATCH, "%s: 'weights' is [%lld, %lld], the rest mesh has %zu vertices and the skeleton %d joints",
+                     skin_path, (long long)t.shape[0], (long long)t.shape[1], mesh.num_vertices, d->n_bones);
+    if (!s) {
+        *weights = malloc(t.bytes);
+        *points = malloc(sizeof(float) * 3 * mesh.num_vertices);
+        if (!*weights || !*points) s = ins_fail(INS_ERR_NOMEM, "out of memory");
+        else {
+            memcpy(*weights, t.data, t.bytes);
+            memcpy(*points, mesh.positions, sizeof(float) * 3 * mesh.num_vertices);
+            *n = (int)mesh.num_vertices;
+        }
+    }
+    if (s) {
+        free(*points), free(*weights);
+        *points = *weights = NULL;
+    }
+    ins_st_free(f);
+    ins_io_mesh_free(&mesh);
+    return s;
 }

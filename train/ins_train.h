@@ -23,6 +23,10 @@ const char *ins_dataset_dir(const ins_dataset *d);
 const float *ins_dataset_bones(const ins_dataset *d, int frame); /* [J,3,4] */
 void ins_dataset_frame_path(const ins_dataset *d, int frame, char *buf, size_t size);
 
+/* The rest mesh's vertices [n,3] and their skin weights [n,J] (rest/mesh.ply and
+ * rest/skin.safetensors), malloc'd; an error when the dataset has none. */
+ins_status ins_dataset_rest_skin(const ins_dataset *d, float **points, float **weights, int *n);
+
 /* "0-7,12,20-30" -> sorted distinct frame indices, each < n_frames. *out is malloc'd. */
 ins_status ins_frames_parse(const char *list, int n_frames, int **out, int *count);
 

@@ -133,6 +133,51 @@ START_TEST(loss_falls)
 }
 END_TEST
 
+/* Skin weights that fall off with the distance to each joint: the LBS network learns them. */
+START_TEST(lbs_fits_skin_weights)
+{
+    ins_model *m = test_model(INS_PRESET_SMALL, INS_VARIANT_INS, 51, 0);
+    ins_rng r = {52};
+    int n = 2000, J = TEST_BONES;
+    ins_real *p = malloc(sizeof(ins_real) * 3 * n), *w = malloc(sizeof(ins_real) * n * J);
+    test_uniform(p, 3 * n, -.4, .8, &r);
+    for (int i = 0; i < n; i++)
+        for (int b = 0; b < J; b++) {
+            double d2 = 0;
+            for (int a = 0; a < 3; a++) d2 += pow(p[3 * i + a] - test_joints[3 * b + a], 2);
+            w[i * J + b] = (ins_real)exp(-d2 / 0.01);
+        }
+    double before, after;
+    ck_assert_int_eq(ins_lbs_fit(m, p, w, n, 1, 0, &before), INS_OK); /* lr 0: just the loss */
+    ck_assert_int_eq(ins_lbs_fit(m, p, w, n, 300, 3e-3f, &after), INS_OK);
+    ck_assert_msg(after < 0.5 * before, "cross-entropy %g -> %g", before, after);
+    /* the dominant bone agrees almost everywhere */
+    ins_arena ar = {0};
+    ins_lbs_acts acts;
+    const ins_real *got = ins_lbs_weights(&acts, &ar, m->params, &m->lbs, p, n);
+    int agree = 0;
+    for (int i = 0; i < n; i++) {
+        int a = 0, b = 0;
+        for (int k = 1; k < J; k++) {
+            if (got[i * J + k] > got[i * J + a]) a = k;
+            if (w[i * J + k] > w[i * J + b]) b = k;
+        }
+        agree += a == b;
+    }
+    ck_assert_msg(agree > 0.9 * n, "dominant bone agrees at %d of %d points", agree, n);
+    ins_real bad = NAN;
+    w[7] = bad;
+    ck_assert_int_eq(ins_lbs_fit(m, p, w, n, 1, 1e-3f, NULL), INS_ERR_INVALID);
+    ins_arena_free(&ar);
+    free(p), free(w);
+    ins_model_free(m);
+    m = test_model(INS_PRESET_TINY, INS_VARIANT_NO_LBSNET, 1, 0);
+    ins_real q[3] = {0}, ww[TEST_BONES] = {1};
+    ck_assert_int_eq(ins_lbs_fit(m, q, ww, 1, 1, 1e-3f, NULL), INS_ERR_INVALID);
+    ins_model_free(m);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("training");
@@ -141,6 +186,7 @@ int main(void)
     tcase_add_test(tc, same_bits_any_thread_count);
     tcase_add_test(tc, adam_groups_warmup_clip);
     tcase_add_test(tc, loss_falls);
+    tcase_add_test(tc, lbs_fits_skin_weights);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);

@@ -41,6 +41,10 @@ wait $pid
 if ls "$tmp" | grep -q '\.tmp\.'; then echo "temporary files left behind:"; ls "$tmp"; exit 1; fi
 cmp "$tmp/a.safetensors" "$tmp/b.safetensors" || { echo "resumed run differs from the uninterrupted one"; exit 1; }
 [ "$(wc -l < "$tmp/b.csv")" = 41 ] || { echo "b.csv should have 40 rows"; cat "$tmp/b.csv"; exit 1; }
+# the LBS network can start from the dataset's skin weights
+"$ins" train --data "$tmp/data" --preset tiny --steps 3 --init-lbs-from-skin --progress --out "$tmp/s.safetensors" 2> "$tmp/err"
+grep -q "LBS network fitted" "$tmp/err" || { echo "no skin-weight fit reported"; cat "$tmp/err"; exit 1; }
+
 # training raises IoU: a few steps, then many more (resumed), on fresh evaluation points
 "$ins" train --data "$tmp/data" --preset tiny --steps 5 --out "$tmp/c.safetensors"
 "$ins" eval --model "$tmp/c.safetensors" --data "$tmp/data" --points 20000 --json > "$tmp/e1.json"

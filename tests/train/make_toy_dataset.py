@@ -74,6 +74,19 @@ def main(argv):
     header += b" " * (-len(header) % 8)
     with open(os.path.join(out, "poses.safetensors"), "wb") as fh:
         fh.write(struct.pack("<Q", len(header)) + header + data)
+    # the rest pose and its skin weights: the lower half follows the root, the upper the top
+    os.makedirs(os.path.join(out, "rest"), exist_ok=True)
+    write_ply(os.path.join(out, "rest", "mesh.ply"), rest, f)
+    w = []
+    for _, y, _ in rest:
+        top = min(1.0, max(0.0, (y + 0.25) / 0.5))
+        w += [1 - top, top]
+    data = b"".join(struct.pack("<f", x) for x in w)
+    header = json.dumps({"weights": {"dtype": "F32", "shape": [len(rest), 2],
+                                     "data_offsets": [0, len(data)]}}).encode()
+    header += b" " * (-len(header) % 8)
+    with open(os.path.join(out, "rest", "skin.safetensors"), "wb") as fh:
+        fh.write(struct.pack("<Q", len(header)) + header + data)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,99 @@
+/* ins synth --character procedural|FILE.glb --motion SPEC --frames N [--seed S]
+ *           [--deform lbs|dqs] [--cloth none|skirt] --out DIR */
+#include "cli.h"
+
+#include "ins_synth.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+static const char *help =
+    "usage: ins synth --character procedural --motion SPEC --frames N [--seed S]\n"
+    "                 [--deform lbs|dqs] [--cloth none|skirt] [--cells C] --out DIR\n"
+    "Write a dataset (docs/DATASET.md): skeleton, bone transforms, posed meshes, rest mesh.\n"
+    "  --character C  procedural (the built-in humanoid on the CMU skeleton; default)\n"
+    "  --motion SPEC  walk, squat, arms, twist, kick, random, or a .bvh file on the CMU skeleton\n"
+    "  --frames N     number of frames (a BVH clip is sampled at N evenly spaced frames)\n"
+    "  --seed S       seed of the random motion (default 1)\n"
+    "  --deform D     lbs (linear blend skinning, default) or dqs (dual quaternions)\n"
+    "  --cloth C      none (default); skirt is not implemented yet\n"
+    "  --cells C      marching-cubes cells over the body's height (default 112)\n"
+    "  --out DIR      a new or empty directory\n";
+
+int cmd_synth(int argc, char **argv)
+{
+    static const struct option opts[] = {{"character", required_argument, 0, 'c'},
+                                         {"motion", required_argument, 0, 'm'},
+                                         {"frames", required_argument, 0, 'f'},
+                                         {"seed", required_argument, 0, 's'},
+                                         {"deform", required_argument, 0, 'd'},
+                                         {"cloth", required_argument, 0, 'l'},
+                                         {"cells", required_argument, 0, 'g'},
+                                         {"out", required_argument, 0, 'o'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    const char *character = "procedural", *motion = NULL, *deform_name = "lbs", *cloth = "none";
+    const char *out = NULL;
+    long frames = 0, seed = 1, cells = 112;
+    int have_frames = 0, c;
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'c': character = optarg; break;
+        case 'm': motion = optarg; break;
+        case 'f':
+            if (!cli_parse_int(optarg, 1, 1000000, &frames))
+                return cli_usage_error("synth", "--frames must be an integer from 1 to 1000000, not '%s'", optarg);
+            have_frames = 1;
+            break;
+        case 's':
+            if (!cli_parse_int(optarg, 0, 2147483647L, &seed))
+                return cli_usage_error("synth", "--seed must be a non-negative integer, not '%s'", optarg);
+            break;
+        case 'd': deform_name = optarg; break;
+        case 'l': cloth = optarg; break;
+        case 'g':
+            if (!cli_parse_int(optarg, 16, 512, &cells))
+                return cli_usage_error("synth", "--cells must be an integer from 16 to 512, not '%s'", optarg);
+            break;
+        case 'o': out = optarg; break;
+        case 'h': fputs(help, stdout); return CLI_EXIT_OK;
+        default: return cli_usage_error("synth", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
+        }
+    }
+    if (optind < argc) return cli_usage_error("synth", "unexpected argument '%s'", argv[optind]);
+    if (!motion) return cli_usage_error("synth", "--motion is required (walk, squat, arms, twist, kick, random or FILE.bvh)");
+    if (!have_frames) return cli_usage_error("synth", "--frames is required");
+    if (!out) return cli_usage_error("synth", "--out DIR is required");
+    ins_synth_deform deform;
+    ins_status s = ins_synth_deform_parse(deform_name, &deform);
+    if (s) return cli_status_error("synth", s);
+    if (!strcmp(cloth, "skirt"))
+        return cli_usage_error("synth", "--cloth skirt is not implemented yet (use --cloth none)");
+    if (strcmp(cloth, "none")) return cli_usage_error("synth", "unknown --cloth '%s' (none or skirt)", cloth);
+    if (strcmp(character, "procedural"))
+        return cli_usage_error("synth", "--character '%s': only 'procedural' is implemented yet", character);
+
+    int progress = isatty(2);
+    if (progress) fprintf(stderr, "synth: building the procedural character\n");
+    ins_synth_character ch;
+    ins_synth_procedural_options po = {.cells = (int)cells};
+    if ((s = ins_synth_character_procedural(&ch, &po))) return cli_status_error("synth", s);
+    ins_io_motion m;
+    if ((s = ins_synth_motion(&m, &ch.skeleton, motion, (int)frames, (uint64_t)seed))) {
+        ins_synth_character_free(&ch);
+        return cli_status_error("synth", s);
+    }
+    ins_synth_dataset_options dopt = {.deform = deform, .character_name = character, .motion_name = motion,
+                                      .cloth_name = cloth, .seed = (uint64_t)seed, .progress = progress};
+    s = ins_synth_dataset_write(out, &ch, &m, &dopt);
+    if (!s && progress)
+        fprintf(stderr, "synth: %d frames of %zu vertices, %zu faces in %s\n", m.num_frames,
+                ch.mesh.num_vertices, ch.mesh.num_faces, out);
+    ins_io_motion_free(&m);
+    ins_synth_character_free(&ch);
+    return s ? cli_status_error("synth", s) : CLI_EXIT_OK;
+}
