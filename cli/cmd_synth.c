@@ -10,11 +10,13 @@
 #include <unistd.h>
 
 static const char *help =
-    "usage: ins synth --character procedural --motion SPEC --frames N [--seed S]\n"
+    "usage: ins synth --character procedural|FILE.glb --motion SPEC --frames N [--seed S]\n"
     "                 [--deform lbs|dqs] [--cloth none|skirt] [--cells C] --out DIR\n"
     "Write a dataset (docs/DATASET.md): skeleton, bone transforms, posed meshes, rest mesh.\n"
-    "  --character C  procedural (the built-in humanoid on the CMU skeleton; default)\n"
-    "  --motion SPEC  walk, squat, arms, twist, kick, random, or a .bvh file on the CMU skeleton\n"
+    "  --character C  procedural (the built-in humanoid on the CMU skeleton; default) or a\n"
+    "                 skinned FILE.glb whose welded mesh is watertight\n"
+    "  --motion SPEC  walk, squat, arms, twist, kick, random (CMU skeleton only), a .bvh file\n"
+    "                 with the character's joint names, or anim:NAME_OR_INDEX (glTF)\n"
     "  --frames N     number of frames (a BVH clip is sampled at N evenly spaced frames)\n"
     "  --seed S       seed of the random motion (default 1)\n"
     "  --deform D     lbs (linear blend skinning, default) or dqs (dual quaternions)\n"
@@ -74,16 +76,19 @@ int cmd_synth(int argc, char **argv)
     if (!strcmp(cloth, "skirt"))
         return cli_usage_error("synth", "--cloth skirt is not implemented yet (use --cloth none)");
     if (strcmp(cloth, "none")) return cli_usage_error("synth", "unknown --cloth '%s' (none or skirt)", cloth);
-    if (strcmp(character, "procedural"))
-        return cli_usage_error("synth", "--character '%s': only 'procedural' is implemented yet", character);
+    int procedural = !strcmp(character, "procedural"), anim = !strncmp(motion, "anim:", 5);
+    if (procedural && anim)
+        return cli_usage_error("synth", "--motion %s needs a glTF --character (the procedural one has no animations)", motion);
 
     int progress = isatty(2);
-    if (progress) fprintf(stderr, "synth: building the procedural character\n");
+    if (progress) fprintf(stderr, "synth: loading the character\n");
     ins_synth_character ch;
-    ins_synth_procedural_options po = {.cells = (int)cells};
-    if ((s = ins_synth_character_procedural(&ch, &po))) return cli_status_error("synth", s);
     ins_io_motion m;
-    if ((s = ins_synth_motion(&m, &ch.skeleton, motion, (int)frames, (uint64_t)seed))) {
+    ins_synth_procedural_options po = {.cells = (int)cells};
+    if (procedural) s = ins_synth_character_procedural(&ch, &po);
+    else s = ins_synth_character_gltf(&ch, anim ? &m : NULL, character, anim ? motion + 5 : NULL, (int)frames);
+    if (s) return cli_status_error("synth", s);
+    if (!anim && (s = ins_synth_motion(&m, &ch.skeleton, motion, (int)frames, (uint64_t)seed))) {
         ins_synth_character_free(&ch);
         return cli_status_error("synth", s);
     }

@@ -16,7 +16,7 @@ static const command commands[] = {
     {"model-info", cmd_model_info, "parameter counts of a preset and variant"},
     {"train", cmd_train, "train a model on a dataset"},
     {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames"},
-    {"synth", cmd_synth, "write a synthetic dataset from the procedural character"},
+    {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)"},
 };
 
 static void usage(FILE *f)

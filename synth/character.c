@@ -1,0 +1,469 @@
+/* The procedural character: the CMU skeleton with rest offsets for a ~1.7 m body, a body
+ * made of round cones and ellipsoids joined by a smooth minimum, meshed with marching
+ * cubes, and skin weights from the distances to each joint's body part. */
+#include "synth_impl.h"
+
+#include "ins_mesher.h"
+
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+const char *const synth_cmu_names[J_COUNT] = {
+    "Hips", "LHipJoint", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase",
+    "RHipJoint", "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase",
+    "LowerBack", "Spine", "Spine1", "Neck", "Neck1", "Head",
+    "LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand", "LeftFingerBase", "LFingers", "LThumb",
+    "RightShoulder", "RightArm", "RightForeArm", "RightHand", "RightFingerBase", "RFingers",
+    "RThumb",
+};
+
+/* Parents and offsets (CMU ASF units; right side mirrored from the left, spine on x = 0),
+ * the directions of 01_01.bvh's zero pose: a T-pose with the legs spread 20 degrees. */
+static const int cmu_parents[J_COUNT] = {
+    -1, 0, 1, 2, 3, 4, 0, 6, 7, 8, 9, 0, 11, 12, 13, 14, 15,
+    13, 17, 18, 19, 20, 21, 20, 13, 24, 25, 26, 27, 28, 27,
+};
+static const double cmu_offsets[J_COUNT][3] = {
+    {0, 0, 0}, {0, 0, 0}, {1.36306, -1.79463, 0.83929}, {2.44811, -6.72613, 0},
+    {2.56220, -7.03959, 0}, {0.15764, -0.43311, 2.32255},
+    {0, 0, 0}, {-1.36306, -1.79463, 0.83929}, {-2.44811, -6.72613, 0},
+    {-2.56220, -7.03959, 0}, {-0.15764, -0.43311, 2.32255},
+    {0, 0, 0}, {0, 2.03559, -0.19338}, {0, 2.04885, -0.04275}, {0, 0, 0},
+    {0, 1.74624, 0.17202}, {0, 1.76136, -0.12397},
+    {0, 0, 0}, {3.36241, 1.20089, -0.31121}, {4.98300, 0, 0}, {3.48356, 0, 0}, {0, 0, 0},
+    {0.71526, 0, 0}, {0, 0, 0},
+    {0, 0, 0}, {-3.36241, 1.20089, -0.31121}, {-4.98300, 0, 0}, {-3.48356, 0, 0}, {0, 0, 0},
+    {-0.71526, 0, 0}, {0, 0, 0},
+};
+/* End Sites of the leaf joints (same units); zero for joints that are not leaves. */
+static const double cmu_ends[J_COUNT][3] = {
+    [J_LEFTTOEBASE] = {0, 0, 1.18966}, [J_RIGHTTOEBASE] = {0, 0, 1.18966},
+    [J_HEAD] = {0, 1.77044, -0.06241},
+    [J_LFINGERS] = {0.57666, 0, 0}, [J_RFINGERS] = {-0.57666, 0, 0},
+    [J_LTHUMB] = {0.58547, 0, 0.58547}, [J_RTHUMB] = {-0.58547, 0, 0.58547},
+};
+#define CMU_TO_METRES 0.062 /* about 1.7 m from the soles to the top of the head */
+
+/* ---------------------------------------------------------------- matrices */
+
+void synth_mat_from_float(double m[12], const float *f)
+{
+    for (int i = 0; i < 12; i++) m[i] = f[i];
+}
+
+void synth_mat_mul(double out[12], const double a[12], const double b[12])
+{
+    double r[12];
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 4; j++) {
+            double s = j == 3 ? a[4 * i + 3] : 0;
+            for (int k = 0; k < 3; k++) s += a[4 * i + k] * b[4 * k + j];
+            r[4 * i + j] = s;
+        }
+    }
+    memcpy(out, r, sizeof r);
+}
+
+void synth_mat_inverse_rigid(double out[12], const double m[12])
+{
+    double r[12];
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) r[4 * i + j] = m[4 * j + i];
+        r[4 * i + 3] = -(m[i] * m[3] + m[4 + i] * m[7] + m[8 + i] * m[11]);
+    }
+    memcpy(out, r, sizeof r);
+}
+
+void synth_mat_euler(double out[12], double x_deg, double y_deg, double z_deg)
+{
+    const double d = M_PI / 180;
+    double cx = cos(x_deg * d), sx = sin(x_deg * d), cy = cos(y_deg * d), sy = sin(y_deg * d);
+    double cz = cos(z_deg * d), sz = sin(z_deg * d);
+    double rx[12] = {1, 0, 0, 0, 0, cx, -sx, 0, 0, sx, cx, 0};
+    double ry[12] = {cy, 0, sy, 0, 0, 1, 0, 0, -sy, 0, cy, 0};
+    double rz[12] = {cz, -sz, 0, 0, sz, cz, 0, 0, 0, 0, 1, 0};
+    synth_mat_mul(out, rz, ry);
+    synth_mat_mul(out, out, rx);
+}
+
+ins_status synth_io_fail(ins_io_status s)
+{
+    ins_status r = s == INS_IO_STATUS_NO_MEMORY ? INS_ERR_NOMEM
+                   : s == INS_IO_STATUS_IO_ERROR ? INS_ERR_IO
+                   : s == INS_IO_STATUS_BAD_FILE ? INS_ERR_FORMAT
+                                                 : INS_ERR_INVALID;
+    return ins_fail(r, "%s", ins_io_last_error());
+}
+
+/* ---------------------------------------------------------------- skeleton */
+
+static ins_status skeleton_make(ins_io_skeleton *sk, double root_y)
+{
+    memset(sk, 0, sizeof *sk);
+    int J = J_COUNT;
+    sk->num_joints = J;
+    sk->names = calloc(J, sizeof *sk->names);
+    sk->parents = malloc(J * sizeof *sk->parents);
+    sk->rest_local = calloc(12 * J, sizeof(float));
+    sk->rest_global = calloc(12 * J, sizeof(float));
+    sk->rest_joints = calloc(3 * J, sizeof(float));
+    if (!sk->names || !sk->parents || !sk->rest_local || !sk->rest_global || !sk->rest_joints)
+        goto nomem;
+    for (int j = 0; j < J; j++) {
+        if (!(sk->names[j] = strdup(synth_cmu_names[j]))) goto nomem;
+        sk->parents[j] = cmu_parents[j];
+        float *L = sk->rest_local + 12 * j;
+        L[0] = L[5] = L[10] = 1;
+        for (int i = 0; i < 3; i++) L[4 * i + 3] = (float)(cmu_offsets[j][i] * CMU_TO_METRES);
+        if (j == J_HIPS) L[7] = (float)root_y;
+    }
+    if (ins_io_skeleton_globals(sk, sk->rest_local, sk->rest_global)) goto nomem;
+    for (int j = 0; j < J; j++)
+        for (int i = 0; i < 3; i++) sk->rest_joints[3 * j + i] = sk->rest_global[12 * j + 4 * i + 3];
+    return INS_OK;
+nomem:
+    ins_io_skeleton_free(sk);
+    return ins_fail(INS_ERR_NOMEM, "out of memory");
+}
+
+/* ---------------------------------------------------------------- body */
+
+typedef enum { PRIM_CONE, PRIM_ELLIPSOID } prim_kind;
+
+typedef struct {
+    prim_kind kind;
+    int joint;      /* the joint whose skin weight this part carries */
+    double a[3], b[3]; /* cone: axis ends; ellipsoid: a = centre */
+    double ra, rb;  /* cone radii at a and b */
+    double r[3];    /* ellipsoid radii */
+} prim;
+
+#define MAX_PRIMS 40
+
+typedef struct {
+    prim p[MAX_PRIMS];
+    int n;
+    double blend;
+} body;
+
+static double prim_sdf(const prim *q, const double x[3])
+{
+    if (q->kind == PRIM_CONE) {
+        double ba[3], pa[3], bb = 0, pb = 0;
+        for (int i = 0; i < 3; i++) {
+            ba[i] = q->b[i] - q->a[i];
+            pa[i] = x[i] - q->a[i];
+            bb += ba[i] * ba[i];
+            pb += pa[i] * ba[i];
+        }
+        double h = bb > 0 ? pb / bb : 0;
+        h = h < 0 ? 0 : h > 1 ? 1 : h;
+        double d2 = 0;
+        for (int i = 0; i < 3; i++) {
+            double e = pa[i] - h * ba[i];
+            d2 += e * e;
+        }
+        return sqrt(d2) - (q->ra + h * (q->rb - q->ra));
+    }
+    /* Ellipsoid: the usual first-order distance estimate k0 (k0 - 1) / k1. */
+    double k0 = 0, k1 = 0;
+    for (int i = 0; i < 3; i++) {
+        double u = (x[i] - q->a[i]) / q->r[i];
+        k0 += u * u;
+        k1 += u * u / (q->r[i] * q->r[i]);
+    }
+    k0 = sqrt(k0);
+    k1 = sqrt(k1);
+    if (k1 < 1e-12) return -fmin(q->r[0], fmin(q->r[1], q->r[2]));
+    return k0 * (k0 - 1) / k1;
+}
+
+static double smin(double a, double b, double k)
+{
+    double h = fmax(k - fabs(a - b), 0) / k;
+    return fmin(a, b) - h * h * k * 0.25;
+}
+
+static double body_sdf(const body *bd, const double x[3])
+{
+    double d = prim_sdf(&bd->p[0], x);
+    for (int i = 1; i < bd->n; i++) d = smin(d, prim_sdf(&bd->p[i], x), bd->blend);
+    return d;
+}
+
+static void add_cone(body *bd, int joint, const float *a, const float *b, double ra, double rb)
+{
+    SYNTH_ASSERT(bd->n < MAX_PRIMS);
+    prim *q = &bd->p[bd->n++];
+    memset(q, 0, sizeof *q);
+    q->kind = PRIM_CONE;
+    q->joint = joint;
+    for (int i = 0; i < 3; i++) {
+        q->a[i] = a[i];
+        q->b[i] = b[i];
+    }
+    q->ra = ra;
+    q->rb = rb;
+}
+
+static void add_ellipsoid(body *bd, int joint, const double c[3], double rx, double ry, double rz)
+{
+    SYNTH_ASSERT(bd->n < MAX_PRIMS);
+    prim *q = &bd->p[bd->n++];
+    memset(q, 0, sizeof *q);
+    q->kind = PRIM_ELLIPSOID;
+    q->joint = joint;
+    for (int i = 0; i < 3; i++) q->a[i] = c[i];
+    q->r[0] = rx;
+    q->r[1] = ry;
+    q->r[2] = rz;
+}
+
+/* Point between joint positions: a + s (b - a). */
+static void lerp3(double out[3], const float *a, const float *b, double s)
+{
+    for (int i = 0; i < 3; i++) out[i] = a[i] + s * (b[i] - a[i]);
+}
+
+/* The body parts, from the rest joint positions P [J, 3] and End Sites E [J, 3]. */
+static void body_build(body *bd, const float *P, const float *E, double blend)
+{
+    memset(bd, 0, sizeof *bd);
+    bd->blend = blend;
+#define JP(j) (P + 3 * (j))
+#define JE(j) (E + 3 * (j))
+    double c[3];
+    lerp3(c, JP(J_HIPS), JP(J_HIPS), 0);
+    c[2] -= 0.01;
+    add_ellipsoid(bd, J_HIPS, c, 0.14, 0.10, 0.10);
+    lerp3(c, JP(J_HIPS), JP(J_SPINE), 0.5);
+    add_ellipsoid(bd, J_LOWERBACK, c, 0.135, 0.10, 0.095);
+    lerp3(c, JP(J_SPINE), JP(J_SPINE1), 0.5);
+    add_ellipsoid(bd, J_SPINE, c, 0.145, 0.11, 0.10);
+    lerp3(c, JP(J_SPINE1), JP(J_SPINE1), 0);
+    c[1] += 0.02;
+    add_ellipsoid(bd, J_SPINE1, c, 0.16, 0.12, 0.105);
+    add_cone(bd, J_NECK, JP(J_SPINE1), JP(J_NECK1), 0.05, 0.045);
+    add_cone(bd, J_NECK1, JP(J_NECK1), JP(J_HEAD), 0.045, 0.045);
+    lerp3(c, JP(J_HEAD), JE(J_HEAD), 0.55);
+    add_ellipsoid(bd, J_HEAD, c, 0.08, 0.11, 0.095);
+    for (int side = 0; side < 2; side++) {
+        int o = side ? J_RHIPJOINT - J_LHIPJOINT : 0;    /* leg joints */
+        int a = side ? J_RIGHTSHOULDER - J_LEFTSHOULDER : 0; /* arm joints */
+        add_cone(bd, J_LHIPJOINT + o, JP(J_HIPS), JP(J_LEFTUPLEG + o), 0.09, 0.085);
+        add_cone(bd, J_LEFTUPLEG + o, JP(J_LEFTUPLEG + o), JP(J_LEFTLEG + o), 0.08, 0.05);
+        add_cone(bd, J_LEFTLEG + o, JP(J_LEFTLEG + o), JP(J_LEFTFOOT + o), 0.05, 0.038);
+        add_cone(bd, J_LEFTFOOT + o, JP(J_LEFTFOOT + o), JP(J_LEFTTOEBASE + o), 0.038, 0.033);
+        add_cone(bd, J_LEFTTOEBASE + o, JP(J_LEFTTOEBASE + o), JE(J_LEFTTOEBASE + o), 0.033, 0.026);
+        float sh[3] = {JP(J_SPINE1)[0], JP(J_SPINE1)[1] + 0.06f, JP(J_SPINE1)[2]};
+        add_cone(bd, J_LEFTSHOULDER + a, sh, JP(J_LEFTARM + a), 0.06, 0.05);
+        add_cone(bd, J_LEFTARM + a, JP(J_LEFTARM + a), JP(J_LEFTFOREARM + a), 0.045, 0.036);
+        add_cone(bd, J_LEFTFOREARM + a, JP(J_LEFTFOREARM + a), JP(J_LEFTHAND + a), 0.035, 0.027);
+        lerp3(c, JP(J_LEFTHAND + a), JP(J_LFINGERS + a), 0.6);
+        add_ellipsoid(bd, J_LEFTHAND + a, c, 0.045, 0.02, 0.038);
+        add_cone(bd, J_LFINGERS + a, JP(J_LFINGERS + a), JE(J_LFINGERS + a), 0.021, 0.017);
+    }
+#undef JP
+#undef JE
+}
+
+/* Lowest point of the body (the soles), over the cone ends. */
+static double body_bottom(const body *bd)
+{
+    double lo = DBL_MAX;
+    for (int i = 0; i < bd->n; i++) {
+        const prim *q = &bd->p[i];
+        if (q->kind == PRIM_CONE)
+            lo = fmin(lo, fmin(q->a[1] - q->ra, q->b[1] - q->rb));
+        else
+            lo = fmin(lo, q->a[1] - q->r[1]);
+    }
+    return lo;
+}
+
+static void body_bounds(const body *bd, double lo[3], double hi[3])
+{
+    for (int i = 0; i < 3; i++) {
+        lo[i] = DBL_MAX;
+        hi[i] = -DBL_MAX;
+    }
+    for (int k = 0; k < bd->n; k++) {
+        const prim *q = &bd->p[k];
+        for (int i = 0; i < 3; i++) {
+            double r = q->kind == PRIM_CONE ? fmax(q->ra, q->rb) : q->r[i];
+            double a = q->a[i], b = q->kind == PRIM_CONE ? q->b[i] : q->a[i];
+            lo[i] = fmin(lo[i], fmin(a, b) - r);
+            hi[i] = fmax(hi[i], fmax(a, b) + r);
+        }
+    }
+}
+
+static int body_eval(void *ctx, const float *points, int n, float *values)
+{
+    const body *bd = ctx;
+    for (int i = 0; i < n; i++) {
+        double x[3] = {points[3 * i], points[3 * i + 1], points[3 * i + 2]};
+        values[i] = (float)-body_sdf(bd, x); /* inside = positive */
+    }
+    return 0;
+}
+
+/* End Site (or first child) of each joint, the far end of its bone: E [J, 3]. */
+static void joint_ends(float *E, const ins_io_skeleton *sk)
+{
+    for (int j = 0; j < J_COUNT; j++) {
+        const float *G = sk->rest_global + 12 * j;
+        for (int i = 0; i < 3; i++) {
+            double s = G[4 * i + 3];
+            for (int k = 0; k < 3; k++) s += G[4 * i + k] * cmu_ends[j][k] * CMU_TO_METRES;
+            E[3 * j + i] = (float)s;
+        }
+    }
+}
+
+/* Skin weights: each joint's distance d_j to its parts, w_j = exp(-(d_j - min d) / falloff),
+ * the 4 largest kept and normalised. */
+static void skin_weights(uint16_t *joints, float *weights, const body *bd, const float *verts,
+                         size_t V, double falloff)
+{
+    for (size_t v = 0; v < V; v++) {
+        double x[3] = {verts[3 * v], verts[3 * v + 1], verts[3 * v + 2]};
+        double d[J_COUNT];
+        for (int j = 0; j < J_COUNT; j++) d[j] = DBL_MAX;
+        double dmin = DBL_MAX;
+        for (int k = 0; k < bd->n; k++) {
+            double s = prim_sdf(&bd->p[k], x);
+            int j = bd->p[k].joint;
+            if (s < d[j]) d[j] = s;
+            if (s < dmin) dmin = s;
+        }
+        int best[INS_SYNTH_MAX_INFLUENCES];
+        double w[INS_SYNTH_MAX_INFLUENCES];
+        for (int k = 0; k < INS_SYNTH_MAX_INFLUENCES; k++) {
+            best[k] = 0;
+            w[k] = -1;
+        }
+        for (int j = 0; j < J_COUNT; j++) {
+            if (d[j] == DBL_MAX) continue;
+            double wj = exp(-(d[j] - dmin) / falloff);
+            int k = INS_SYNTH_MAX_INFLUENCES;
+            while (k > 0 && wj > w[k - 1]) k--;
+            if (k == INS_SYNTH_MAX_INFLUENCES) continue;
+            for (int m = INS_SYNTH_MAX_INFLUENCES - 1; m > k; m--) {
+                w[m] = w[m - 1];
+                best[m] = best[m - 1];
+            }
+            w[k] = wj;
+            best[k] = j;
+        }
+        double sum = 0;
+        for (int k = 0; k < INS_SYNTH_MAX_INFLUENCES; k++) {
+            if (w[k] < 1e-4 * w[0]) w[k] = 0; /* negligible influences dropped */
+            sum += w[k];
+        }
+        for (int k = 0; k < INS_SYNTH_MAX_INFLUENCES; k++) {
+            joints[4 * v + k] = (uint16_t)(w[k] > 0 ? best[k] : best[0]);
+            weights[4 * v + k] = (float)(w[k] / sum);
+        }
+    }
+}
+
+void ins_synth_character_free(ins_synth_character *c)
+{
+    SYNTH_ASSERT(c);
+    ins_io_skeleton_free(&c->skeleton);
+    ins_io_mesh_free(&c->mesh);
+    free(c->joints);
+    free(c->weights);
+    memset(c, 0, sizeof *c);
+}
+
+void ins_synth_weights_dense(float *out, const ins_synth_character *c)
+{
+    SYNTH_ASSERT(out && c);
+    int J = c->skeleton.num_joints;
+    memset(out, 0, c->mesh.num_vertices * J * sizeof *out);
+    for (size_t v = 0; v < c->mesh.num_vertices; v++)
+        for (int k = 0; k < INS_SYNTH_MAX_INFLUENCES; k++)
+            out[v * J + c->joints[4 * v + k]] += c->weights[4 * v + k];
+}
+
+ins_status ins_synth_character_procedural(ins_synth_character *out,
+                                          const ins_synth_procedural_options *opt)
+{
+    SYNTH_ASSERT(out);
+    memset(out, 0, sizeof *out);
+    ins_synth_procedural_options o = {0};
+    if (opt) o = *opt;
+    if (o.cells == 0) o.cells = 112;
+    if (o.blend == 0) o.blend = 0.03f;
+    if (o.falloff == 0) o.falloff = 0.015f;
+    if (o.cells < 16 || o.cells > 512)
+        return ins_fail(INS_ERR_INVALID, "procedural character: cells must be 16 to 512, not %d", o.cells);
+    if (!(o.blend > 0 && o.blend < 0.2f) || !(o.falloff > 0 && o.falloff < 1))
+        return ins_fail(INS_ERR_INVALID, "procedural character: blend must be in (0, 0.2) m and falloff in (0, 1) m");
+
+    /* Build with the root at 0, then lift it so that the soles touch y = 0. */
+    ins_status s = skeleton_make(&out->skeleton, 0);
+    if (s) return s;
+    float E[3 * J_COUNT];
+    body bd;
+    joint_ends(E, &out->skeleton);
+    body_build(&bd, out->skeleton.rest_joints, E, o.blend);
+    double lift = -body_bottom(&bd);
+    ins_io_skeleton_free(&out->skeleton);
+    if ((s = skeleton_make(&out->skeleton, lift))) return s;
+    joint_ends(E, &out->skeleton);
+    body_build(&bd, out->skeleton.rest_joints, E, o.blend);
+
+    double lo[3], hi[3];
+    body_bounds(&bd, lo, hi);
+    double h = (hi[1] - lo[1]) / o.cells;
+    ins_mc_grid grid;
+    for (int i = 0; i < 3; i++) {
+        grid.origin[i] = (float)(lo[i] - 2.5 * h);
+        grid.spacing[i] = (float)h;
+        grid.dims[i] = (int)ceil((hi[i] - lo[i]) / h) + 6;
+    }
+    ins_mc_options mo = {0};
+    mo.n_threads = o.n_threads;
+    mo.refine_steps = 4;
+    ins_mc_mesh mesh = {0};
+    ins_mc_status ms = ins_mc_mesh_field(&mesh, body_eval, &bd, &grid, &mo, NULL);
+    if (ms) {
+        ins_synth_character_free(out);
+        return ins_fail(ms == INS_MC_ERR_NOMEM ? INS_ERR_NOMEM : INS_ERR_NUMERIC,
+                        "procedural character: meshing failed: %s", ins_mc_last_error());
+    }
+    ins_mc_edge_report rep;
+    int64_t comps = 0;
+    if (ins_mc_check_watertight(&rep, mesh.triangles, mesh.n_triangles, mesh.n_vertices) ||
+        ins_mc_count_components(&comps, mesh.triangles, mesh.n_triangles, mesh.n_vertices) ||
+        !rep.watertight || comps != 1) {
+        ins_mc_mesh_free(&mesh);
+        ins_synth_character_free(out);
+        return ins_fail(INS_ERR_NUMERIC, "procedural character: the body mesh is not one watertight piece "
+                        "(%lld components); try another --cells", (long long)comps);
+    }
+    /* Move the mesher's arrays into the io mesh (both malloc'd). */
+    out->mesh.positions = mesh.vertices;
+    out->mesh.faces = mesh.triangles;
+    out->mesh.num_vertices = mesh.n_vertices;
+    out->mesh.num_faces = mesh.n_triangles;
+    size_t V = mesh.n_vertices;
+    out->joints = malloc(V * 4 * sizeof *out->joints);
+    out->weights = malloc(V * 4 * sizeof *out->weights);
+    if (!out->joints || !out->weights) {
+        ins_synth_character_free(out);
+        return ins_fail(INS_ERR_NOMEM, "out of memory");
+    }
+    skin_weights(out->joints, out->weights, &bd, out->mesh.positions, V, o.falloff);
+    float ylo = FLT_MAX, yhi = -FLT_MAX;
+    for (size_t v = 0; v < V; v++) {
+        ylo = fminf(ylo, out->mesh.positions[3 * v + 1]);
+        yhi = fmaxf(yhi, out->mesh.positions[3 * v + 1]);
+    }
+    out->height = yhi - ylo;
+    return INS_OK;
+}

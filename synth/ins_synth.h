@@ -1,0 +1,134 @@
+/* ins_synth: synthetic training data (docs/DATASET.md) from a built-in procedural character
+ * or a skinned glTF character, posed by procedural motions or BVH clips (see README.md here).
+ *
+ * Conventions: arrays row-major, shapes written [N, 3]; transforms are affine [3, 4]
+ * (rows of [R | t]) as in io/ins_io.h. Bone transforms B_j = G_j(t) G_j(rest)^-1 map
+ * rest-pose points to the frame.
+ *
+ * Errors, two tiers: NULL where a pointer is required aborts (assert); anything a user can
+ * cause (an unknown motion, a BVH whose joints do not match, a non-empty output directory)
+ * returns an ins_status with a one-line message in ins_last_error(). Nothing calls exit().
+ *
+ * Ownership: functions that fill a struct allocate with malloc; the matching *_free()
+ * releases everything and zeroes the struct (freeing a zeroed struct is a no-op).
+ *
+ * Threads: every function may be called from several threads on different outputs.
+ */
+#ifndef INS_SYNTH_H
+#define INS_SYNTH_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ins.h"
+#include "ins_io.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The CMU skeleton of the procedural character (01_01.bvh's joints, in its order). */
+#define INS_SYNTH_PROCEDURAL_JOINTS 31
+#define INS_SYNTH_MAX_INFLUENCES 4
+
+/* A skinned character in its rest pose. */
+typedef struct ins_synth_character {
+    ins_io_skeleton skeleton; /* J joints, parents first; rest_* filled */
+    ins_io_mesh mesh;         /* the rest mesh: watertight, one component; uvs may be NULL */
+    uint16_t *joints;         /* [V, 4] joint indices of the influences */
+    float *weights;           /* [V, 4] their weights, largest first, summing to 1 */
+    double height;            /* Y extent of the rest mesh (metres) */
+} ins_synth_character;
+
+/* All zero means defaults. */
+typedef struct ins_synth_procedural_options {
+    int cells;       /* marching-cubes cells over the body's height (default 112; 16..512) */
+    float blend;     /* smooth-min radius joining the body parts, metres (default 0.03) */
+    float falloff;   /* skin-weight falloff length, metres (default 0.015): see README */
+    int n_threads;   /* mesher threads, 0: OpenMP's default */
+} ins_synth_procedural_options;
+
+/* Builds the procedural humanoid (CMU joint names and hierarchy, T-pose matching the BVH's
+ * zero pose, about 1.7 m tall, feet on y = 0, facing +Z). `opt` may be NULL. `out` is
+ * overwritten (zeroed on failure). Fails with INS_ERR_INVALID for bad options and
+ * INS_ERR_NUMERIC if the mesh came out not watertight or in several pieces (a bug). */
+ins_status ins_synth_character_procedural(ins_synth_character *out,
+                                          const ins_synth_procedural_options *opt);
+
+/* A skinned glTF character (ins_io_gltf_character_read): its welded mesh, which must be
+ * watertight (INS_ERR_INVALID otherwise), skin and skeleton (the bind pose as rest).
+ * When `motion` is not NULL, it gets `animation` (a name, or a 0-based index in digits)
+ * sampled at num_frames evenly spaced frames (at most the animation's frame count at
+ * 30 fps). Both outputs are overwritten (zeroed on failure). The connected-component count
+ * is not checked: a character in several closed pieces is accepted. */
+ins_status ins_synth_character_gltf(ins_synth_character *out, ins_io_motion *motion,
+                                    const char *path, const char *animation, int num_frames);
+
+/* Releases everything and zeroes `c`. */
+void ins_synth_character_free(ins_synth_character *c);
+
+/* Dense skin weights: out [V, J] (overwritten). */
+void ins_synth_weights_dense(float *out, const ins_synth_character *c);
+
+/* ------------------------------------------------------------------ skinning */
+
+typedef enum ins_synth_deform {
+    INS_SYNTH_DEFORM_LBS = 0, /* linear blend skinning */
+    INS_SYNTH_DEFORM_DQS,     /* dual-quaternion skinning */
+} ins_synth_deform;
+
+/* Parses "lbs" / "dqs"; INS_ERR_INVALID otherwise. */
+ins_status ins_synth_deform_parse(const char *name, ins_synth_deform *out);
+
+/* Poses vertices: out [V, 3] (overwritten, must not overlap positions), positions [V, 3],
+ * joints/weights [V, 4] (indices < num_joints), bones [num_joints, 3, 4] rigid. DQS blends
+ * each vertex's bones' unit dual quaternions, signs aligned with the largest weight's,
+ * and normalises; LBS blends the matrices. Both give B(p) exactly when a vertex has one
+ * bone. Computed in double. */
+void ins_synth_skin(float *out, const float *positions, const uint16_t *joints,
+                    const float *weights, size_t num_vertices, const float *bones,
+                    int num_joints, ins_synth_deform deform);
+
+/* Bone transforms for one pose given as local joint transforms: bones [J, 3, 4]
+ * (overwritten) = G_j(local) rest_global_j^-1. INS_ERR_NUMERIC on a non-finite result. */
+ins_status ins_synth_bones_from_local(float *bones, const ins_io_skeleton *skeleton,
+                                      const float *local);
+
+/* ------------------------------------------------------------------- motions */
+
+/* A motion for `skeleton` from SPEC: "walk", "squat", "arms", "twist", "kick", "random"
+ * (procedural, for the CMU skeleton; random is seeded by `seed`), or a path ending in
+ * ".bvh" whose joints have the skeleton's names and parents (mapped by name; the BVH's
+ * rotations drive the skeleton's own offsets, its root translation is rescaled to the
+ * skeleton's leg length). num_frames >= 1; a BVH is sampled at num_frames evenly spaced
+ * frames of its clip. `out` is overwritten (zeroed on failure); its fps is set. Errors:
+ * INS_ERR_INVALID (unknown SPEC, num_frames < 1, a procedural motion on a skeleton that
+ * lacks the CMU joints it moves), INS_ERR_FORMAT (a bad BVH file), INS_ERR_MISMATCH (a
+ * BVH whose joints do not match). */
+ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
+                            const char *spec, int num_frames, uint64_t seed);
+
+/* ------------------------------------------------------------------- dataset */
+
+typedef struct ins_synth_dataset_options {
+    ins_synth_deform deform;
+    const char *character_name; /* provenance in dataset.json "source" (may be NULL) */
+    const char *motion_name;    /* may be NULL */
+    const char *cloth_name;     /* may be NULL: "none" */
+    uint64_t seed;
+    int progress;               /* nonzero: one updating progress line on stderr */
+} ins_synth_dataset_options;
+
+/* Writes the dataset of docs/DATASET.md to `dir`: creates it when it does not exist and
+ * refuses (INS_ERR_INVALID) one that is not empty; every file is written atomically.
+ * motion->num_joints must equal the character's joint count (contract). Frames are the
+ * skinned rest mesh, so every frame has the rest mesh's vertices in order. */
+ins_status ins_synth_dataset_write(const char *dir, const ins_synth_character *c,
+                                   const ins_io_motion *motion,
+                                   const ins_synth_dataset_options *opt);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* INS_SYNTH_H */

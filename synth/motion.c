@@ -1,0 +1,369 @@
+/* Motions for the CMU skeleton: procedural cycles, seeded random poses, and BVH clips
+ * mapped onto the skeleton by joint name. See README.md for the definitions. */
+#include "synth_impl.h"
+
+#include <math.h>
+#include <string.h>
+
+typedef enum { MOTION_WALK, MOTION_SQUAT, MOTION_ARMS, MOTION_TWIST, MOTION_KICK, MOTION_RANDOM } motion_kind;
+
+static const struct {
+    const char *name;
+    motion_kind kind;
+} motion_names[] = {
+    {"walk", MOTION_WALK}, {"squat", MOTION_SQUAT}, {"arms", MOTION_ARMS},
+    {"twist", MOTION_TWIST}, {"kick", MOTION_KICK}, {"random", MOTION_RANDOM},
+};
+
+/* Euler angles in degrees per CMU joint; a joint's rotation is Rx(x) Ry(y) Rz(z). */
+typedef double pose_angles[J_COUNT][3];
+
+static void rot_xyz(double out[12], const double a[3])
+{
+    double rx[12], ry[12], rz[12];
+    synth_mat_euler(rx, a[0], 0, 0);
+    synth_mat_euler(ry, 0, a[1], 0);
+    synth_mat_euler(rz, 0, 0, a[2]);
+    synth_mat_mul(out, rx, ry);
+    synth_mat_mul(out, out, rz);
+}
+
+/* Arms hang `down` degrees below the T-pose, swing forward by `fwd` (left, right), elbows
+ * bend by `elbow` (both). */
+static void arms_pose(pose_angles a, double down, double fwd_l, double fwd_r, double elbow)
+{
+    a[J_LEFTARM][2] = -down;
+    a[J_RIGHTARM][2] = down;
+    a[J_LEFTARM][0] = -fwd_l;
+    a[J_RIGHTARM][0] = -fwd_r;
+    a[J_LEFTFOREARM][1] = -elbow;
+    a[J_RIGHTFOREARM][1] = elbow;
+}
+
+static void cycle_pose(pose_angles a, motion_kind kind, double phi)
+{
+    memset(a, 0, sizeof(pose_angles));
+    double s = sin(phi), c = cos(phi), u = (1 - c) / 2; /* u: 0 -> 1 -> 0 */
+    switch (kind) {
+    case MOTION_WALK:
+        a[J_LEFTUPLEG][0] = -25 * s;
+        a[J_RIGHTUPLEG][0] = 25 * s;
+        a[J_LEFTLEG][0] = 5 + 22 * (1 + cos(phi - 0.6));
+        a[J_RIGHTLEG][0] = 5 + 22 * (1 - cos(phi - 0.6));
+        a[J_LEFTFOOT][0] = -8 * s;
+        a[J_RIGHTFOOT][0] = 8 * s;
+        arms_pose(a, 75, -20 * s, 20 * s, 15);
+        a[J_SPINE][1] = 6 * s;
+        a[J_HIPS][1] = -6 * s;
+        break;
+    case MOTION_SQUAT:
+        a[J_LEFTUPLEG][0] = a[J_RIGHTUPLEG][0] = -95 * u;
+        a[J_LEFTLEG][0] = a[J_RIGHTLEG][0] = 115 * u;
+        a[J_LEFTFOOT][0] = a[J_RIGHTFOOT][0] = -20 * u;
+        a[J_LOWERBACK][0] = 20 * u;
+        a[J_SPINE][0] = 10 * u;
+        arms_pose(a, 70 - 10 * u, 80 * u, 80 * u, 10);
+        break;
+    case MOTION_ARMS:
+        arms_pose(a, 70 - 110 * u, 30 * s, -30 * s, 45 * (1 - cos(2 * phi)) / 2);
+        a[J_LEFTHAND][2] = -20 * s;
+        a[J_RIGHTHAND][2] = 20 * s;
+        break;
+    case MOTION_TWIST:
+        a[J_LOWERBACK][1] = 15 * s;
+        a[J_SPINE][1] = 15 * s;
+        a[J_SPINE1][1] = 10 * s;
+        a[J_NECK1][1] = 10 * s;
+        a[J_HEAD][1] = 10 * s;
+        arms_pose(a, 45, 10 * s, -10 * s, 30);
+        break;
+    case MOTION_KICK:
+        a[J_RIGHTUPLEG][0] = -75 * u;
+        a[J_RIGHTLEG][0] = 240 * u * (1 - u) * (1 - u) + 5;
+        a[J_RIGHTFOOT][0] = -15 * u;
+        a[J_LEFTLEG][0] = 8 * u;
+        a[J_LOWERBACK][0] = -10 * u;
+        arms_pose(a, 60, -25 * u, 25 * u, 20);
+        break;
+    case MOTION_RANDOM:
+        break;
+    }
+}
+
+/* splitmix64, for the random motion. */
+static uint64_t rng_next(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static double rng_uniform(uint64_t *state, double lo, double hi)
+{
+    return lo + (hi - lo) * ((rng_next(state) >> 11) * (1.0 / 9007199254740992.0));
+}
+
+/* Rough joint limits (degrees): {x lo, x hi, y lo, y hi, z lo, z hi}, for the left side
+ * and the spine; the right side mirrors y and z. */
+static const double joint_limits[J_COUNT][6] = {
+    [J_HIPS] = {-15, 15, -30, 30, -8, 8},
+    [J_LEFTUPLEG] = {-70, 20, -20, 20, -10, 30},
+    [J_LEFTLEG] = {0, 90, 0, 0, 0, 0},
+    [J_LEFTFOOT] = {-20, 20, -10, 10, 0, 0},
+    [J_LEFTTOEBASE] = {-15, 15, 0, 0, 0, 0},
+    [J_LOWERBACK] = {-10, 20, -15, 15, -10, 10},
+    [J_SPINE] = {-10, 20, -15, 15, -10, 10},
+    [J_SPINE1] = {-5, 10, -10, 10, -5, 5},
+    [J_NECK] = {-10, 10, -15, 15, -5, 5},
+    [J_NECK1] = {-10, 15, -20, 20, -5, 5},
+    [J_HEAD] = {-15, 15, -20, 20, -10, 10},
+    [J_LEFTSHOULDER] = {0, 0, -10, 10, -10, 10},
+    [J_LEFTARM] = {-60, 60, -30, 30, -80, 40},
+    [J_LEFTFOREARM] = {0, 0, -100, 0, 0, 0},
+    [J_LEFTHAND] = {-20, 20, 0, 0, -30, 30},
+    [J_LFINGERS] = {0, 0, 0, 0, -30, 0},
+};
+
+static int mirror_of(int j)
+{
+    if (j >= J_RHIPJOINT && j <= J_RIGHTTOEBASE) return j - (J_RHIPJOINT - J_LHIPJOINT);
+    if (j >= J_RIGHTSHOULDER && j <= J_RTHUMB) return j - (J_RIGHTSHOULDER - J_LEFTSHOULDER);
+    return -1;
+}
+
+static void random_pose(pose_angles a, uint64_t *state)
+{
+    for (int j = 0; j < J_COUNT; j++) {
+        int m = mirror_of(j);
+        const double *lim = joint_limits[m >= 0 ? m : j];
+        for (int i = 0; i < 3; i++) {
+            double lo = lim[2 * i], hi = lim[2 * i + 1];
+            if (m >= 0 && i > 0) {
+                double t = lo;
+                lo = -hi;
+                hi = -t;
+            }
+            a[j][i] = lo == hi ? lo : rng_uniform(state, lo, hi);
+        }
+    }
+}
+
+/* Index of each CMU joint in `sk`, or a failure naming the first that is missing. */
+static ins_status map_cmu(int map[J_COUNT], const ins_io_skeleton *sk, const char *what)
+{
+    for (int j = 0; j < J_COUNT; j++) {
+        map[j] = -1;
+        for (int k = 0; k < sk->num_joints; k++)
+            if (!strcmp(sk->names[k], synth_cmu_names[j])) map[j] = k;
+        if (map[j] < 0)
+            return ins_fail(INS_ERR_INVALID, "%s needs the CMU skeleton, but joint '%s' is missing",
+                            what, synth_cmu_names[j]);
+    }
+    return INS_OK;
+}
+
+/* Writes one frame's local transforms: rotations from `a`, the skeleton's rest offsets. */
+static void frame_local(float *local, const ins_io_skeleton *sk, const int map[J_COUNT],
+                        pose_angles a)
+{
+    memcpy(local, sk->rest_local, 12 * sk->num_joints * sizeof *local);
+    for (int j = 0; j < J_COUNT; j++) {
+        double R[12];
+        rot_xyz(R, a[j]);
+        float *L = local + 12 * map[j];
+        double t[3] = {L[3], L[7], L[11]};
+        double rest[12];
+        synth_mat_from_float(rest, L);
+        /* The rest rotation (identity for the procedural skeleton) is kept: R_rest R. */
+        synth_mat_mul(R, rest, R);
+        for (int i = 0; i < 3; i++) {
+            for (int k = 0; k < 3; k++) L[4 * i + k] = (float)R[4 * i + k];
+            L[4 * i + 3] = (float)t[i];
+        }
+    }
+}
+
+/* Moves the root so the feet keep their rest height (lowest foot joint) and, when
+ * `anchor` >= 0 (a foot joint), so that joint keeps its rest x and z. */
+static ins_status ground_feet(float *local, const ins_io_skeleton *sk, const int map[J_COUNT],
+                              int anchor, float *scratch)
+{
+    static const int feet[] = {J_LEFTFOOT, J_LEFTTOEBASE, J_RIGHTFOOT, J_RIGHTTOEBASE};
+    if (ins_io_skeleton_globals(sk, local, scratch)) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    double lo = INFINITY, rest_lo = INFINITY;
+    for (int i = 0; i < 4; i++) {
+        lo = fmin(lo, scratch[12 * map[feet[i]] + 7]);
+        rest_lo = fmin(rest_lo, sk->rest_joints[3 * map[feet[i]] + 1]);
+    }
+    int root = map[J_HIPS];
+    local[12 * root + 7] += (float)(rest_lo - lo);
+    if (anchor >= 0) {
+        int f = map[anchor];
+        local[12 * root + 3] += sk->rest_joints[3 * f] - scratch[12 * f + 3];
+        local[12 * root + 11] += sk->rest_joints[3 * f + 2] - scratch[12 * f + 11];
+    }
+    return INS_OK;
+}
+
+static ins_status motion_alloc(ins_io_motion *out, int F, int J, double fps)
+{
+    memset(out, 0, sizeof *out);
+    out->local = malloc((size_t)F * J * 12 * sizeof *out->local);
+    if (!out->local) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    out->num_frames = F;
+    out->num_joints = J;
+    out->fps = fps;
+    return INS_OK;
+}
+
+static ins_status motion_procedural(ins_io_motion *out, const ins_io_skeleton *sk,
+                                    motion_kind kind, int F, uint64_t seed)
+{
+    int map[J_COUNT];
+    ins_status s = map_cmu(map, sk, "a procedural motion");
+    if (s) return s;
+    int J = sk->num_joints;
+    /* Whole cycles of 1 s, about one per 30 frames; random poses: keys every 8 frames. */
+    int cycles = (int)lround(F / 30.0);
+    if (cycles < 1) cycles = 1;
+    double fps = kind == MOTION_RANDOM ? 30 : F / (double)cycles;
+    if ((s = motion_alloc(out, F, J, fps))) return s;
+    float *scratch = malloc(12 * (size_t)J * sizeof *scratch);
+    pose_angles key0, key1, a;
+    int nkeys = kind == MOTION_RANDOM ? F / 8 + 2 : 0;
+    uint64_t state = seed ^ 0x5eed5eed5eedull;
+    if (!scratch) {
+        ins_io_motion_free(out);
+        return ins_fail(INS_ERR_NOMEM, "out of memory");
+    }
+    if (kind == MOTION_RANDOM) {
+        random_pose(key0, &state);
+        random_pose(key1, &state);
+    }
+    int key = 0;
+    for (int f = 0; f < F; f++) {
+        if (kind == MOTION_RANDOM) {
+            while (f >= 8 * (key + 1) && key + 2 < nkeys) {
+                memcpy(key0, key1, sizeof key0);
+                random_pose(key1, &state);
+                key++;
+            }
+            double t = (f - 8 * key) / 8.0;
+            t = t * t * (3 - 2 * t);
+            for (int j = 0; j < J_COUNT; j++)
+                for (int i = 0; i < 3; i++) a[j][i] = key0[j][i] + t * (key1[j][i] - key0[j][i]);
+        } else {
+            cycle_pose(a, kind, 2 * M_PI * cycles * f / F);
+        }
+        float *local = out->local + (size_t)f * J * 12;
+        frame_local(local, sk, map, a);
+        int anchor = kind == MOTION_SQUAT ? J_LEFTFOOT : kind == MOTION_KICK ? J_LEFTFOOT : -1;
+        if ((s = ground_feet(local, sk, map, anchor, scratch))) break;
+        if (kind == MOTION_SQUAT) { /* both feet: anchor the mean of the two ankles */
+            int root = map[J_HIPS];
+            local[12 * root + 3] -= local[12 * root + 3] - sk->rest_local[12 * root + 3];
+        }
+    }
+    free(scratch);
+    if (s) ins_io_motion_free(out);
+    return s;
+}
+
+/* Y extent from the root down to the lowest joint, in the rest pose. */
+static double leg_height(const ins_io_skeleton *sk, int root)
+{
+    double lo = INFINITY;
+    for (int j = 0; j < sk->num_joints; j++) lo = fmin(lo, sk->rest_joints[3 * j + 1]);
+    return sk->rest_joints[3 * root + 1] - lo;
+}
+
+static ins_status motion_bvh(ins_io_motion *out, const ins_io_skeleton *sk, const char *path, int F)
+{
+    ins_io_skeleton bsk = {0};
+    ins_io_motion bm = {0};
+    ins_io_status is = ins_io_bvh_read(path, NULL, &bsk, &bm);
+    if (is) return synth_io_fail(is);
+    ins_status s = INS_OK;
+    int J = sk->num_joints, map[INS_MAX_BONES];
+    if (bsk.num_joints != J)
+        s = ins_fail(INS_ERR_MISMATCH, "%s has %d joints, the character has %d (%s, ...): the skeletons must match",
+                     path, bsk.num_joints, J, sk->names[0]);
+    for (int j = 0; !s && j < J; j++) {
+        map[j] = -1;
+        for (int k = 0; k < bsk.num_joints; k++)
+            if (!strcmp(bsk.names[k], sk->names[j])) map[j] = k;
+        if (map[j] < 0) {
+            s = ins_fail(INS_ERR_MISMATCH, "%s has no joint '%s' that the character has: the skeletons must match",
+                         path, sk->names[j]);
+            break;
+        }
+        int p = sk->parents[j], bp = bsk.parents[map[j]];
+        const char *want = p < 0 ? "(none)" : sk->names[p], *got = bp < 0 ? "(none)" : bsk.names[bp];
+        if (strcmp(want, got))
+            s = ins_fail(INS_ERR_MISMATCH, "%s: joint '%s' has parent '%s', the character's has '%s'", path,
+                         sk->names[j], got, want);
+    }
+    int M = bm.num_frames;
+    if (!s && M < 1) s = ins_fail(INS_ERR_FORMAT, "%s has no frames", path);
+    if (!s && F > M) s = ins_fail(INS_ERR_INVALID, "%s has %d frames; --frames must be at most that", path, M);
+    double fps = M > 1 && F > 1 ? bm.fps * (F - 1) / (M - 1) : bm.fps;
+    if (!s) s = motion_alloc(out, F, J, fps);
+    if (!s) {
+        int root = 0;
+        while (sk->parents[root] >= 0) root++;
+        double bh = leg_height(&bsk, map[root]), ch = leg_height(sk, root);
+        double ratio = bh > 0 ? ch / bh : 1;
+        double x0 = 0, z0 = 0;
+        for (int f = 0; f < F; f++) {
+            int src = F > 1 ? (int)lround((double)f * (M - 1) / (F - 1)) : 0;
+            const float *bl = bm.local + (size_t)src * bsk.num_joints * 12;
+            float *L = out->local + (size_t)f * J * 12;
+            for (int j = 0; j < J; j++) {
+                const float *b = bl + 12 * map[j];
+                float *l = L + 12 * j;
+                memcpy(l, sk->rest_local + 12 * j, 12 * sizeof *l);
+                for (int i = 0; i < 3; i++)
+                    for (int k = 0; k < 3; k++) l[4 * i + k] = b[4 * i + k];
+                if (sk->parents[j] < 0) { /* the root follows the clip, rescaled */
+                    if (f == 0) {
+                        x0 = b[3] * ratio;
+                        z0 = b[11] * ratio;
+                    }
+                    l[3] = (float)(b[3] * ratio - x0 + sk->rest_local[12 * j + 3]);
+                    l[7] = (float)(b[7] * ratio);
+                    l[11] = (float)(b[11] * ratio - z0 + sk->rest_local[12 * j + 11]);
+                }
+            }
+        }
+    }
+    ins_io_skeleton_free(&bsk);
+    ins_io_motion_free(&bm);
+    return s;
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    if (n < m) return 0;
+    for (size_t i = 0; i < m; i++) {
+        char c = s[n - m + i];
+        if (c >= 'A' && c <= 'Z') c = (char)(c - 'A' + 'a');
+        if (c != suffix[i]) return 0;
+    }
+    return 1;
+}
+
+ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
+                            const char *spec, int num_frames, uint64_t seed)
+{
+    SYNTH_ASSERT(out && skeleton && spec);
+    memset(out, 0, sizeof *out);
+    if (num_frames < 1) return ins_fail(INS_ERR_INVALID, "the number of frames must be at least 1, not %d", num_frames);
+    if (ends_with(spec, ".bvh")) return motion_bvh(out, skeleton, spec, num_frames);
+    for (size_t i = 0; i < sizeof motion_names / sizeof *motion_names; i++)
+        if (!strcmp(spec, motion_names[i].name))
+            return motion_procedural(out, skeleton, motion_names[i].kind, num_frames, seed);
+    return ins_fail(INS_ERR_INVALID,
+                    "unknown motion '%s' (walk, squat, arms, twist, kick, random, or a .bvh file)", spec);
+}

@@ -1,0 +1,60 @@
+#!/bin/sh
+# ins synth from the command line: a small dataset, then user errors (exit 2, one line).
+set -eu
+ins=$1
+bvh=${2:-}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$ins" synth --character procedural --motion twist --frames 3 --deform dqs --out "$tmp/ok"
+for f in dataset.json poses.safetensors frames/000000.ply frames/000002.ply rest/mesh.ply rest/skin.safetensors; do
+  [ -s "$tmp/ok/$f" ] || { echo "synth: $f missing"; exit 1; }
+done
+[ ! -e "$tmp/ok/frames/000003.ply" ] || { echo "synth: one frame too many"; exit 1; }
+grep -q '"format": "ins-dataset-1"' "$tmp/ok/dataset.json"
+[ -z "$(find "$tmp/ok" -name "*.tmp.*")" ] || { echo "synth: temporary files left"; exit 1; }
+
+# A BVH with a NaN in its first frame line.
+awk 'f==1 {sub(/^[^ ]+/, "nan"); f=2} /^Frame Time/ {f=1} {print}' <<'BVH' > "$tmp/nan.bvh"
+HIERARCHY
+ROOT Hips
+{
+	OFFSET 0 0 0
+	CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+	End Site
+	{
+		OFFSET 0 1 0
+	}
+}
+MOTION
+Frames: 1
+Frame Time: 0.033
+0 0 0 0 0 0
+BVH
+mkdir "$tmp/full" && touch "$tmp/full/x"
+expect2() {
+  set +e
+  msg=$("$ins" synth "$@" 2>&1 >/dev/null); rc=$?
+  set -e
+  [ "$rc" = 2 ] || { echo "synth $*: exit $rc, expected 2 ($msg)"; exit 1; }
+  [ "$(printf '%s\n' "$msg" | wc -l)" = 1 ] || { echo "synth $*: not one line: $msg"; exit 1; }
+  echo "ok: $msg"
+}
+expect2 --motion moonwalk --frames 2 --out "$tmp/a"
+expect2 --motion walk --frames 0 --out "$tmp/b"
+expect2 --motion "$tmp/nan.bvh" --frames 1 --out "$tmp/c"
+grep -v "^nan" "$tmp/nan.bvh" > "$tmp/one.bvh" && echo "0 0 0 0 0 0" >> "$tmp/one.bvh"
+expect2 --motion "$tmp/one.bvh" --frames 1 --out "$tmp/c"  # another skeleton
+expect2 --motion walk --frames 2 --out "$tmp/full"
+expect2 --motion walk --frames 2 --deform blend --out "$tmp/d"
+expect2 --motion walk --frames 2 --cloth skirt --out "$tmp/e"
+expect2 --motion walk --frames 2
+expect2 --bogus
+if [ -n "$bvh" ] && [ -r "$bvh" ]; then
+  "$ins" synth --motion "$bvh" --frames 3 --out "$tmp/bvh"
+  [ -s "$tmp/bvh/frames/000002.ply" ]
+else
+  echo "skipped the BVH run: ${bvh:-no clip given} is absent"
+fi
+[ ! -e "$tmp/a" ] && [ ! -e "$tmp/b" ]
+"$ins" synth --help | grep -q usage
+echo "synth cli: ok"
