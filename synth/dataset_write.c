@@ -8,7 +8,22 @@
 #include <string.h>
 #include <sys/stat.h>
 
-/* Creates `dir` when absent; refuses a non-directory or a directory with entries. */
+/* mkdir -p: the directories above dir, then dir. */
+static int make_dirs(const char *dir)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s", dir);
+    for (char *p = path + 1; *p; p++)
+        if (*p == '/') {
+            *p = 0;
+            if (mkdir(path, 0777) != 0 && errno != EEXIST) return -1;
+            *p = '/';
+        }
+    return mkdir(path, 0777);
+}
+
+/* Creates `dir` (and its parents) when absent; refuses a non-directory or a directory
+ * with entries. */
 static ins_status prepare_dir(const char *dir)
 {
     struct stat st;
@@ -25,7 +40,7 @@ static ins_status prepare_dir(const char *dir)
             return ins_fail(INS_ERR_INVALID, "%s is not empty: give a new or empty directory for the dataset", dir);
         return INS_OK;
     }
-    if (mkdir(dir, 0777) != 0) return ins_fail(INS_ERR_IO, "cannot create directory %s: %s", dir, strerror(errno));
+    if (make_dirs(dir) != 0) return ins_fail(INS_ERR_IO, "cannot create directory %s: %s", dir, strerror(errno));
     return INS_OK;
 }
 
