@@ -6,6 +6,7 @@
 #include <errno.h>
 #include <jansson.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #if __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
@@ -192,6 +193,12 @@ ins_status ins_st_write(const char *path, const ins_st_entry *e, int n, const ch
     }
     snprintf(tmp, plen, "%s.tmp.XXXXXX", path);
     int fd = mkstemp(tmp);
+    if (fd >= 0) {
+        /* mkstemp makes the file 0600; give it the mode fopen would (0666 less the umask) */
+        mode_t mask = umask(0);
+        umask(mask);
+        fchmod(fd, 0666 & ~mask); /* on failure the file just stays 0600 */
+    }
     FILE *f = fd >= 0 ? fdopen(fd, "wb") : NULL;
     ins_status s = f ? INS_OK : ins_fail(INS_ERR_IO, "cannot create %s: %s", path, strerror(errno));
     if (!s) {
