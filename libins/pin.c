@@ -73,8 +73,10 @@ void ins_pin_forward(ins_real *y, ins_pin_acts *acts, ins_arena *ar, const ins_r
 {
     if (y != x) memcpy(y, x, sizeof(ins_real) * 3 * (size_t)n);
     ins_mlp_acts ea, ra, ta;
+    ins_arena_mark mk = ins_arena_save(ar);
     for (int l = 0; l < pin->n_layers; l++) {
         const ins_coupling *c = &pin->layer[l];
+        if (!acts) ins_arena_restore(ar, mk); /* nothing kept: reuse the scratch per layer */
         if (acts) {
             acts->x[l] = ins_arena_alloc(ar, (size_t)n * 3);
             memcpy(acts->x[l], y, sizeof(ins_real) * 3 * (size_t)n);
@@ -93,8 +95,10 @@ void ins_pin_inverse(ins_real *x, ins_arena *ar, const ins_real *P, const ins_pi
 {
     if (x != y) memcpy(x, y, sizeof(ins_real) * 3 * (size_t)n);
     ins_mlp_acts ea, ra, ta;
+    ins_arena_mark mk = ins_arena_save(ar);
     for (int l = pin->n_layers - 1; l >= 0; l--) {
         const ins_coupling *c = &pin->layer[l];
+        ins_arena_restore(ar, mk);
         /* the conditioning coordinates are untouched by the layer: read them off its output */
         ins_real *cond = gather_cond(ar, c, x, n);
         const ins_real *gamma, *t;
