@@ -14,7 +14,7 @@ endif()
 
 add_library(ins_test_common STATIC common/ins_test.c)
 target_include_directories(ins_test_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_link_libraries(ins_test_common PUBLIC ins::check)
+target_link_libraries(ins_test_common PUBLIC ins::check m)
 
 # ins_add_check_test(NAME SOURCES file.c... [LIBS target...])
 # Builds NAME from SOURCES with Check and tests/common, links LIBS, and registers

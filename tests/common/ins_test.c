@@ -3,6 +3,7 @@
 
 #include <dirent.h>
 #include <ftw.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,4 +89,31 @@ int ins_test_run_suite(Suite *suite)
     int failed = srunner_ntests_failed(runner);
     srunner_free(runner);
     return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}
+
+/* Largest deviation of the bones' linear parts from a rotation: |R^T R - I| and
+ * |det R - 1|; fails the test on a non-finite entry. */
+double ins_test_rigidity_error(const float *bones, int num_joints)
+{
+    double worst = 0.0;
+    for (int j = 0; j < num_joints; j++) {
+        const float *b = bones + 12 * j;
+        for (int i = 0; i < 12; i++) {
+            ck_assert_msg(isfinite(b[i]), "bone %d entry %d is not finite", j, i);
+        }
+        for (int r = 0; r < 3; r++) {
+            for (int c = 0; c < 3; c++) {
+                double dot = 0.0;
+                for (int k = 0; k < 3; k++) {
+                    dot += (double)b[4 * k + r] * b[4 * k + c];
+                }
+                worst = fmax(worst, fabs(dot - (r == c ? 1.0 : 0.0)));
+            }
+        }
+        double det = b[0] * ((double)b[5] * b[10] - (double)b[6] * b[9]) -
+                     b[1] * ((double)b[4] * b[10] - (double)b[6] * b[8]) +
+                     b[2] * ((double)b[4] * b[9] - (double)b[5] * b[8]);
+        worst = fmax(worst, fabs(det - 1.0));
+    }
+    return worst;
 }

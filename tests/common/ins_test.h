@@ -26,6 +26,10 @@ void ins_test_write_file(const char *path, const void *data, size_t size);
 /* Number of entries in `dir`, not counting "." and "..". */
 int ins_test_count_entries(const char *dir);
 
+/* Largest deviation of bones [J,3,4] from rigid: |R^T R - I| and |det R - 1| (fails the
+ * test on a non-finite entry). */
+double ins_test_rigidity_error(const float *bones, int num_joints);
+
 /* Runs `suite` and returns the process exit status: 0 when every case passed. */
 int ins_test_run_suite(Suite *suite);
 

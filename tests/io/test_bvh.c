@@ -37,32 +37,6 @@ static char *write_temp(char **dir, const char *text)
     return path;
 }
 
-/* Largest deviation of the bones' linear parts from a rotation: |R^T R - I| and
- * |det R - 1|; fails the test on a non-finite entry. */
-static double rigidity_error(const float *bones, int num_joints)
-{
-    double worst = 0.0;
-    for (int j = 0; j < num_joints; j++) {
-        const float *b = bones + 12 * j;
-        for (int i = 0; i < 12; i++) {
-            ck_assert_msg(isfinite(b[i]), "bone %d entry %d is not finite", j, i);
-        }
-        for (int r = 0; r < 3; r++) {
-            for (int c = 0; c < 3; c++) {
-                double dot = 0.0;
-                for (int k = 0; k < 3; k++) {
-                    dot += (double)b[4 * k + r] * b[4 * k + c];
-                }
-                worst = fmax(worst, fabs(dot - (r == c ? 1.0 : 0.0)));
-            }
-        }
-        double det = b[0] * ((double)b[5] * b[10] - (double)b[6] * b[9]) -
-                     b[1] * ((double)b[4] * b[10] - (double)b[6] * b[8]) +
-                     b[2] * ((double)b[4] * b[9] - (double)b[5] * b[8]);
-        worst = fmax(worst, fabs(det - 1.0));
-    }
-    return worst;
-}
 
 static double identity_error(const float *bones, int num_joints)
 {
@@ -113,7 +87,7 @@ START_TEST(cmu_clip_has_31_joints_2752_frames_at_120_fps)
     double worst = 0.0;
     for (int f = 0; f < m.num_frames; f++) {
         ck_assert_int_eq(ins_io_motion_bones(&s, &m, f, bones), INS_IO_STATUS_OK);
-        worst = fmax(worst, rigidity_error(bones, 31));
+        worst = fmax(worst, ins_test_rigidity_error(bones, 31));
     }
     ck_assert_msg(worst < 1e-5, "bones deviate from rigid by %g", worst);
     ins_io_skeleton_free(&s);

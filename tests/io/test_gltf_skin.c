@@ -107,30 +107,6 @@ static int count_open_edges_sorted(const uint32_t *faces, size_t num_faces)
     return bad;
 }
 
-static double rigidity_error(const float *bones, int num_joints)
-{
-    double worst = 0.0;
-    for (int j = 0; j < num_joints; j++) {
-        const float *b = bones + 12 * j;
-        for (int i = 0; i < 12; i++) {
-            ck_assert_msg(isfinite(b[i]), "bone %d entry %d is not finite", j, i);
-        }
-        for (int r = 0; r < 3; r++) {
-            for (int c = 0; c < 3; c++) {
-                double dot = 0.0;
-                for (int k = 0; k < 3; k++) {
-                    dot += (double)b[4 * k + r] * b[4 * k + c];
-                }
-                worst = fmax(worst, fabs(dot - (r == c ? 1.0 : 0.0)));
-            }
-        }
-        double det = b[0] * ((double)b[5] * b[10] - (double)b[6] * b[9]) -
-                     b[1] * ((double)b[4] * b[10] - (double)b[6] * b[8]) +
-                     b[2] * ((double)b[4] * b[9] - (double)b[5] * b[8]);
-        worst = fmax(worst, fabs(det - 1.0));
-    }
-    return worst;
-}
 
 /* The skin weights: each vertex's 4 sum to 1, sorted largest first, joints in range. */
 static void check_weights(const uint16_t *joints, const float *weights, size_t n, int num_joints)
@@ -287,7 +263,7 @@ START_TEST(cesium_man_bind_pose_reproduces_the_mesh)
     double worst = 0.0, moved = 0.0;
     for (int f = 0; f < c.motion.num_frames; f++) {
         ck_assert_int_eq(ins_io_motion_bones(&c.skeleton, &c.motion, f, bones), INS_IO_STATUS_OK);
-        worst = fmax(worst, rigidity_error(bones, nj));
+        worst = fmax(worst, ins_test_rigidity_error(bones, nj));
         moved = fmax(moved, skinning_error(&c, bones));
     }
     ck_assert_msg(worst < 1e-4, "bones deviate from rigid by %g", worst);
@@ -414,7 +390,7 @@ START_TEST(rigged_simple_has_two_joints_and_96_welded_vertices)
     free(out);
     for (int f = 0; f < c.motion.num_frames; f++) {
         ck_assert_int_eq(ins_io_motion_bones(&c.skeleton, &c.motion, f, bones), INS_IO_STATUS_OK);
-        ck_assert_double_lt(rigidity_error(bones, 2), 1e-4);
+        ck_assert_double_lt(ins_test_rigidity_error(bones, 2), 1e-4);
     }
     ins_io_gltf_character_free(&c);
 }
