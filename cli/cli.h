@@ -12,6 +12,7 @@
 int cmd_model_info(int argc, char **argv);
 int cmd_train(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
+int cmd_extract(int argc, char **argv);
 int cmd_synth(int argc, char **argv);
 
 /* Print "ins CMD: message" on stderr and return CLI_EXIT_USAGE. */

@@ -186,6 +186,12 @@ typedef struct {
 ins_status ins_query(const ins_model *m, const ins_pose *pose, const ins_real *xd, int n,
                      const ins_query_opts *opts, ins_query_out *out, ins_query_stats *stats);
 
+/* ---- the canonical occupancy ---------------------------------------------------------- */
+/* Occupancy logits O(x_c) at canonical points [n,3]. pose is only read by pose-conditioned
+ * variants (snarf); NULL means the rest pose. */
+ins_status ins_occupancy(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
+                         ins_real *logit);
+
 /* ---- repose pass: canonical point -> deformed point (no root finding) ------------------ */
 ins_status ins_repose(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
                       ins_real *xd);

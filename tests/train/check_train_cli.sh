@@ -63,4 +63,18 @@ print("loss %.4f -> %.4f, iou_surface %.3f -> %.3f, iou_bbox %.3f -> %.3f" % (
 assert last < 0.8 * first, "loss did not fall"
 assert b["iou_surface"] > a["iou_surface"] + 0.05 and b["iou_bbox"] > a["iou_bbox"], "IoU did not rise"
 PY
+# the canonical mesh of the trained model: closed, written as PLY and OBJ
+"$ins" extract --model "$tmp/c.safetensors" --res 48 --data "$tmp/data" --out "$tmp/c.ply" --json > "$tmp/x.json"
+"$ins" extract --model "$tmp/c.safetensors" --res 32 --out "$tmp/c.obj" > /dev/null
+/usr/bin/python3 -c '
+import json, sys
+o = json.load(open(sys.argv[1]))
+assert o["watertight"] is True and o["vertices"] > 100 and o["faces"] > 100, o
+assert 0 < o["field_evaluations"] < 49 ** 3, o
+' "$tmp/x.json"
+[ -s "$tmp/c.ply" ] && [ -s "$tmp/c.obj" ] || { echo "extract wrote no mesh"; exit 1; }
+set +e
+"$ins" extract --model "$tmp/c.safetensors" --res 48 --out "$tmp/c.glb" 2> "$tmp/err"; rc=$?
+set -e
+[ "$rc" = 2 ] && [ ! -e "$tmp/c.glb" ] || { echo "extract to .glb: exit $rc"; exit 1; }
 echo "train cli: ok"
