@@ -27,6 +27,7 @@ static const char *help =
     "  --res R      cells along the longest side of the box (e.g. 256)\n"
     "  --data DIR   take the box from the dataset's rest mesh (grown by 10%)\n"
     "  --bbox ...   the box in canonical space (default: the rest skeleton, generously grown)\n"
+    "  --keep-all   keep every connected component (default: only the largest)\n"
     "  --json       one JSON object on standard output\n"
     "Not yet: .glb output, --decimate and --texture (come with the canonical-mesh work).\n";
 
@@ -117,6 +118,55 @@ static ins_status dataset_box(const char *dir, float *lo, float *hi)
     return INS_OK;
 }
 
+static uint32_t find_root(uint32_t *parent, uint32_t v)
+{
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+}
+
+/* Keeps the connected component with the most triangles (marching cubes on a network
+ * that is not yet trained well leaves small detached blobs), reindexing the vertices.
+ * Returns 0 when out of memory. */
+static int keep_largest_component(ins_mc_mesh *m)
+{
+    size_t nv = m->n_vertices, nt = m->n_triangles;
+    uint32_t *parent = malloc(sizeof(uint32_t) * (nv ? nv : 1)), *count = calloc(nv ? nv : 1, sizeof(uint32_t));
+    uint32_t *remap = malloc(sizeof(uint32_t) * (nv ? nv : 1));
+    if (!parent || !count || !remap) {
+        free(parent), free(count), free(remap);
+        return 0;
+    }
+    for (size_t v = 0; v < nv; v++) parent[v] = (uint32_t)v;
+    for (size_t t = 0; t < nt; t++)
+        for (int k = 1; k < 3; k++) {
+            uint32_t a = find_root(parent, m->triangles[3 * t]), b = find_root(parent, m->triangles[3 * t + k]);
+            if (a != b) parent[a < b ? b : a] = a < b ? a : b;
+        }
+    uint32_t best = 0;
+    for (size_t t = 0; t < nt; t++) {
+        uint32_t r = find_root(parent, m->triangles[3 * t]);
+        if (++count[r] > count[best]) best = r;
+    }
+    size_t kv = 0, kt = 0;
+    for (size_t v = 0; v < nv; v++) {
+        remap[v] = UINT32_MAX;
+        if (find_root(parent, (uint32_t)v) == best) {
+            remap[v] = (uint32_t)kv;
+            memmove(m->vertices + 3 * kv, m->vertices + 3 * v, sizeof(float) * 3);
+            kv++;
+        }
+    }
+    for (size_t t = 0; t < nt; t++) {
+        if (remap[m->triangles[3 * t]] == UINT32_MAX) continue;
+        for (int k = 0; k < 3; k++) m->triangles[3 * kt + k] = remap[m->triangles[3 * t + k]];
+        kt++;
+    }
+    m->n_vertices = kv;
+    m->n_triangles = kt;
+    free(parent), free(count), free(remap);
+    return 1;
+}
+
 static int has_ext(const char *path, const char *ext)
 {
     size_t n = strlen(path), e = strlen(ext);
@@ -131,9 +181,11 @@ int cmd_extract(int argc, char **argv)
                                          {"data", required_argument, 0, 'd'},
                                          {"bbox", required_argument, 0, 'b'},
                                          {"json", no_argument, 0, 'j'},
+                                         {"keep-all", no_argument, 0, 'k'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *model = NULL, *out = NULL, *data = NULL, *bbox = NULL;
+    int keep_all = 0;
     long res = 0;
     int json = 0, c;
     optind = 1;
@@ -145,6 +197,7 @@ int cmd_extract(int argc, char **argv)
         case 'd': data = optarg; break;
         case 'b': bbox = optarg; break;
         case 'j': json = 1; break;
+        case 'k': keep_all = 1; break;
         case 'r':
             if (!cli_parse_int(optarg, 8, 2048, &res)) return cli_usage_error("extract", "--res must be an integer from 8 to 2048");
             break;
@@ -193,6 +246,7 @@ int cmd_extract(int argc, char **argv)
                             : (fprintf(stderr, "ins extract: %s\n", ins_mc_last_error()), CLI_EXIT_INTERNAL);
     if (!rc && mesh.n_triangles == 0)
         rc = cli_usage_error("extract", "the model has no surface inside the box: train longer, or give --bbox or --data");
+    if (!rc && !keep_all && !keep_largest_component(&mesh)) rc = cli_status_error("extract", ins_fail(INS_ERR_NOMEM, "out of memory"));
     ins_mc_edge_report rep = {0};
     int64_t comps = 0;
     if (!rc && (ins_mc_check_watertight(&rep, mesh.triangles, mesh.n_triangles, mesh.n_vertices) ||

@@ -69,7 +69,7 @@ PY
 /usr/bin/python3 -c '
 import json, sys
 o = json.load(open(sys.argv[1]))
-assert o["watertight"] is True and o["vertices"] > 100 and o["faces"] > 100, o
+assert o["watertight"] is True and o["components"] == 1 and o["vertices"] > 100 and o["faces"] > 100, o
 assert 0 < o["field_evaluations"] < 49 ** 3, o
 ' "$tmp/x.json"
 [ -s "$tmp/c.ply" ] && [ -s "$tmp/c.obj" ] || { echo "extract wrote no mesh"; exit 1; }
