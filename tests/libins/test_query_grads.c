@@ -32,25 +32,6 @@ static double loss_only(void *p)
     return loss;
 }
 
-/* Mild random rotations about random axes, and translations. */
-static void pose_bones(ins_real (*b)[12], ins_rng *r, double amount)
-{
-    for (int k = 0; k < J; k++) {
-        double ax[3], n = 0;
-        for (int i = 0; i < 3; i++) ax[i] = 2 * ins_rng_uniform(r) - 1, n += ax[i] * ax[i];
-        n = sqrt(n);
-        double kx = ax[0] / n, ky = ax[1] / n, kz = ax[2] / n;
-        double ang = amount * (2 * ins_rng_uniform(r) - 1), s = sin(ang), c = cos(ang), v = 1 - c;
-        double R[9] = {kx * kx * v + c, kx * ky * v - kz * s, kx * kz * v + ky * s,
-                       ky * kx * v + kz * s, ky * ky * v + c, ky * kz * v - kx * s,
-                       kz * kx * v - ky * s, kz * ky * v + kx * s, kz * kz * v + c};
-        for (int i = 0; i < 3; i++) {
-            for (int j = 0; j < 3; j++) b[k][i * 4 + j] = R[i * 3 + j];
-            b[k][i * 4 + 3] = 0.1 * (2 * ins_rng_uniform(r) - 1);
-        }
-    }
-}
-
 /* Smallest singular value of a 3x3 matrix, from the eigenvalues of A^T A (power-free:
  * the inverse's Frobenius norm bounds it from below, which is all the test needs). */
 static double sigma_min_bound(const ins_real *A)
@@ -132,7 +113,7 @@ static void check_variant(ins_variant v, ins_combine combine)
     c.opts.tol = 1e-12;
     c.opts.max_iter = 100;
     for (int f = 0; f < 2; f++) {
-        pose_bones(c.bones[f], &rng, 0.8);
+        test_random_pose(c.bones[f], J, &rng, 0.8, 0.1);
         select_points(&c, f, &rng);
     }
     ins_model_zero_grad(c.m);

@@ -34,7 +34,7 @@
  * (see classify). */
 #define MIN_SIGMA 0.4
 
-/* ---- a minimal safetensors writer: 8-byte LE header length, JSON header, raw data ----- */
+/* ---- the batch file: safetensors entries gathered, then written in one go ---------- */
 
 #define MAX_ENTRIES (INS_MAX_TENSORS + 16)
 
@@ -70,39 +70,18 @@ static void st_add(st_file *f, const char *name, const char *dtype, const void *
     e->bytes = count * elem_bytes;
 }
 
-/* metadata: a NULL-terminated list of key, value string pairs (plain ASCII, no quotes). */
+/* metadata: a NULL-terminated list of key, value string pairs; written by libins's own
+ * safetensors writer. */
 static int st_write(const st_file *f, const char *const *meta, const char *path)
 {
-    char *text = NULL;
-    size_t len = 0;
-    FILE *h = open_memstream(&text, &len);
-    if (!h) return -1;
-    fprintf(h, "{\"__metadata__\":{");
-    for (int i = 0; meta[i]; i += 2) fprintf(h, "%s\"%s\":\"%s\"", i ? "," : "", meta[i], meta[i + 1]);
-    fprintf(h, "}");
-    size_t off = 0;
+    static ins_st_entry e[MAX_ENTRIES];
     for (int i = 0; i < f->n; i++) {
-        const st_entry *e = &f->e[i];
-        fprintf(h, ",\"%s\":{\"dtype\":\"%s\",\"shape\":[", e->name, e->dtype);
-        for (int d = 0; d < e->ndim; d++) fprintf(h, "%s%ld", d ? "," : "", e->shape[d]);
-        fprintf(h, "],\"data_offsets\":[%zu,%zu]}", off, off + e->bytes);
-        off += e->bytes;
+        e[i] = (ins_st_entry){f->e[i].name, f->e[i].dtype, f->e[i].ndim, {0}, f->e[i].data, f->e[i].bytes};
+        for (int d = 0; d < f->e[i].ndim; d++) e[i].shape[d] = f->e[i].shape[d];
     }
-    fprintf(h, "}");
-    while (ftell(h) % 8) fputc(' ', h); /* data 8-byte aligned */
-    if (fclose(h) != 0) return -1;
-    FILE *out = fopen(path, "wb");
-    if (!out) {
-        free(text);
-        return -1;
-    }
-    uint64_t hl = len; /* the file is written little-endian (x86-64, aarch64) */
-    int ok = fwrite(&hl, 8, 1, out) == 1 && fwrite(text, 1, len, out) == len;
-    for (int i = 0; ok && i < f->n; i++)
-        ok = f->e[i].bytes == 0 || fwrite(f->e[i].data, 1, f->e[i].bytes, out) == f->e[i].bytes;
-    ok = fclose(out) == 0 && ok;
-    free(text);
-    return ok ? 0 : -1;
+    int n_meta = 0;
+    while (meta[2 * n_meta]) n_meta++;
+    return ins_st_write(path, e, f->n, meta, n_meta) == INS_OK ? 0 : -1;
 }
 
 /* ---- the model and the batch ------------------------------------------------------- */
