@@ -55,6 +55,11 @@ void ins_arena_reset(ins_arena *a);
 void ins_arena_free(ins_arena *a);
 /* This thread's arena, kept between calls so the steady state allocates nothing. */
 ins_arena *ins_thread_arena(void);
+
+/* fn(ctx, arena, tile, start, len) for every tile of INS_TILE points of n, in parallel, the
+ * arena (this thread's) reset for each tile. */
+typedef void (*ins_tile_fn)(void *ctx, ins_arena *ar, long tile, long start, int len);
+void ins_for_each_tile(long n, ins_tile_fn fn, void *ctx);
 /* Free everything allocated after a mark (for loops that would otherwise grow the arena). */
 typedef struct {
     ins_chunk *chunk;

@@ -2,9 +2,22 @@
  * from (SPEC 7). */
 #include "ins_impl.h"
 
-#include <cblas.h>
-#include <omp.h>
 #include <string.h>
+
+typedef struct {
+    const ins_model *m;
+    const ins_real *z, *xc;
+    ins_real *logit;
+} occupancy_job;
+
+static void occupancy_tile(void *p, ins_arena *ar, long tile, long start, int len)
+{
+    (void)tile;
+    const occupancy_job *j = p;
+    ins_mlp_acts acts;
+    const ins_real *s = ins_mlp_forward(&acts, ar, j->m->params, &j->m->occ, j->xc + 3 * start, j->z, len);
+    memcpy(j->logit + start, s, sizeof(ins_real) * len);
+}
 
 ins_status ins_occupancy(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
                          ins_real *logit)
@@ -19,22 +32,8 @@ ins_status ins_occupancy(const ins_model *m, const ins_pose *pose, const ins_rea
         if (s) return s;
         pose = &rest;
     }
-    const ins_real *z = pose ? pose->z : NULL;
-    openblas_set_num_threads(1);
-    int n_tiles = (n + INS_TILE - 1) / INS_TILE;
-#pragma omp parallel
-    {
-        ins_arena *ar = ins_thread_arena();
-#pragma omp for schedule(dynamic, 1)
-        for (int t = 0; t < n_tiles; t++) {
-            long start = (long)t * INS_TILE;
-            int len = n - start < INS_TILE ? (int)(n - start) : INS_TILE;
-            ins_arena_reset(ar);
-            ins_mlp_acts acts;
-            const ins_real *s = ins_mlp_forward(&acts, ar, m->params, &m->occ, xc + 3 * start, z, len);
-            memcpy(logit + start, s, sizeof(ins_real) * len);
-        }
-    }
+    occupancy_job j = {m, pose ? pose->z : NULL, xc, logit};
+    ins_for_each_tile(n, occupancy_tile, &j);
     if (pose == &rest) ins_pose_free(&rest);
     return INS_OK;
 }

@@ -233,6 +233,21 @@ static ins_query_out tile_out(const ins_query_out *o, long start, int K)
     return t;
 }
 
+typedef struct {
+    const tile_job *job;
+    const ins_real *xd;
+    const ins_query_out *out;
+    ins_query_stats *stats; /* one per tile, summed in tile order afterwards */
+} query_job;
+
+static void query_tile(void *p, ins_arena *ar, long tile, long start, int len)
+{
+    const query_job *q = p;
+    ins_query_out o = tile_out(q->out, start, q->job->K);
+    tile_job j = *q->job;
+    tile_run(&j, ar, q->xd + start * 3, len, &o, &q->stats[tile]);
+}
+
 ins_status ins_query(const ins_model *m, const ins_pose *pose, const ins_real *xd, int n,
                      const ins_query_opts *opts, ins_query_out *out, ins_query_stats *stats)
 {
@@ -240,27 +255,14 @@ ins_status ins_query(const ins_model *m, const ins_pose *pose, const ins_real *x
     const int *init;
     ins_status s = check_opts(m, opts, &init, &K, all);
     if (s || (s = check_points(xd, n))) return s;
-    openblas_set_num_threads(1); /* parallel over tiles, not inside each product */
     tile_job job = make_job(m, pose, opts, init, K);
-    int n_tiles = (n + INS_TILE - 1) / INS_TILE;
-    ins_query_stats total = {0};
-#pragma omp parallel
-    {
-        ins_arena *ar = ins_thread_arena();
-        ins_query_stats local = {0};
-#pragma omp for schedule(dynamic, 1)
-        for (int t = 0; t < n_tiles; t++) {
-            long start = (long)t * INS_TILE;
-            int len = n - start < INS_TILE ? (int)(n - start) : INS_TILE;
-            ins_query_out o = tile_out(out, start, K);
-            tile_job j = job;
-            ins_arena_reset(ar);
-            tile_run(&j, ar, xd + start * 3, len, &o, &local);
-        }
-#pragma omp critical
-        add_stats(&total, &local);
-    }
-    if (stats) add_stats(stats, &total);
+    long n_tiles = (n + INS_TILE - 1) / INS_TILE;
+    ins_query_stats *per_tile = calloc(n_tiles ? n_tiles : 1, sizeof *per_tile);
+    if (!per_tile) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    query_job q = {&job, xd, out, per_tile};
+    ins_for_each_tile(n, query_tile, &q);
+    for (long t = 0; stats && t < n_tiles; t++) add_stats(stats, &per_tile[t]);
+    free(per_tile);
     return INS_OK;
 }
 

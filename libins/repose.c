@@ -2,8 +2,27 @@
  * Closed form, no root finding, so every canonical vertex keeps its identity in every frame. */
 #include "ins_impl.h"
 
-#include <cblas.h>
-#include <omp.h>
+
+typedef struct {
+    const ins_model *m;
+    const ins_pose *pose;
+    const ins_real *xc;
+    ins_real *xd;
+} repose_job;
+
+static void repose_tile(void *p, ins_arena *ar, long tile, long start, int len)
+{
+    (void)tile;
+    const repose_job *j = p;
+    const ins_real *P = j->m->params;
+    ins_real *q = ins_arena_alloc(ar, (size_t)len * 3);
+    ins_pin_inverse(q, ar, P, &j->m->pin_c, j->pose->z, j->xc + start * 3, len);
+    ins_lbs_acts acts;
+    const ins_real *w = ins_lbs_weights(&acts, ar, P, &j->m->lbs, q, len);
+    ins_real *xp = ins_arena_alloc(ar, (size_t)len * 3);
+    ins_lbs_blend(xp, NULL, w, q, (const ins_real(*)[12])j->pose->bones, len, j->m->cfg.n_bones);
+    ins_pin_inverse(j->xd + start * 3, ar, P, &j->m->pin_d, j->pose->z, xp, len);
+}
 
 ins_status ins_repose(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
                       ins_real *xd)
@@ -11,26 +30,7 @@ ins_status ins_repose(const ins_model *m, const ins_pose *pose, const ins_real *
     for (long i = 0; i < 3L * n; i++)
         if (!isfinite(xc[i]))
             return ins_fail(INS_ERR_INVALID, "canonical point %ld is not finite", i / 3);
-    openblas_set_num_threads(1);
-    const ins_real *P = m->params;
-    const ins_real(*bones)[12] = (const ins_real(*)[12])pose->bones;
-    int n_tiles = (n + INS_TILE - 1) / INS_TILE;
-#pragma omp parallel
-    {
-        ins_arena *ar = ins_thread_arena();
-#pragma omp for schedule(dynamic, 1)
-        for (int t = 0; t < n_tiles; t++) {
-            long start = (long)t * INS_TILE;
-            int len = n - start < INS_TILE ? (int)(n - start) : INS_TILE;
-            ins_arena_reset(ar);
-            ins_real *q = ins_arena_alloc(ar, (size_t)len * 3);
-            ins_pin_inverse(q, ar, P, &m->pin_c, pose->z, xc + start * 3, len);
-            ins_lbs_acts acts;
-            const ins_real *w = ins_lbs_weights(&acts, ar, P, &m->lbs, q, len);
-            ins_real *xp = ins_arena_alloc(ar, (size_t)len * 3);
-            ins_lbs_blend(xp, NULL, w, q, bones, len, m->cfg.n_bones);
-            ins_pin_inverse(xd + start * 3, ar, P, &m->pin_d, pose->z, xp, len);
-        }
-    }
+    repose_job j = {m, pose, xc, xd};
+    ins_for_each_tile(n, repose_tile, &j);
     return INS_OK;
 }
