@@ -6,6 +6,7 @@ add_library(ins_io STATIC
   atomic_file.c
   read_file.c
   exr_image.c
+  png_image.c
   mesh_precheck.c
   mesh_openmesh.cpp
   draco_mesh.cpp
@@ -23,6 +24,7 @@ set_target_properties(ins_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(ins_io PRIVATE
   ins::openmesh
   ins::openexr
+  ins::png
   ins::gltf
   ins::draco
   ${CMAKE_DL_LIBS}

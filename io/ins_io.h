@@ -149,6 +149,36 @@ ins_io_status ins_io_exr_write(const char *path, const ins_io_image *image,
 ins_io_status ins_io_exr_read(const char *path, const char *const *channel_names,
                               int num_channels, ins_io_image *out);
 
+/* ------------------------------------------------------------ PNG image */
+
+/* An 8-bit image, channels interleaved: pixels [height, width, num_channels], row 0 at
+ * the top; num_channels 1 (grey), 3 (RGB) or 4 (RGBA, straight alpha). Values are
+ * sRGB-encoded colours. */
+typedef struct ins_io_image8 {
+    uint8_t *pixels;
+    int width;
+    int height;
+    int num_channels;
+} ins_io_image8;
+
+/* Releases `image->pixels` (malloc'd) and zeroes `image`. */
+void ins_io_image8_free(ins_io_image8 *image);
+
+/* Encodes `image` as PNG bytes (8-bit, sRGB chunk) into `out` (overwritten). */
+ins_io_status ins_io_png_encode(ins_io_buffer *out, const ins_io_image8 *image);
+
+/* ins_io_png_encode, then an atomic write to `path`. */
+ins_io_status ins_io_png_write(const char *path, const ins_io_image8 *image);
+
+/* Reads any PNG (grey, palette, 16-bit, with or without alpha) into `out`
+ * (overwritten), converted to 8 bits: 4 channels when the file has alpha (or tRNS),
+ * else 3. A file without the PNG signature, or truncated or corrupt, gives
+ * INS_IO_STATUS_BAD_FILE. */
+ins_io_status ins_io_png_read(const char *path, ins_io_image8 *out);
+
+/* The same from `size` bytes in memory. */
+ins_io_status ins_io_png_decode(const uint8_t *data, size_t size, ins_io_image8 *out);
+
 /* ----------------------------------------------------------------- Draco */
 
 typedef enum ins_io_draco_method {
