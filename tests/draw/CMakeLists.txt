@@ -1,0 +1,2 @@
+# draw/: font, rectangles, rasteriser and charts.
+ins_add_check_test(test_draw_font SOURCES test_draw_font.c LIBS ins_draw)
