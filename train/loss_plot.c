@@ -1,11 +1,10 @@
 /* The loss curve as a small PNG next to the checkpoint: log-scale loss against step,
- * drawn into an RGB buffer and written with libpng, atomically (io/). */
+ * drawn into an RGB buffer and written as PNG, atomically, by io/. */
 #include "loss_plot.h"
 
 #include "ins_io.h"
 
 #include <math.h>
-#include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -56,23 +55,8 @@ int loss_plot_write(const char *path, const long *steps, const double *loss, int
         double yb = H - MARGIN - (log10(loss[i]) - lo) / (hi - lo) * (H - 2 * MARGIN);
         line(img, xa, ya, xb, yb, curve);
     }
-    ins_io_atomic_file f;
-    int ok = ins_io_atomic_open(&f, path) == INS_IO_STATUS_OK;
-    png_structp png = ok ? png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL) : NULL;
-    png_infop info = png ? png_create_info_struct(png) : NULL;
-    ok = ok && png && info;
-    if (ok && setjmp(png_jmpbuf(png))) ok = 0;
-    else if (ok) {
-        png_init_io(png, f.stream);
-        png_set_IHDR(png, info, W, H, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-                     PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-        png_write_info(png, info);
-        for (int y = 0; y < H; y++) png_write_row(png, img + (size_t)y * W * 3);
-        png_write_end(png, NULL);
-    }
-    if (png) png_destroy_write_struct(&png, info ? &info : NULL);
-    if (ok) ok = ins_io_atomic_commit(&f) == INS_IO_STATUS_OK;
-    else ins_io_atomic_abort(&f);
+    ins_io_image8 image = {.pixels = img, .width = W, .height = H, .num_channels = 3};
+    int ok = ins_io_png_write(path, &image) == INS_IO_STATUS_OK;
     free(img);
     return ok;
 }
