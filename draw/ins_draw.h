@@ -52,6 +52,85 @@ int ins_draw_text_width(int scale, const char *text);
 void ins_draw_fill_rect(ins_io_image8 *image, int x0, int y0, int x1, int y1,
                         const uint8_t rgb[3]);
 
+/* ---- Colour ------------------------------------------------------------------------ */
+
+/* sRGB encoding of a linear value in [0, 1] (clamped) to 8 bits, and back. */
+uint8_t ins_draw_linear_to_srgb8(float linear);
+float ins_draw_srgb8_to_linear(uint8_t srgb);
+
+/* ---- Triangle rasteriser (raster.c) -------------------------------------------------- */
+
+/* A camera: world point p goes to camera space c = R (p - eye) (rows of R: right, up,
+ * back; the camera looks along -back), then to pixels
+ *   orthographic: (cx + scale c.x, cy - scale c.y), depth -c.z;
+ *   perspective:  (cx + scale c.x / -c.z, cy - scale c.y / -c.z), depth -c.z,
+ * with `scale` in pixels per world unit (orthographic) or the focal length in pixels
+ * (perspective). Perspective triangles with a corner nearer than `near` (default 1e-3)
+ * are skipped whole (no clipping). */
+typedef struct ins_draw_camera {
+    float rotation[9]; /* R [3, 3] row-major, rigid */
+    float eye[3];
+    int perspective;   /* 0: orthographic */
+    float scale;
+    float cx, cy;
+    float near;        /* 0: 1e-3 */
+} ins_draw_camera;
+
+/* A camera at `eye` looking at `target` with `up` (not parallel to target - eye) for a
+ * width x height image, centred; scale as above. */
+void ins_draw_camera_look_at(ins_draw_camera *camera, const float eye[3], const float target[3],
+                             const float up[3], int perspective, float scale, int width,
+                             int height);
+
+/* An orthographic camera that frames the box [lo, hi] seen from direction `from` (from
+ * the box's centre towards the camera, need not be unit; up is +y, or +z when `from` is
+ * vertical), the box's bounding sphere filling `fill` (0: 0.9) of the smaller image side. */
+void ins_draw_camera_frame_box(ins_draw_camera *camera, const float lo[3], const float hi[3],
+                               const float from[3], int width, int height, float fill);
+
+/* Projects world point p: pixel position xy [2] and depth (larger is farther). Returns 0
+ * when the point is behind a perspective camera's near plane. */
+int ins_draw_camera_project(const ins_draw_camera *camera, const float p[3], float xy[2],
+                            float *depth);
+
+/* A triangle mesh to draw. Colour per pixel: the texture at the interpolated UV
+ * (bilinear, wrapping, v = 0 at the texture's top row as glTF) when uvs and texture are
+ * given; else the interpolated vertex colour when colors is given; else `color` of the
+ * options. Vertex colours are linear RGB in [0, 1]; the texture is sRGB-encoded (as PNGs
+ * are); shading is computed in linear light and written sRGB-encoded. */
+typedef struct ins_draw_mesh {
+    const float *positions;          /* [V, 3] */
+    const float *normals;            /* [V, 3] or NULL: each face's own normal */
+    const float *colors;             /* [V, 3] or NULL */
+    const float *uvs;                /* [V, 2] or NULL */
+    const ins_io_image8 *texture;    /* 3 or 4 channels (alpha ignored), or NULL */
+    const uint32_t *faces;           /* [F, 3], indices < V */
+    size_t num_vertices, num_faces;
+} ins_draw_mesh;
+
+/* All zero: defaults. Lambert shading: light = ambient + (1 - ambient) max(0, n . l), with
+ * n the interpolated normal turned towards the camera (so both sides of a face are lit
+ * alike) and l the unit direction towards the light. */
+typedef struct ins_draw_render_options {
+    float light_dir[3];  /* towards the light, world space; all 0: from the camera */
+    float ambient;       /* 0: 0.25; negative: no ambient at all */
+    float color[3];      /* linear colour without colours or texture; all 0: 0.7 grey */
+    int cull_back;       /* nonzero: skip faces whose front (right-hand rule on the
+                            corner order) faces away from the camera */
+} ins_draw_render_options;
+
+/* Sets every entry of depth [width * height] to +infinity (nothing drawn yet). */
+void ins_draw_depth_clear(float *depth, int width, int height);
+
+/* Draws the mesh into image (3 or 4 channels) with the z-buffer depth [height, width]
+ * (same size as the image; read and updated: a pixel is written only where the surface is
+ * strictly nearer than depth). A pixel is covered when its centre (x + 0.5, y + 0.5) lies
+ * inside or on the edge of the projected triangle. Attributes are interpolated
+ * perspective-correctly. options may be NULL. Returns the number of pixel writes. Not
+ * thread-safe on the same image or depth. */
+size_t ins_draw_mesh_render(ins_io_image8 *image, float *depth, const ins_draw_camera *camera,
+                            const ins_draw_mesh *mesh, const ins_draw_render_options *options);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,2 +1,3 @@
 # draw/: font, rectangles, rasteriser and charts.
 ins_add_check_test(test_draw_font SOURCES test_draw_font.c LIBS ins_draw)
+ins_add_check_test(test_draw_raster SOURCES test_draw_raster.c LIBS ins_draw m)
