@@ -12,15 +12,19 @@
 static const char *help =
     "usage: ins synth --character procedural|FILE.glb --motion SPEC --frames N [--seed S]\n"
     "                 [--deform lbs|dqs] [--cloth none|skirt] [--cells C] --out DIR\n"
-    "Write a dataset (docs/DATASET.md): skeleton, bone transforms, posed meshes, rest mesh.\n"
+    "Write a dataset (docs/DATASET.md): skeleton, bone transforms, posed meshes, rest mesh\n"
+    "with skin weights (and UVs and rest/texture.png: the procedural character's labelled\n"
+    "per-part texture, or a glTF character's own).\n"
     "  --character C  procedural (the built-in humanoid on the CMU skeleton; default) or a\n"
     "                 skinned FILE.glb whose welded mesh is watertight\n"
-    "  --motion SPEC  walk, squat, arms, twist, kick, random (CMU skeleton only), a .bvh file\n"
-    "                 with the character's joint names, or anim:NAME_OR_INDEX (glTF)\n"
+    "  --motion SPEC  walk, squat, arms, twist, kick (CMU skeleton only), random (seeded\n"
+    "                 random poses, any skeleton), a .bvh file with the character's joint\n"
+    "                 names, or anim:NAME_OR_INDEX (glTF)\n"
     "  --frames N     number of frames (a BVH clip is sampled at N evenly spaced frames)\n"
     "  --seed S       seed of the random motion (default 1)\n"
     "  --deform D     lbs (linear blend skinning, default) or dqs (dual quaternions)\n"
-    "  --cloth C      none (default); skirt is not implemented yet\n"
+    "  --cloth C      none (default) or skirt (procedural character only): a flared skirt\n"
+    "                 from the waist to the knees, posed as hanging cloth, not by skinning\n"
     "  --cells C      marching-cubes cells over the body's height (default 112)\n"
     "  --out DIR      a new or empty directory\n";
 
@@ -73,10 +77,12 @@ int cmd_synth(int argc, char **argv)
     ins_synth_deform deform;
     ins_status s = ins_synth_deform_parse(deform_name, &deform);
     if (s) return cli_status_error("synth", s);
-    if (!strcmp(cloth, "skirt"))
-        return cli_usage_error("synth", "--cloth skirt is not implemented yet (use --cloth none)");
-    if (strcmp(cloth, "none")) return cli_usage_error("synth", "unknown --cloth '%s' (none or skirt)", cloth);
+    ins_synth_cloth cloth_kind;
+    if ((s = ins_synth_cloth_parse(cloth, &cloth_kind))) return cli_status_error("synth", s);
     int procedural = !strcmp(character, "procedural"), anim = !strncmp(motion, "anim:", 5);
+    if (!procedural && cloth_kind != INS_SYNTH_CLOTH_NONE)
+        return cli_usage_error("synth", "--cloth %s needs --character procedural (a glTF character keeps its own mesh)",
+                               cloth);
     if (procedural && anim)
         return cli_usage_error("synth", "--motion %s needs a glTF --character (the procedural one has no animations)", motion);
 
@@ -84,7 +90,7 @@ int cmd_synth(int argc, char **argv)
     if (progress) fprintf(stderr, "synth: loading the character\n");
     ins_synth_character ch;
     ins_io_motion m;
-    ins_synth_procedural_options po = {.cells = (int)cells};
+    ins_synth_procedural_options po = {.cells = (int)cells, .cloth = cloth_kind};
     if (procedural) s = ins_synth_character_procedural(&ch, &po);
     else s = ins_synth_character_gltf(&ch, anim ? &m : NULL, character, anim ? motion + 5 : NULL, (int)frames);
     if (s) return cli_status_error("synth", s);

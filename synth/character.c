@@ -129,15 +129,24 @@ nomem:
 
 /* ---------------------------------------------------------------- body */
 
-typedef enum { PRIM_CONE, PRIM_ELLIPSOID } prim_kind;
+typedef enum { PRIM_CONE, PRIM_ELLIPSOID, PRIM_SKIRT } prim_kind;
 
 typedef struct {
     prim_kind kind;
     int joint;      /* the joint whose skin weight this part carries */
-    double a[3], b[3]; /* cone: axis ends; ellipsoid: a = centre */
+    double a[3], b[3]; /* cone: axis ends; ellipsoid: a = centre; skirt: a = waist centre */
     double ra, rb;  /* cone radii at a and b */
     double r[3];    /* ellipsoid radii */
+    double top[2], hem[2], y_hem; /* skirt: x/z radii at the waist (y = a[1]) and the hem */
 } prim;
+
+/* The skirt (--cloth skirt), relative to the rest Hips joint: a solid elliptic frustum,
+ * vertical axis, from the waist down to just above the knees, its edges rounded. */
+#define SKIRT_TOP 0.09      /* waist above the Hips joint */
+#define SKIRT_HEM 0.45      /* hem below the Hips joint (the knees are 0.53 below) */
+#define SKIRT_DZ 0.005      /* axis in front of the Hips joint */
+#define SKIRT_ROUND 0.015   /* edge rounding */
+static const double skirt_top_r[2] = {0.14, 0.10}, skirt_hem_r[2] = {0.31, 0.18};
 
 #define MAX_PRIMS 40
 
@@ -147,8 +156,30 @@ typedef struct {
     double blend;
 } body;
 
+/* The skirt's x/z radii at height y (clamped to the skirt). */
+static void skirt_radii(const prim *q, double y, double r[2])
+{
+    double s = (q->a[1] - y) / (q->a[1] - q->y_hem);
+    s = s < 0 ? 0 : s > 1 ? 1 : s;
+    for (int i = 0; i < 2; i++) r[i] = q->top[i] + s * (q->hem[i] - q->top[i]);
+}
+
 static double prim_sdf(const prim *q, const double x[3])
 {
+    if (q->kind == PRIM_SKIRT) {
+        /* Elliptic frustum with rounded edges: the ellipse's first-order distance estimate
+         * across, the flat waist and hem planes along, combined as for a box. */
+        double r[2];
+        skirt_radii(q, x[1], r);
+        double u = (x[0] - q->a[0]) / (r[0] - SKIRT_ROUND), w = (x[2] - q->a[2]) / (r[1] - SKIRT_ROUND);
+        double k0 = sqrt(u * u + w * w);
+        double k1 = sqrt(u * u / ((r[0] - SKIRT_ROUND) * (r[0] - SKIRT_ROUND)) +
+                         w * w / ((r[1] - SKIRT_ROUND) * (r[1] - SKIRT_ROUND)));
+        double across = k1 > 1e-12 ? k0 * (k0 - 1) / k1 : -(fmin(r[0], r[1]) - SKIRT_ROUND);
+        double along = fmax(x[1] - (q->a[1] - SKIRT_ROUND), (q->y_hem + SKIRT_ROUND) - x[1]);
+        double out = hypot(fmax(across, 0), fmax(along, 0));
+        return out + fmin(fmax(across, along), 0) - SKIRT_ROUND;
+    }
     if (q->kind == PRIM_CONE) {
         double ba[3], pa[3], bb = 0, pb = 0;
         for (int i = 0; i < 3; i++) {
@@ -226,8 +257,26 @@ static void lerp3(double out[3], const float *a, const float *b, double s)
     for (int i = 0; i < 3; i++) out[i] = a[i] + s * (b[i] - a[i]);
 }
 
-/* The body parts, from the rest joint positions P [J, 3] and End Sites E [J, 3]. */
-static void body_build(body *bd, const float *P, const float *E, double blend)
+static void add_skirt(body *bd, const float *hips)
+{
+    SYNTH_ASSERT(bd->n < MAX_PRIMS);
+    prim *q = &bd->p[bd->n++];
+    memset(q, 0, sizeof *q);
+    q->kind = PRIM_SKIRT;
+    q->joint = J_HIPS;
+    q->a[0] = hips[0];
+    q->a[1] = hips[1] + SKIRT_TOP;
+    q->a[2] = hips[2] + SKIRT_DZ;
+    q->y_hem = hips[1] - SKIRT_HEM;
+    for (int i = 0; i < 2; i++) {
+        q->top[i] = skirt_top_r[i];
+        q->hem[i] = skirt_hem_r[i];
+    }
+}
+
+/* The body parts, from the rest joint positions P [J, 3] and End Sites E [J, 3]; the
+ * skirt, when asked for, is the last part. */
+static void body_build(body *bd, const float *P, const float *E, double blend, int skirt)
 {
     memset(bd, 0, sizeof *bd);
     bd->blend = blend;
@@ -264,6 +313,7 @@ static void body_build(body *bd, const float *P, const float *E, double blend)
         add_ellipsoid(bd, J_LEFTHAND + a, c, 0.045, 0.02, 0.038);
         add_cone(bd, J_LFINGERS + a, JP(J_LFINGERS + a), JE(J_LFINGERS + a), 0.021, 0.017);
     }
+    if (skirt) add_skirt(bd, JP(J_HIPS));
 #undef JP
 #undef JE
 }
@@ -276,6 +326,8 @@ static double body_bottom(const body *bd)
         const prim *q = &bd->p[i];
         if (q->kind == PRIM_CONE)
             lo = fmin(lo, fmin(q->a[1] - q->ra, q->b[1] - q->rb));
+        else if (q->kind == PRIM_SKIRT)
+            lo = fmin(lo, q->y_hem);
         else
             lo = fmin(lo, q->a[1] - q->r[1]);
     }
@@ -290,6 +342,15 @@ static void body_bounds(const body *bd, double lo[3], double hi[3])
     }
     for (int k = 0; k < bd->n; k++) {
         const prim *q = &bd->p[k];
+        if (q->kind == PRIM_SKIRT) {
+            for (int i = 0; i < 3; i += 2) {
+                lo[i] = fmin(lo[i], q->a[i] - q->hem[i / 2]);
+                hi[i] = fmax(hi[i], q->a[i] + q->hem[i / 2]);
+            }
+            lo[1] = fmin(lo[1], q->y_hem);
+            hi[1] = fmax(hi[1], q->a[1]);
+            continue;
+        }
         for (int i = 0; i < 3; i++) {
             double r = q->kind == PRIM_CONE ? fmax(q->ra, q->rb) : q->r[i];
             double a = q->a[i], b = q->kind == PRIM_CONE ? q->b[i] : q->a[i];
@@ -369,6 +430,164 @@ static void skin_weights(uint16_t *joints, float *weights, const body *bd, const
     }
 }
 
+/* ---------------------------------------------------------------- skirt */
+
+static double smoothstep01(double t)
+{
+    t = t < 0 ? 0 : t > 1 ? 1 : t;
+    return t * t * (3 - 2 * t);
+}
+
+#define CLOTH_MEMBER 0.03 /* a vertex this much nearer another part than the skirt: c = 0 */
+#define CLOTH_RAMP 0.6    /* c rises from the waist over this fraction of the skirt's length */
+#define CLOTH_FOLLOW 0.6  /* how far the hem's follow point goes toward the thighs' motion */
+
+/* The skirt's per-vertex data (README.md "Skirt"): cloth weight, waist anchor, follow
+ * amounts toward each thigh, and the thighs' rest capsules for the push-out. */
+static ins_status skirt_setup(ins_synth_skirt *sk, const body *bd, const float *verts, size_t V)
+{
+    const prim *q = &bd->p[bd->n - 1];
+    SYNTH_ASSERT(q->kind == PRIM_SKIRT);
+    sk->weight = malloc(V * sizeof *sk->weight);
+    sk->anchor = malloc(3 * V * sizeof *sk->anchor);
+    sk->follow = malloc(2 * V * sizeof *sk->follow);
+    if (!sk->weight || !sk->anchor || !sk->follow) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    sk->pelvis = J_HIPS;
+    sk->thigh[0] = J_LEFTUPLEG;
+    sk->thigh[1] = J_RIGHTUPLEG;
+    for (int k = 0; k < bd->n; k++) {
+        const prim *t = &bd->p[k];
+        int side = t->joint == J_LEFTUPLEG ? 0 : t->joint == J_RIGHTUPLEG ? 1 : -1;
+        if (side < 0) continue;
+        for (int i = 0; i < 3; i++) {
+            sk->leg[side][i] = (float)t->a[i];
+            sk->leg[side][3 + i] = (float)t->b[i];
+        }
+        sk->leg[side][6] = (float)t->ra;
+        sk->leg[side][7] = (float)t->rb;
+    }
+    double len = q->a[1] - q->y_hem;
+    for (size_t v = 0; v < V; v++) {
+        double x[3] = {verts[3 * v], verts[3 * v + 1], verts[3 * v + 2]};
+        double ds = prim_sdf(q, x), dmin = ds;
+        for (int k = 0; k < bd->n - 1; k++) dmin = fmin(dmin, prim_sdf(&bd->p[k], x));
+        double member = 1 - smoothstep01((ds - dmin) / CLOTH_MEMBER);
+        double down = smoothstep01((q->a[1] - x[1]) / (CLOTH_RAMP * len));
+        sk->weight[v] = (float)(member * down);
+        /* Anchor: the point straight up on the waist ellipse's scaled copy. */
+        double r[2], y = fmin(fmax(x[1], q->y_hem), q->a[1]);
+        skirt_radii(q, y, r);
+        double dx = x[0] - q->a[0], dz = x[2] - q->a[2];
+        sk->anchor[3 * v] = (float)(q->a[0] + dx * q->top[0] / r[0]);
+        sk->anchor[3 * v + 1] = (float)q->a[1];
+        sk->anchor[3 * v + 2] = (float)(q->a[2] + dz * q->top[1] / r[1]);
+        double left = smoothstep01(0.5 + dx / q->hem[0]); /* +X is the character's left */
+        double s = CLOTH_FOLLOW * smoothstep01((q->a[1] - x[1]) / len);
+        sk->follow[2 * v] = (float)(s * left);
+        sk->follow[2 * v + 1] = (float)(s * (1 - left));
+    }
+    return INS_OK;
+}
+
+/* ---------------------------------------------------------------- UVs */
+
+/* Short labels of the parts' tiles, by owning joint (the skirt's is "SKIRT"). */
+static const char *const part_labels[J_COUNT] = {
+    [J_HIPS] = "PELVIS", [J_LOWERBACK] = "BELLY", [J_SPINE] = "WAIST", [J_SPINE1] = "CHEST",
+    [J_NECK] = "NECK", [J_NECK1] = "NECK1", [J_HEAD] = "HEAD",
+    [J_LHIPJOINT] = "LHIP", [J_LEFTUPLEG] = "LTHIGH", [J_LEFTLEG] = "LSHIN", [J_LEFTFOOT] = "LFOOT",
+    [J_LEFTTOEBASE] = "LTOES", [J_LEFTSHOULDER] = "LSHOULD", [J_LEFTARM] = "LUPARM",
+    [J_LEFTFOREARM] = "LFOREARM", [J_LEFTHAND] = "LHAND", [J_LFINGERS] = "LFINGERS",
+    [J_RHIPJOINT] = "RHIP", [J_RIGHTUPLEG] = "RTHIGH", [J_RIGHTLEG] = "RSHIN", [J_RIGHTFOOT] = "RFOOT",
+    [J_RIGHTTOEBASE] = "RTOES", [J_RIGHTSHOULDER] = "RSHOULD", [J_RIGHTARM] = "RUPARM",
+    [J_RIGHTFOREARM] = "RFOREARM", [J_RIGHTHAND] = "RHAND", [J_RFINGERS] = "RFINGERS",
+};
+
+#define TILE_COLS 7
+#define TILE_ROWS 4
+#define TILE_PX 160
+#define TILE_INSET 0.06 /* margin of each tile left out of its part's projection */
+
+/* (u, v) in [0, 1]^2 of point x on part q: spherical about the centre for ellipsoids,
+ * cylindrical about the axis for cones (v along it, caps included) and the skirt. */
+static void part_uv(const prim *q, const double x[3], double uv[2])
+{
+    if (q->kind == PRIM_ELLIPSOID) {
+        double d[3], n = 0;
+        for (int i = 0; i < 3; i++) {
+            d[i] = (x[i] - q->a[i]) / q->r[i];
+            n += d[i] * d[i];
+        }
+        n = sqrt(n);
+        uv[0] = atan2(d[0], d[2]) / (2 * M_PI) + 0.5;
+        uv[1] = n > 1e-12 ? acos(fmax(-1, fmin(1, d[1] / n))) / M_PI : 0.5;
+        return;
+    }
+    if (q->kind == PRIM_SKIRT) {
+        uv[0] = atan2(x[0] - q->a[0], x[2] - q->a[2]) / (2 * M_PI) + 0.5;
+        uv[1] = (q->a[1] - x[1]) / (q->a[1] - q->y_hem);
+        return;
+    }
+    double e[3], len = 0;
+    for (int i = 0; i < 3; i++) {
+        e[i] = q->b[i] - q->a[i];
+        len += e[i] * e[i];
+    }
+    len = sqrt(len);
+    for (int i = 0; i < 3; i++) e[i] /= len;
+    double ref[3] = {0, 0, 1};
+    if (fabs(e[2]) > 0.9) {
+        ref[1] = 1;
+        ref[2] = 0;
+    }
+    double re = ref[0] * e[0] + ref[1] * e[1] + ref[2] * e[2], e1[3], e2[3], n1 = 0;
+    for (int i = 0; i < 3; i++) {
+        e1[i] = ref[i] - re * e[i];
+        n1 += e1[i] * e1[i];
+    }
+    n1 = sqrt(n1);
+    for (int i = 0; i < 3; i++) e1[i] /= n1;
+    e2[0] = e[1] * e1[2] - e[2] * e1[1];
+    e2[1] = e[2] * e1[0] - e[0] * e1[2];
+    e2[2] = e[0] * e1[1] - e[1] * e1[0];
+    double p[3] = {x[0] - q->a[0], x[1] - q->a[1], x[2] - q->a[2]};
+    double t = p[0] * e[0] + p[1] * e[1] + p[2] * e[2];
+    double c1 = p[0] * e1[0] + p[1] * e1[1] + p[2] * e1[2];
+    double c2 = p[0] * e2[0] + p[1] * e2[1] + p[2] * e2[2];
+    uv[0] = atan2(c2, c1) / (2 * M_PI) + 0.5;
+    uv[1] = (t + q->ra) / (len + q->ra + q->rb);
+}
+
+/* Each vertex's UV in the tile of its nearest part; the labelled texture. */
+static ins_status body_uvs(ins_synth_character *c, const body *bd)
+{
+    SYNTH_ASSERT(bd->n <= TILE_COLS * TILE_ROWS);
+    size_t V = c->mesh.num_vertices;
+    if (!(c->mesh.uvs = malloc(2 * V * sizeof *c->mesh.uvs))) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    for (size_t v = 0; v < V; v++) {
+        const float *p = c->mesh.positions + 3 * v;
+        double x[3] = {p[0], p[1], p[2]}, best = DBL_MAX, uv[2];
+        int part = 0;
+        for (int k = 0; k < bd->n; k++) {
+            double d = prim_sdf(&bd->p[k], x);
+            if (d < best) {
+                best = d;
+                part = k;
+            }
+        }
+        part_uv(&bd->p[part], x, uv);
+        for (int i = 0; i < 2; i++) {
+            double t = fmin(fmax(uv[i], 0), 1);
+            int cell = i == 0 ? part % TILE_COLS : part / TILE_COLS, n = i == 0 ? TILE_COLS : TILE_ROWS;
+            c->mesh.uvs[2 * v + i] = (float)((cell + TILE_INSET + (1 - 2 * TILE_INSET) * t) / n);
+        }
+    }
+    const char *labels[TILE_COLS * TILE_ROWS];
+    for (int k = 0; k < bd->n; k++)
+        labels[k] = bd->p[k].kind == PRIM_SKIRT ? "SKIRT" : part_labels[bd->p[k].joint];
+    return synth_texture_paint(&c->texture, TILE_COLS, TILE_ROWS, TILE_PX, labels, bd->n);
+}
+
 void ins_synth_character_free(ins_synth_character *c)
 {
     SYNTH_ASSERT(c);
@@ -376,6 +595,10 @@ void ins_synth_character_free(ins_synth_character *c)
     ins_io_mesh_free(&c->mesh);
     free(c->joints);
     free(c->weights);
+    free(c->skirt.weight);
+    free(c->skirt.anchor);
+    free(c->skirt.follow);
+    ins_io_image8_free(&c->texture);
     memset(c, 0, sizeof *c);
 }
 
@@ -403,6 +626,8 @@ ins_status ins_synth_character_procedural(ins_synth_character *out,
         return ins_fail(INS_ERR_INVALID, "procedural character: cells must be 16 to 512, not %d", o.cells);
     if (!(o.blend > 0 && o.blend < 0.2f) || !(o.falloff > 0 && o.falloff < 1))
         return ins_fail(INS_ERR_INVALID, "procedural character: blend must be in (0, 0.2) m and falloff in (0, 1) m");
+    if (o.cloth != INS_SYNTH_CLOTH_NONE && o.cloth != INS_SYNTH_CLOTH_SKIRT)
+        return ins_fail(INS_ERR_INVALID, "procedural character: unknown cloth %d", (int)o.cloth);
 
     /* Build with the root at 0, then lift it so that the soles touch y = 0. */
     ins_status s = skeleton_make(&out->skeleton, 0);
@@ -410,12 +635,12 @@ ins_status ins_synth_character_procedural(ins_synth_character *out,
     float E[3 * J_COUNT];
     body bd;
     joint_ends(E, &out->skeleton);
-    body_build(&bd, out->skeleton.rest_joints, E, o.blend);
+    body_build(&bd, out->skeleton.rest_joints, E, o.blend, 0);
     double lift = -body_bottom(&bd);
     ins_io_skeleton_free(&out->skeleton);
     if ((s = skeleton_make(&out->skeleton, lift))) return s;
     joint_ends(E, &out->skeleton);
-    body_build(&bd, out->skeleton.rest_joints, E, o.blend);
+    body_build(&bd, out->skeleton.rest_joints, E, o.blend, o.cloth == INS_SYNTH_CLOTH_SKIRT);
 
     double lo[3], hi[3];
     body_bounds(&bd, lo, hi);
@@ -459,6 +684,14 @@ ins_status ins_synth_character_procedural(ins_synth_character *out,
         return ins_fail(INS_ERR_NOMEM, "out of memory");
     }
     skin_weights(out->joints, out->weights, &bd, out->mesh.positions, V, o.falloff);
+    if (o.cloth == INS_SYNTH_CLOTH_SKIRT && (s = skirt_setup(&out->skirt, &bd, out->mesh.positions, V))) {
+        ins_synth_character_free(out);
+        return s;
+    }
+    if ((s = body_uvs(out, &bd))) {
+        ins_synth_character_free(out);
+        return s;
+    }
     float ylo = FLT_MAX, yhi = -FLT_MAX;
     for (size_t v = 0; v < V; v++) {
         ylo = fminf(ylo, out->mesh.positions[3 * v + 1]);

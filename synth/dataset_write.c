@@ -125,6 +125,13 @@ ins_status ins_synth_dataset_write(const char *dir, const ins_synth_character *c
         skin[n_skin++] = (ins_st_entry){"uv", "F32", 2, {(int64_t)V, 2}, c->mesh.uvs, V * 2 * sizeof(float)};
     snprintf(path, sizeof path, "%s/rest/skin.safetensors", dir);
     if ((s = ins_st_write(path, skin, n_skin, NULL, 0))) goto done;
+    if (c->texture.pixels) {
+        snprintf(path, sizeof path, "%s/rest/texture.png", dir);
+        if ((is = ins_io_png_write(path, &c->texture))) {
+            s = synth_io_fail(is);
+            goto done;
+        }
+    }
 
     /* Bone transforms of every frame, then the posed meshes. */
     for (int f = 0; f < F; f++) {
@@ -139,8 +146,7 @@ ins_status ins_synth_dataset_write(const char *dir, const ins_synth_character *c
     if ((s = ins_st_write(path, &poses, 1, NULL, 0))) goto done;
 
     for (int f = 0; f < F; f++) {
-        ins_synth_skin(posed, c->mesh.positions, c->joints, c->weights, V, bones + (size_t)f * J * 12, J,
-                       o.deform);
+        ins_synth_pose(posed, c, bones + (size_t)f * J * 12, o.deform);
         for (size_t i = 0; i < 3 * V; i++)
             if (!isfinite(posed[i])) {
                 s = ins_fail(INS_ERR_NUMERIC, "frame %d: a posed vertex is not finite", f);

@@ -23,7 +23,7 @@ ins_status ins_synth_character_gltf(ins_synth_character *out, ins_io_motion *mot
     if (motion) memset(motion, 0, sizeof *motion);
     if (motion && num_frames < 1)
         return ins_fail(INS_ERR_INVALID, "the number of frames must be at least 1, not %d", num_frames);
-    ins_io_gltf_options go = {.skip_texture = 1};
+    ins_io_gltf_options go = {0};
     if (animation && all_digits(animation)) go.animation_index = atoi(animation);
     else if (animation) go.animation_name = animation;
     ins_io_gltf_character g;
@@ -70,6 +70,30 @@ ins_status ins_synth_character_gltf(ins_synth_character *out, ins_io_motion *mot
         out->weights = g.welded_weights;
         g.welded_joints = NULL;
         g.welded_weights = NULL;
+        /* UVs: each welded vertex takes its lowest original vertex's (seams smear); the
+         * base-colour texture as it is. */
+        size_t W = out->mesh.num_vertices;
+        if (g.mesh.uvs && g.texture.pixels && (out->mesh.uvs = malloc(2 * W * sizeof(float)))) {
+            unsigned char *seen = calloc(W, 1);
+            if (!seen) {
+                free(out->mesh.uvs);
+                out->mesh.uvs = NULL;
+            }
+            for (size_t i = 0; seen && i < g.mesh.num_vertices; i++) {
+                uint32_t w = g.weld_map[i];
+                if (seen[w]) continue;
+                seen[w] = 1;
+                for (int k = 0; k < 2; k++) {
+                    float t = g.mesh.uvs[2 * i + k];
+                    out->mesh.uvs[2 * w + k] = t;
+                }
+            }
+            free(seen);
+        }
+        if (out->mesh.uvs) {
+            out->texture = (ins_io_image8){g.texture.pixels, g.texture.width, g.texture.height, 4};
+            memset(&g.texture, 0, sizeof g.texture);
+        }
         float lo = INFINITY, hi = -INFINITY;
         for (size_t v = 0; v < out->mesh.num_vertices; v++) {
             lo = fminf(lo, out->mesh.positions[3 * v + 1]);

@@ -31,13 +31,38 @@ extern "C" {
 #define INS_SYNTH_PROCEDURAL_JOINTS 31
 #define INS_SYNTH_MAX_INFLUENCES 4
 
+/* Clothing of the procedural character. */
+typedef enum ins_synth_cloth {
+    INS_SYNTH_CLOTH_NONE = 0,
+    INS_SYNTH_CLOTH_SKIRT, /* a flared skirt, waist to knee, posed by the hanging-cloth rule */
+} ins_synth_cloth;
+
+/* Parses "none" / "skirt"; INS_ERR_INVALID otherwise. */
+ins_status ins_synth_cloth_parse(const char *name, ins_synth_cloth *out);
+
+/* The skirt's posing data (README.md "Skirt"): per vertex a cloth weight c and what the
+ * hanging-cloth rule needs. weight NULL: no cloth, every vertex is skinned as usual. */
+typedef struct ins_synth_skirt {
+    float *weight;        /* [V] c in [0, 1]: 0 plain skinning (exactly), 1 on the hem */
+    float *anchor;        /* [V, 3] rest-pose point at the waist that the vertex hangs from */
+    float *follow;        /* [V, 2] how far its follow point goes toward the left and right
+                           * thigh's motion (0: pelvis-rigid) */
+    int pelvis;           /* joint index of the pelvis (Hips) */
+    int thigh[2];         /* left and right thigh joints (LeftUpLeg, RightUpLeg) */
+    float leg[2][8];      /* per thigh, rest pose: hip x y z, knee x y z, radius at hip, at knee */
+} ins_synth_skirt;
+
 /* A skinned character in its rest pose. */
 typedef struct ins_synth_character {
     ins_io_skeleton skeleton; /* J joints, parents first; rest_* filled */
-    ins_io_mesh mesh;         /* the rest mesh: watertight, one component; uvs may be NULL */
+    ins_io_mesh mesh;         /* the rest mesh: watertight, one component; uvs [V, 2] in [0, 1]
+                               * (v = 0 the texture's top row, glTF's convention) or NULL */
     uint16_t *joints;         /* [V, 4] joint indices of the influences */
     float *weights;           /* [V, 4] their weights, largest first, summing to 1 */
     double height;            /* Y extent of the rest mesh (metres) */
+    ins_synth_skirt skirt;    /* cloth; skirt.weight NULL when none */
+    ins_io_image8 texture;    /* base colour (sRGB, 3 or 4 channels) for mesh.uvs; pixels
+                               * NULL when none */
 } ins_synth_character;
 
 /* All zero means defaults. */
@@ -46,10 +71,13 @@ typedef struct ins_synth_procedural_options {
     float blend;     /* smooth-min radius joining the body parts, metres (default 0.03) */
     float falloff;   /* skin-weight falloff length, metres (default 0.015): see README */
     int n_threads;   /* mesher threads, 0: OpenMP's default */
+    ins_synth_cloth cloth; /* default none */
 } ins_synth_procedural_options;
 
 /* Builds the procedural humanoid (CMU joint names and hierarchy, T-pose matching the BVH's
- * zero pose, about 1.7 m tall, feet on y = 0, facing +Z). `opt` may be NULL. `out` is
+ * zero pose, about 1.7 m tall, feet on y = 0, facing +Z), with a skirt when opt->cloth says
+ * so, UVs (one tile of `texture` per body part, README.md "Texture") and its labelled
+ * texture (7 x 4 tiles of 160 pixels: 1120 x 640). `opt` may be NULL. `out` is
  * overwritten (zeroed on failure). Fails with INS_ERR_INVALID for bad options and
  * INS_ERR_NUMERIC if the mesh came out not watertight or in several pieces (a bug). */
 ins_status ins_synth_character_procedural(ins_synth_character *out,
@@ -89,6 +117,14 @@ void ins_synth_skin(float *out, const float *positions, const uint16_t *joints,
                     const float *weights, size_t num_vertices, const float *bones,
                     int num_joints, ins_synth_deform deform);
 
+/* Poses the character's rest mesh for one frame: out [V, 3] (overwritten) is
+ * ins_synth_skin of its vertices with `bones` [J, 3, 4]; then, when the character has a
+ * skirt, each vertex with cloth weight c > 0 becomes (1 - c) skinned + c cloth, the cloth
+ * position from the hanging-cloth rule (README.md "Skirt"). Vertices with c = 0 are exactly
+ * the skinned ones; identity bones give the rest mesh. */
+void ins_synth_pose(float *out, const ins_synth_character *c, const float *bones,
+                    ins_synth_deform deform);
+
 /* Bone transforms for one pose given as local joint transforms: bones [J, 3, 4]
  * (overwritten) = G_j(local) rest_global_j^-1. INS_ERR_NUMERIC on a non-finite result. */
 ins_status ins_synth_bones_from_local(float *bones, const ins_io_skeleton *skeleton,
@@ -96,8 +132,10 @@ ins_status ins_synth_bones_from_local(float *bones, const ins_io_skeleton *skele
 
 /* ------------------------------------------------------------------- motions */
 
-/* A motion for `skeleton` from SPEC: "walk", "squat", "arms", "twist", "kick", "random"
- * (procedural, for the CMU skeleton; random is seeded by `seed`), or a path ending in
+/* A motion for `skeleton` from SPEC: "walk", "squat", "arms", "twist", "kick" (procedural,
+ * for the CMU skeleton), "random" (seeded by `seed`: within rough joint limits on the CMU
+ * skeleton; on any other skeleton every non-root joint turns up to 35 degrees about each
+ * axis from its rest rotation, the root stays at rest), or a path ending in
  * ".bvh" whose joints have the skeleton's names and parents (mapped by name; the BVH's
  * rotations drive the skeleton's own offsets, its root translation is rescaled to the
  * skeleton's leg length). num_frames >= 1; a BVH is sampled at num_frames evenly spaced
@@ -122,7 +160,9 @@ typedef struct ins_synth_dataset_options {
 /* Writes the dataset of docs/DATASET.md to `dir`: creates it when it does not exist and
  * refuses (INS_ERR_INVALID) one that is not empty; every file is written atomically.
  * motion->num_joints must equal the character's joint count (contract). Frames are the
- * skinned rest mesh, so every frame has the rest mesh's vertices in order. */
+ * rest mesh posed by ins_synth_pose, so every frame has the rest mesh's vertices in order.
+ * rest/skin.safetensors gets "uv" and rest/texture.png the texture when the character has
+ * them. */
 ins_status ins_synth_dataset_write(const char *dir, const ins_synth_character *c,
                                    const ins_io_motion *motion,
                                    const ins_synth_dataset_options *opt);

@@ -270,6 +270,70 @@ static ins_status motion_procedural(ins_io_motion *out, const ins_io_skeleton *s
     return s;
 }
 
+/* Random poses for any skeleton: keys every 8 frames, each non-root joint's rotation its
+ * rest rotation times Rx Ry Rz of angles uniform in +-GENERIC_RANDOM_DEG, interpolated
+ * with smoothstep; the root keeps its rest transform. */
+#define GENERIC_RANDOM_DEG 35.0
+
+static void generic_key(double *angles, int J, uint64_t *state)
+{
+    for (int j = 0; j < 3 * J; j++) angles[j] = rng_uniform(state, -GENERIC_RANDOM_DEG, GENERIC_RANDOM_DEG);
+}
+
+static ins_status motion_random_generic(ins_io_motion *out, const ins_io_skeleton *sk, int F, uint64_t seed)
+{
+    int J = sk->num_joints;
+    ins_status s = motion_alloc(out, F, J, 30);
+    if (s) return s;
+    double *key0 = malloc(3 * (size_t)J * sizeof *key0), *key1 = malloc(3 * (size_t)J * sizeof *key1);
+    if (!key0 || !key1) {
+        free(key0);
+        free(key1);
+        ins_io_motion_free(out);
+        return ins_fail(INS_ERR_NOMEM, "out of memory");
+    }
+    uint64_t state = seed ^ 0x5eed5eed5eedull;
+    int nkeys = F / 8 + 2, key = 0;
+    generic_key(key0, J, &state);
+    generic_key(key1, J, &state);
+    for (int f = 0; f < F; f++) {
+        while (f >= 8 * (key + 1) && key + 2 < nkeys) {
+            memcpy(key0, key1, 3 * (size_t)J * sizeof *key0);
+            generic_key(key1, J, &state);
+            key++;
+        }
+        double t = (f - 8 * key) / 8.0;
+        t = t * t * (3 - 2 * t);
+        float *local = out->local + (size_t)f * J * 12;
+        memcpy(local, sk->rest_local, 12 * (size_t)J * sizeof *local);
+        for (int j = 0; j < J; j++) {
+            if (sk->parents[j] < 0) continue;
+            double a[3], R[12], rest[12];
+            for (int i = 0; i < 3; i++) a[i] = key0[3 * j + i] + t * (key1[3 * j + i] - key0[3 * j + i]);
+            rot_xyz(R, a);
+            float *L = local + 12 * j;
+            synth_mat_from_float(rest, L);
+            synth_mat_mul(R, rest, R); /* R_rest R, the rest offset kept */
+            for (int i = 0; i < 3; i++)
+                for (int k = 0; k < 3; k++) L[4 * i + k] = (float)R[4 * i + k];
+        }
+    }
+    free(key0);
+    free(key1);
+    return INS_OK;
+}
+
+/* Whether `sk` has every CMU joint (by name). */
+static int has_cmu(const ins_io_skeleton *sk)
+{
+    for (int j = 0; j < J_COUNT; j++) {
+        int found = 0;
+        for (int k = 0; k < sk->num_joints && !found; k++) found = !strcmp(sk->names[k], synth_cmu_names[j]);
+        if (!found) return 0;
+    }
+    return 1;
+}
+
 /* Y extent from the root down to the lowest joint, in the rest pose. */
 static double leg_height(const ins_io_skeleton *sk, int root)
 {
@@ -361,6 +425,7 @@ ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
     memset(out, 0, sizeof *out);
     if (num_frames < 1) return ins_fail(INS_ERR_INVALID, "the number of frames must be at least 1, not %d", num_frames);
     if (ends_with(spec, ".bvh")) return motion_bvh(out, skeleton, spec, num_frames);
+    if (!strcmp(spec, "random") && !has_cmu(skeleton)) return motion_random_generic(out, skeleton, num_frames, seed);
     for (size_t i = 0; i < sizeof motion_names / sizeof *motion_names; i++)
         if (!strcmp(spec, motion_names[i].name))
             return motion_procedural(out, skeleton, motion_names[i].kind, num_frames, seed);

@@ -36,6 +36,12 @@ void synth_mat_inverse_rigid(double out[12], const double m[12]);
 /* R = Rz(z) Ry(y) Rx(x), angles in degrees, t = 0. */
 void synth_mat_euler(double out[12], double x_deg, double y_deg, double z_deg);
 
+/* The labelled tile texture (texture.c): cols x rows square tiles of tile_px pixels, tile k
+ * (row-major from the top left) with its own colour, a checker pattern and labels[k] over
+ * k's number in ins_draw's font; tiles from num_tiles on are grey. `out` overwritten (RGB). */
+ins_status synth_texture_paint(ins_io_image8 *out, int cols, int rows, int tile_px,
+                               const char *const *labels, int num_tiles);
+
 /* Status from an ins_io failure, keeping its message. */
 ins_status synth_io_fail(ins_io_status s);
 

@@ -12,6 +12,11 @@ done
 [ ! -e "$tmp/ok/frames/000003.ply" ] || { echo "synth: one frame too many"; exit 1; }
 grep -q '"format": "ins-dataset-1"' "$tmp/ok/dataset.json"
 [ -z "$(find "$tmp/ok" -name "*.tmp.*")" ] || { echo "synth: temporary files left"; exit 1; }
+# The skirt, the texture and its UVs.
+"$ins" synth --motion kick --frames 2 --cloth skirt --out "$tmp/skirt"
+grep -q '"cloth": "skirt"' "$tmp/skirt/dataset.json"
+head -c 8 "$tmp/skirt/rest/texture.png" | od -An -c | grep -q 'P   N   G' || { echo "synth: texture.png is not a PNG"; exit 1; }
+grep -q '"uv"' "$tmp/skirt/rest/skin.safetensors" || { echo "synth: no uv in skin.safetensors"; exit 1; }
 
 # A BVH with a NaN in its first frame line.
 awk 'f==1 {sub(/^[^ ]+/, "nan"); f=2} /^Frame Time/ {f=1} {print}' <<'BVH' > "$tmp/nan.bvh"
@@ -46,7 +51,8 @@ grep -v "^nan" "$tmp/nan.bvh" > "$tmp/one.bvh" && echo "0 0 0 0 0 0" >> "$tmp/on
 expect2 --motion "$tmp/one.bvh" --frames 1 --out "$tmp/c"  # another skeleton
 expect2 --motion walk --frames 2 --out "$tmp/full"
 expect2 --motion walk --frames 2 --deform blend --out "$tmp/d"
-expect2 --motion walk --frames 2 --cloth skirt --out "$tmp/e"
+expect2 --motion walk --frames 2 --cloth cape --out "$tmp/e"
+expect2 --character "$tmp/nan.bvh" --motion walk --frames 2 --cloth skirt --out "$tmp/e"  # skirt: procedural only
 expect2 --motion walk --frames 2
 expect2 --bogus
 if [ -n "$bvh" ] && [ -r "$bvh" ]; then
