@@ -131,6 +131,24 @@ void ins_draw_depth_clear(float *depth, int width, int height);
 size_t ins_draw_mesh_render(ins_io_image8 *image, float *depth, const ins_draw_camera *camera,
                             const ins_draw_mesh *mesh, const ins_draw_render_options *options);
 
+/* ---- Bar charts (charts.c) ------------------------------------------------------------ */
+
+/* A bar chart: one labelled bar per value, the value printed above it, a y axis from 0 (or
+ * the smallest negative value) to the largest value with ticks, and a title. A NaN or
+ * infinite value gets no bar and "n/a" as its value. */
+typedef struct ins_draw_bar_chart {
+    const char *title;          /* may be NULL */
+    const char *y_label;        /* unit or quantity, drawn above the axis; may be NULL */
+    const char *const *labels;  /* [n] bar labels (shortened to fit with "..") */
+    const double *values;       /* [n] */
+    int n;
+    const char *value_format;   /* printf format for one double; NULL: "%.3g" */
+} ins_draw_bar_chart;
+
+/* Draws the chart over the whole image (3 or 4 channels; white background, bars in a fixed
+ * palette). Any size works; below about 160 x 120 pixels the text is clipped. */
+void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *chart);
+
 #ifdef __cplusplus
 }
 #endif
