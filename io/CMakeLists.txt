@@ -9,6 +9,7 @@ add_library(ins_io STATIC
   png_image.c
   mesh_precheck.c
   mesh_openmesh.cpp
+  mesh_clean.cpp
   draco_mesh.cpp
   gltf_probe.cpp
   skeleton.c
@@ -31,6 +32,12 @@ target_link_libraries(ins_io PRIVATE
   m
 )
 add_library(ins::io ALIAS ins_io)
+# mesh_clean.cpp's decimater needs OpenMesh's Tools library (same Debian package as
+# OpenMeshCore, libopenmesh-dev).
+if(NOT TARGET OpenMeshTools)
+  ins_missing("OpenMesh's OpenMeshTools (CMake config)" libopenmesh-dev)
+endif()
+target_link_libraries(ins_io PRIVATE OpenMeshTools)
 # OpenMesh's VectorT has an empty default constructor by design; gcc 12 then warns
 # inside OpenMesh's own templates, which we cannot change.
-set_source_files_properties(mesh_openmesh.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+set_source_files_properties(mesh_openmesh.cpp mesh_clean.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

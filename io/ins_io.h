@@ -122,6 +122,49 @@ ins_io_status ins_io_mesh_write(const char *path, const ins_io_mesh *mesh);
  * warnings (an OBJ's missing .mtl file) are ignored. */
 ins_io_status ins_io_mesh_read(const char *path, ins_io_mesh *out);
 
+/* ------------------------------------------------------ mesh clean-up */
+
+/* All zero means: keep the largest component, no decimation. */
+typedef struct ins_io_clean_options {
+    size_t target_vertices;   /* > 0: decimate to about this many vertices (a closed mesh
+                                 only); 0 or >= the vertex count: no decimation */
+    int keep_all_components;  /* nonzero: keep every connected component */
+    float max_normal_degrees; /* decimation: most a collapse may turn a face normal;
+                                 0 = 45 */
+} ins_io_clean_options;
+
+/* What ins_io_mesh_clean did. */
+typedef struct ins_io_clean_report {
+    size_t components;                /* connected components of the input (0 when kept) */
+    size_t component_faces_dropped;   /* faces of the smaller components */
+    size_t degenerate_faces;          /* faces repeating a vertex, or of zero area */
+    size_t nonmanifold_faces_dropped; /* faces reusing a directed edge (rare) */
+    size_t unused_vertices_dropped;
+    size_t vertices, faces;           /* the result's counts */
+} ins_io_clean_report;
+
+/* Cleans `mesh` in place (its arrays are replaced; free it as usual): keeps the
+ * largest connected component (faces joined by shared vertices; ties: the one with
+ * the lowest face index) unless options->keep_all_components; drops faces that repeat
+ * a vertex; removes zero-area faces by collapsing their short edge or flipping their
+ * long edge (which keeps a closed surface closed); drops unused vertices; then, when
+ * options->target_vertices asks for it, decimates with OpenMesh's Decimater (quadric
+ * error, no normal flips beyond max_normal_degrees, collapses that keep the mesh
+ * manifold) and checks that every edge is still shared by exactly two faces. Surviving
+ * vertices and faces keep their relative order (a face's vertices may be rotated);
+ * UVs follow their vertex. options and report may be NULL. Errors:
+ * INS_IO_STATUS_BAD_INPUT (bad indices, non-finite positions, decimating an open mesh,
+ * nothing left), INS_IO_STATUS_INTERNAL (decimation broke watertightness); on failure
+ * `mesh` is unchanged. */
+ins_io_status ins_io_mesh_clean(ins_io_mesh *mesh, const ins_io_clean_options *options,
+                                ins_io_clean_report *report);
+
+/* Area-weighted vertex normals of `mesh` into out_normals [num_vertices, 3]
+ * (overwritten): each vertex gets the normalised sum of its faces' (b - a) x (c - a),
+ * so outward for counter-clockwise faces; (0, 0, 1) for a vertex no face of non-zero
+ * area uses. */
+ins_io_status ins_io_mesh_normals(float *out_normals, const ins_io_mesh *mesh);
+
 /* ------------------------------------------------------------ EXR image */
 
 #define INS_IO_IMAGE_MAX_CHANNELS 16
