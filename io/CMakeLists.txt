@@ -16,6 +16,7 @@ add_library(ins_io STATIC
   weld.c
   bvh.c
   gltf_skin.cpp
+  gltf_write.c
 )
 target_include_directories(ins_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(ins_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -25,6 +26,7 @@ set_target_properties(ins_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(ins_io PRIVATE
   ins::openmesh
   ins::openexr
+  ins::jansson
   ins::png
   ins::gltf
   ins::draco

@@ -1,4 +1,5 @@
-// Triangle meshes as Draco bitstreams (positions, optional UVs), through libdraco.
+// Triangle meshes as Draco bitstreams (positions, optional UVs; for glTF also normals and
+// colours), through libdraco.
 //
 // Draco has two mesh codecs. Edgebreaker walks the triangles face to face and
 // stores each step as one of five symbols (about 2 bits per triangle); the decoder
@@ -8,7 +9,7 @@
 // stores the face indices and the vertices as given: larger, but vertex order and
 // face order survive, which per-frame meshes need (frame t's vertex i must be the
 // same point of the body as frame 0's vertex i).
-#include "ins_io_impl.h"
+#include "gltf_write_impl.h"
 
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
@@ -41,34 +42,45 @@ int add_float_attribute(draco::Mesh &mesh, draco::GeometryAttribute::Type type, 
     return id;
 }
 
-ins_io_status encode(ins_io_buffer *out, const ins_io_mesh *mesh,
-                     const ins_io_draco_options *options)
+// Encodes the attributes given (normals, uvs, colors may be NULL) and the faces; ids, when
+// not NULL, receives the unique id of each attribute (-1 for an absent one).
+ins_io_status encode_arrays(ins_io_buffer *out, const float *positions, const float *normals,
+                            const float *uvs, const float *colors, size_t num_vertices,
+                            const uint32_t *faces, size_t num_faces,
+                            const ins_io_draco_options *options, ins_io_draco_attribute_ids *ids)
 {
     static const ins_io_draco_options defaults = {};
     const ins_io_draco_options &opt = options ? *options : defaults;
     int position_bits = bits_or_default(opt.position_bits, 14);
     int uv_bits = bits_or_default(opt.uv_bits, 12);
-    if (position_bits < 1 || position_bits > 30 || uv_bits < 1 || uv_bits > 30) {
+    int normal_bits = bits_or_default(opt.normal_bits, 10);
+    int color_bits = bits_or_default(opt.color_bits, 10);
+    if (position_bits < 1 || position_bits > 30 || uv_bits < 1 || uv_bits > 30 ||
+        normal_bits < 1 || normal_bits > 30 || color_bits < 1 || color_bits > 30) {
         return ins_io_fail(INS_IO_STATUS_BAD_INPUT,
-                           "draco: quantisation bits must be 1..30 (position %d, uv %d)",
-                           position_bits, uv_bits);
-    }
-    ins_io_status status = ins_io_mesh_check(mesh, "draco");
-    if (status != INS_IO_STATUS_OK) {
-        return status;
+                           "draco: quantisation bits must be 1..30 (position %d, uv %d, "
+                           "normal %d, color %d)",
+                           position_bits, uv_bits, normal_bits, color_bits);
     }
 
     draco::Mesh dm;
-    dm.set_num_points((uint32_t)mesh->num_vertices);
-    add_float_attribute(dm, draco::GeometryAttribute::POSITION, 3, mesh->positions,
-                        mesh->num_vertices);
-    if (mesh->uvs) {
-        add_float_attribute(dm, draco::GeometryAttribute::TEX_COORD, 2, mesh->uvs,
-                            mesh->num_vertices);
-    }
-    dm.SetNumFaces(mesh->num_faces);
-    for (size_t f = 0; f < mesh->num_faces; f++) {
-        const uint32_t *t = mesh->faces + 3 * f;
+    dm.set_num_points((uint32_t)num_vertices);
+    // AddAttribute gives each attribute its index as unique id; read it back rather
+    // than rely on that.
+    auto add = [&](draco::GeometryAttribute::Type type, int components, const float *values) {
+        if (!values) {
+            return -1;
+        }
+        int id = add_float_attribute(dm, type, components, values, num_vertices);
+        return (int)dm.attribute(id)->unique_id();
+    };
+    int position_id = add(draco::GeometryAttribute::POSITION, 3, positions);
+    int normal_id = add(draco::GeometryAttribute::NORMAL, 3, normals);
+    int texcoord_id = add(draco::GeometryAttribute::TEX_COORD, 2, uvs);
+    int color_id = add(draco::GeometryAttribute::COLOR, 3, colors);
+    dm.SetNumFaces(num_faces);
+    for (size_t f = 0; f < num_faces; f++) {
+        const uint32_t *t = faces + 3 * f;
         draco::Mesh::Face face = {draco::PointIndex(t[0]), draco::PointIndex(t[1]),
                                   draco::PointIndex(t[2])};
         dm.SetFace(draco::FaceIndex((uint32_t)f), face);
@@ -77,6 +89,8 @@ ins_io_status encode(ins_io_buffer *out, const ins_io_mesh *mesh,
     draco::Encoder encoder;
     encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
     encoder.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, uv_bits);
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, normal_bits);
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::COLOR, color_bits);
     encoder.SetEncodingMethod(opt.method == INS_IO_DRACO_METHOD_EDGEBREAKER
                                   ? draco::MESH_EDGEBREAKER_ENCODING
                                   : draco::MESH_SEQUENTIAL_ENCODING);
@@ -92,7 +106,21 @@ ins_io_status encode(ins_io_buffer *out, const ins_io_mesh *mesh,
     }
     std::memcpy(out->data, bytes.data(), bytes.size());
     out->size = bytes.size();
+    if (ids) {
+        *ids = {position_id, normal_id, texcoord_id, color_id};
+    }
     return INS_IO_STATUS_OK;
+}
+
+ins_io_status encode(ins_io_buffer *out, const ins_io_mesh *mesh,
+                     const ins_io_draco_options *options)
+{
+    ins_io_status status = ins_io_mesh_check(mesh, "draco");
+    if (status != INS_IO_STATUS_OK) {
+        return status;
+    }
+    return encode_arrays(out, mesh->positions, nullptr, mesh->uvs, nullptr, mesh->num_vertices,
+                         mesh->faces, mesh->num_faces, options, nullptr);
 }
 
 ins_io_status decode(ins_io_mesh *out, const uint8_t *data, size_t size, const char *what)
@@ -159,6 +187,23 @@ extern "C" ins_io_status ins_io_draco_encode(ins_io_buffer *out, const ins_io_me
     INS_IO_ASSERT(out && mesh);
     std::memset(out, 0, sizeof *out);
     ins_io_status status = ins_io_guard("draco", [&] { return encode(out, mesh, options); });
+    if (status != INS_IO_STATUS_OK) {
+        ins_io_buffer_free(out);
+    }
+    return status;
+}
+
+extern "C" ins_io_status ins_io_draco_encode_attributes(
+    ins_io_buffer *out, const float *positions, const float *normals, const float *uvs,
+    const float *colors, size_t num_vertices, const uint32_t *faces, size_t num_faces,
+    const ins_io_draco_options *options, ins_io_draco_attribute_ids *ids)
+{
+    INS_IO_ASSERT(out && positions && faces && ids);
+    std::memset(out, 0, sizeof *out);
+    ins_io_status status = ins_io_guard("draco", [&] {
+        return encode_arrays(out, positions, normals, uvs, colors, num_vertices, faces, num_faces,
+                             options, ids);
+    });
     if (status != INS_IO_STATUS_OK) {
         ins_io_buffer_free(out);
     }

@@ -232,11 +232,14 @@ typedef enum ins_io_draco_method {
     INS_IO_DRACO_METHOD_EDGEBREAKER,
 } ins_io_draco_method;
 
-/* All zero means: sequential, 14 position bits, 12 UV bits. */
+/* All zero means: sequential, 14 position bits, 12 UV bits (10 normal and colour bits
+ * where the glTF writer encodes those). */
 typedef struct ins_io_draco_options {
     ins_io_draco_method method;
     int position_bits; /* 1..30 bits per coordinate over the bounding box; 0 = 14 */
     int uv_bits;       /* 1..30; 0 = 12 */
+    int normal_bits;   /* 1..30 (octahedral); 0 = 10 */
+    int color_bits;    /* 1..30; 0 = 10 */
 } ins_io_draco_options;
 
 /* Encodes `mesh` (positions, and UVs when not NULL) into a Draco bitstream in
@@ -267,6 +270,93 @@ typedef struct ins_io_gltf_counts {
 
 /* Loads a binary glTF (.glb) with TinyGLTF and counts its parts into `out`. */
 ins_io_status ins_io_gltf_probe(const char *path, ins_io_gltf_counts *out);
+
+/* -------------------------------------------------------- glTF writing */
+
+/* Binary glTF 2.0 (.glb) writers (io/gltf_write.c): one mesh in one node in one scene,
+ * asset.generator "ins", every file passing the Khronos glTF validator with no errors
+ * or warnings (tests/io/check_gltf_validator.sh). All write atomically.
+ *
+ * Input checks (INS_IO_STATUS_BAD_INPUT, nothing written): no vertices or no faces, a
+ * non-finite position, normal, uv or colour, a zero normal, a face index >= V, a
+ * texture that is not PNG bytes, a texture without uvs. Normals are renormalised and
+ * colours clamped to [0, 1] on the way out; the caller's arrays are never changed.
+ * Indices are UNSIGNED_SHORT when V <= 65535, else UNSIGNED_INT. */
+
+/* A mesh to write; the writer copies what it needs and takes no ownership. */
+typedef struct ins_io_glb_mesh {
+    const float *positions;     /* [V,3] */
+    const float *normals;       /* [V,3] unit, or NULL: computed (area-weighted) */
+    const float *uvs;           /* [V,2] in [0,1], v down as glTF expects, or NULL */
+    const float *colors;        /* [V,3] linear RGB vertex colours (COLOR_0), or NULL */
+    const uint32_t *faces;      /* [F,3] counter-clockwise */
+    size_t num_vertices;
+    size_t num_faces;
+    const uint8_t *texture_png; /* encoded PNG (base colour, sRGB), or NULL: none */
+    size_t texture_png_size;
+} ins_io_glb_mesh;
+
+/* One static mesh: POSITION (with min/max), NORMAL, TEXCOORD_0 when uvs, COLOR_0 when
+ * colors, and a metallicRoughness material (metallic 0, roughness 1) whose
+ * baseColorTexture is the PNG embedded in the binary chunk (sampler linear, repeat),
+ * or a plain white one without a texture. */
+ins_io_status ins_io_glb_write(const char *path, const ins_io_glb_mesh *mesh);
+
+/* The same with the mesh in KHR_draco_mesh_compression (listed in extensionsUsed and
+ * extensionsRequired): the Draco bitstream (ins_io_draco_encode's codec with normals
+ * and colours too) in a buffer view, the primitive's accessors with count, type and
+ * POSITION's min/max but no buffer view. `options` as for ins_io_draco_encode (NULL:
+ * defaults); the sequential method keeps vertex i as vertex i (edgebreaker does
+ * not, so per-frame meshes must use sequential). */
+ins_io_status ins_io_glb_draco_write(const char *path, const ins_io_glb_mesh *mesh,
+                                     const ins_io_draco_options *options);
+
+/* An animated mesh written frame by frame: the canonical mesh plus one morph target per
+ * frame (POSITION and NORMAL deltas from the canonical mesh, POSITION with min/max),
+ * mesh weights all 0, and one animation whose sampler's input is the frame times k / fps
+ * and output the weights, one-hot per frame ([num_frames, num_frames] floats), driving
+ * the node's "weights". Memory stays O(V + F + num_frames): each frame's deltas go to
+ * an unlinked temporary file beside `path` as they come, and the .glb is assembled
+ * at commit. */
+typedef struct ins_io_anim_glb ins_io_anim_glb;
+
+/* All zero means: 30 fps, STEP interpolation. */
+typedef struct ins_io_anim_glb_options {
+    float fps;  /* frames per second, > 0; 0 means 30 */
+    int linear; /* nonzero: LINEAR interpolation between frames instead of STEP */
+} ins_io_anim_glb_options;
+
+/* Starts an animation of `num_frames` (>= 1) frames of `canonical` (checked as for
+ * ins_io_glb_write; copied, so it need not outlive this call). `options` may be NULL.
+ * On success *out owns the writer: finish it with ins_io_anim_glb_commit or
+ * ins_io_anim_glb_abort. On failure *out is NULL and nothing is left on disk. */
+ins_io_status ins_io_anim_glb_open(ins_io_anim_glb **out, const char *path,
+                                   const ins_io_glb_mesh *canonical, int num_frames,
+                                   const ins_io_anim_glb_options *options);
+
+/* Adds the next frame: positions [V,3] of the canonical mesh's vertices, normals [V,3]
+ * or NULL (computed from the positions and the canonical faces). A non-finite value
+ * or a frame beyond num_frames gives INS_IO_STATUS_BAD_INPUT. Any failure is sticky:
+ * later calls and the commit return it, so a file never misses a frame. */
+ins_io_status ins_io_anim_glb_add_frame(ins_io_anim_glb *w, const float *positions,
+                                        const float *normals);
+
+/* Writes the .glb atomically and frees `w` (also on failure). Fewer frames than
+ * announced give INS_IO_STATUS_BAD_INPUT, and no file. */
+ins_io_status ins_io_anim_glb_commit(ins_io_anim_glb *w);
+
+/* Frees `w`, leaving no output (any old file intact); NULL is a no-op. */
+void ins_io_anim_glb_abort(ins_io_anim_glb *w);
+
+/* The canonical mesh for a vertex-animation-texture player: as ins_io_glb_write plus
+ * TEXCOORD_1 = ((i + 0.5) / V, 0.5) for vertex i (the texel column of the vertex in
+ * the EXR textures, one row per frame), and the mesh's extras
+ * {"ins_vat": {"positions": positions_exr, "normals": normals_exr, "frames": num_frames,
+ * "fps": fps}}. The EXR names are stored as given (relative to the .glb, by convention),
+ * non-empty UTF-8; num_frames >= 1, fps > 0 finite, else INS_IO_STATUS_BAD_INPUT. */
+ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh,
+                                   int num_frames, float fps, const char *positions_exr,
+                                   const char *normals_exr);
 
 /* ------------------------------------------------------ skeleton, motion */
 
