@@ -58,6 +58,11 @@ void ins_draw_fill_rect(ins_io_image8 *image, int x0, int y0, int x1, int y1,
 uint8_t ins_draw_linear_to_srgb8(float linear);
 float ins_draw_srgb8_to_linear(uint8_t srgb);
 
+/* Bilinear texture lookup at (u, v) (v = 0 at row 0, wrapping, texel centres at
+ * ((x + 0.5) / width, (y + 0.5) / height)) of an sRGB-encoded image with at least 3
+ * channels: rgb [3] in linear light (decoded before blending). */
+void ins_draw_texture_sample(const ins_io_image8 *texture, float u, float v, float rgb[3]);
+
 /* ---- Triangle rasteriser (raster.c) -------------------------------------------------- */
 
 /* A camera: world point p goes to camera space c = R (p - eye) (rows of R: right, up,

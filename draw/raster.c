@@ -138,9 +138,11 @@ void ins_draw_depth_clear(float *depth, int width, int height)
         depth[i] = INFINITY;
 }
 
-/* Bilinear, wrapping texture lookup in linear light. */
-static void texture_sample(const ins_io_image8 *t, float u, float v, float *rgb)
+void ins_draw_texture_sample(const ins_io_image8 *t, float u, float v, float rgb[3])
 {
+    assert(t && rgb && t->width > 0 && t->height > 0 && t->num_channels >= 3);
+    if (!(fabsf(u) < 1e6f) || !(fabsf(v) < 1e6f)) /* NaN, infinite or absurd: no overflow */
+        u = v = 0;
     float x = u * (float)t->width - 0.5f, y = v * (float)t->height - 0.5f;
     float fx = floorf(x), fy = floorf(y);
     float ax = x - fx, ay = y - fy;
@@ -249,7 +251,7 @@ size_t ins_draw_mesh_render(ins_io_image8 *image, float *depth, const ins_draw_c
                     for (int k = 0; k < 3; k++)
                         for (int i = 0; i < 2; i++)
                             uv[i] += w[k] * mesh->uvs[2 * (size_t)tri[k] + i];
-                    texture_sample(mesh->texture, uv[0], uv[1], rgb);
+                    ins_draw_texture_sample(mesh->texture, uv[0], uv[1], rgb);
                 } else if (mesh->colors) {
                     for (int i = 0; i < 3; i++)
                         rgb[i] = w[0] * mesh->colors[3 * (size_t)tri[0] + i] +
