@@ -441,6 +441,8 @@ static double smoothstep01(double t)
 #define CLOTH_MEMBER 0.03 /* a vertex this much nearer another part than the skirt: c = 0 */
 #define CLOTH_RAMP 0.6    /* c rises from the waist over this fraction of the skirt's length */
 #define CLOTH_FOLLOW 0.6  /* how far the hem's follow point goes toward the thighs' motion */
+#define CLOTH_GRAVITY 0.5 /* how far the hanging direction turns from the followed one to -Y */
+#define CLOTH_NEAR 0.06   /* within this of a thigh's surface, cloth goes with the thigh */
 
 /* The skirt's per-vertex data (README.md "Skirt"): cloth weight, waist anchor, follow
  * amounts toward each thigh, and the thighs' rest capsules for the push-out. */
@@ -450,7 +452,7 @@ static ins_status skirt_setup(ins_synth_skirt *sk, const body *bd, const float *
     SYNTH_ASSERT(q->kind == PRIM_SKIRT);
     sk->weight = malloc(V * sizeof *sk->weight);
     sk->anchor = malloc(3 * V * sizeof *sk->anchor);
-    sk->follow = malloc(2 * V * sizeof *sk->follow);
+    sk->follow = malloc(3 * V * sizeof *sk->follow);
     if (!sk->weight || !sk->anchor || !sk->follow) return ins_fail(INS_ERR_NOMEM, "out of memory");
     sk->pelvis = J_HIPS;
     sk->thigh[0] = J_LEFTUPLEG;
@@ -482,9 +484,21 @@ static ins_status skirt_setup(ins_synth_skirt *sk, const body *bd, const float *
         sk->anchor[3 * v + 1] = (float)q->a[1];
         sk->anchor[3 * v + 2] = (float)(q->a[2] + dz * q->top[1] / r[1]);
         double left = smoothstep01(0.5 + dx / q->hem[0]); /* +X is the character's left */
-        double s = CLOTH_FOLLOW * smoothstep01((q->a[1] - x[1]) / len);
-        sk->follow[2 * v] = (float)(s * left);
-        sk->follow[2 * v + 1] = (float)(s * (1 - left));
+        double s = CLOTH_FOLLOW * smoothstep01((q->a[1] - x[1]) / len), g = CLOTH_GRAVITY, f[2];
+        f[0] = s * left;
+        f[1] = s * (1 - left);
+        /* Near a thigh (where the legs leave the hem) the cloth goes with that thigh. */
+        for (int k = 0; k < bd->n - 1; k++) {
+            int side = bd->p[k].joint == J_LEFTUPLEG ? 0 : bd->p[k].joint == J_RIGHTUPLEG ? 1 : -1;
+            if (side < 0) continue;
+            double near = 1 - smoothstep01(prim_sdf(&bd->p[k], x) / CLOTH_NEAR);
+            f[side] += near * (1 - f[side]);
+            f[1 - side] *= 1 - near;
+            g *= 1 - near;
+        }
+        sk->follow[3 * v] = (float)f[0];
+        sk->follow[3 * v + 1] = (float)f[1];
+        sk->follow[3 * v + 2] = (float)g;
     }
     return INS_OK;
 }

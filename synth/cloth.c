@@ -4,7 +4,6 @@
 #include <math.h>
 #include <string.h>
 
-#define CLOTH_GRAVITY 0.5  /* how far the hanging direction turns from the follow one to the hang */
 #define CLOTH_MARGIN 0.012 /* clearance kept around the thighs (metres) */
 
 ins_status ins_synth_cloth_parse(const char *name, ins_synth_cloth *out)
@@ -64,7 +63,7 @@ static void skirt_vertex(double out[3], const ins_synth_skirt *sk, size_t v, con
     apply(pt[1], bt[1], p);
     apply(ap, bh, a);
     /* Follow point: pelvis-rigid, pulled toward where each thigh would carry the point. */
-    double sl = sk->follow[2 * v], sr = sk->follow[2 * v + 1];
+    double sl = sk->follow[3 * v], sr = sk->follow[3 * v + 1], g = sk->follow[3 * v + 2];
     for (int i = 0; i < 3; i++) f[i] = (1 - sl - sr) * ph[i] + sl * pt[0][i] + sr * pt[1][i];
     double d0[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
     double len = normalise(d0);
@@ -77,11 +76,16 @@ static void skirt_vertex(double out[3], const ins_synth_skirt *sk, size_t v, con
     double df[3] = {f[0] - ap[0], f[1] - ap[1], f[2] - ap[2]}, rd[3], dg[3], dir[3];
     for (int i = 0; i < 3; i++) rd[i] = (double)bh[4 * i] * d0[0] + (double)bh[4 * i + 1] * d0[1] + (double)bh[4 * i + 2] * d0[2];
     if (normalise(df) < 1e-12) memcpy(df, rd, sizeof df);
-    dg[0] = rd[0];
+    /* Hanging: the rest flare (horizontal part of d0) turned to the pelvis's heading, the
+     * rest drop straight down (-Y). */
+    double hr = sqrt(d0[0] * d0[0] + d0[2] * d0[2]), h[3];
+    for (int i = 0; i < 3; i++) h[i] = (double)bh[4 * i] * d0[0] + (double)bh[4 * i + 2] * d0[2];
+    double hn = sqrt(h[0] * h[0] + h[2] * h[2]);
+    dg[0] = hn > 1e-12 ? h[0] * hr / hn : 0;
     dg[1] = d0[1];
-    dg[2] = rd[2];
+    dg[2] = hn > 1e-12 ? h[2] * hr / hn : 0;
     normalise(dg);
-    for (int i = 0; i < 3; i++) dir[i] = (1 - CLOTH_GRAVITY) * df[i] + CLOTH_GRAVITY * dg[i];
+    for (int i = 0; i < 3; i++) dir[i] = (1 - g) * df[i] + g * dg[i];
     if (normalise(dir) < 1e-12) memcpy(dir, df, sizeof dir);
     for (int i = 0; i < 3; i++) out[i] = ap[i] + len * dir[i];
     /* Pushed out of each posed thigh to the clearance it had at rest (at most the thigh's

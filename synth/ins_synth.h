@@ -45,8 +45,9 @@ ins_status ins_synth_cloth_parse(const char *name, ins_synth_cloth *out);
 typedef struct ins_synth_skirt {
     float *weight;        /* [V] c in [0, 1]: 0 plain skinning (exactly), 1 on the hem */
     float *anchor;        /* [V, 3] rest-pose point at the waist that the vertex hangs from */
-    float *follow;        /* [V, 2] how far its follow point goes toward the left and right
-                           * thigh's motion (0: pelvis-rigid) */
+    float *follow;        /* [V, 3] how far its follow point goes toward the left and right
+                           * thigh's motion (0: pelvis-rigid), and how far its direction
+                           * turns toward hanging straight down (gravity) */
     int pelvis;           /* joint index of the pelvis (Hips) */
     int thigh[2];         /* left and right thigh joints (LeftUpLeg, RightUpLeg) */
     float leg[2][8];      /* per thigh, rest pose: hip x y z, knee x y z, radius at hip, at knee */

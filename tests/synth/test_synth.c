@@ -109,6 +109,14 @@ START_TEST(skin_weights_are_normalised)
 }
 END_TEST
 
+/* R = Rx(deg), t = 0. */
+static void synth_test_rx(double R[12], double deg)
+{
+    double c = cos(deg * M_PI / 180), s = sin(deg * M_PI / 180);
+    double r[12] = {1, 0, 0, 0, 0, c, -s, 0, 0, s, c, 0};
+    memcpy(R, r, sizeof r);
+}
+
 static float *identity_bones(int J)
 {
     float *b = calloc(12 * (size_t)J, sizeof *b);
@@ -366,6 +374,261 @@ START_TEST(gltf_character_dataset)
 }
 END_TEST
 
+/* ------------------------------------------------------------ skirt */
+
+static void skirt_build(ins_synth_character *c)
+{
+    ins_synth_procedural_options o = {.cloth = INS_SYNTH_CLOTH_SKIRT};
+    ck_assert_msg(ins_synth_character_procedural(c, &o) == INS_OK, "%s", ins_last_error());
+}
+
+START_TEST(skirt_mesh_is_one_watertight_piece)
+{
+    ins_synth_character c;
+    skirt_build(&c);
+    const ins_io_mesh *m = &c.mesh;
+    assert_watertight_one_piece(m->positions, m->num_vertices, m->faces, m->num_faces);
+    ck_assert_ptr_nonnull(c.skirt.weight);
+    ck_assert_msg(m->num_vertices > character.mesh.num_vertices, "the skirt adds surface");
+    /* The skirt encloses the thighs: more volume than the plain body. */
+    double vol = ins_mc_enclosed_volume(m->positions, m->num_vertices, m->faces, m->num_faces);
+    double plain = ins_mc_enclosed_volume(character.mesh.positions, character.mesh.num_vertices,
+                                          character.mesh.faces, character.mesh.num_faces);
+    ck_assert_msg(vol > plain + 0.02, "volume %g, without skirt %g", vol, plain);
+    size_t hem = 0, zero = 0;
+    for (size_t v = 0; v < m->num_vertices; v++) {
+        float w = c.skirt.weight[v], y = m->positions[3 * v + 1];
+        ck_assert(w >= 0 && w <= 1);
+        hem += w > 0.9f;
+        zero += w == 0;
+        if (y > 1.2f) ck_assert_msg(w == 0, "vertex at y = %g has cloth weight %g", y, w); /* above the waist */
+        if (y < 0.3f) ck_assert_msg(w == 0, "vertex at y = %g has cloth weight %g", y, w); /* shins, feet */
+    }
+    printf("skirt: %zu vertices, %zu faces, %zu hem (c > 0.9), %zu not cloth\n", m->num_vertices,
+           m->num_faces, hem, zero);
+    ck_assert_msg(hem > 300, "%zu hem vertices", hem);
+    ck_assert_msg(zero > m->num_vertices / 2, "%zu vertices without cloth", zero);
+    ins_synth_character_free(&c);
+}
+END_TEST
+
+START_TEST(skirt_rule_is_not_skinning)
+{
+    ins_synth_character c;
+    skirt_build(&c);
+    const ins_io_skeleton *sk = &c.skeleton;
+    size_t V = c.mesh.num_vertices;
+    int J = sk->num_joints;
+    float *bones = malloc(12 * (size_t)J * sizeof *bones), *posed = malloc(3 * V * sizeof *posed);
+    float *skinned = malloc(3 * V * sizeof *skinned), *lbs = malloc(3 * V * sizeof *lbs);
+    /* Identity bones: the rest mesh. */
+    float *id = identity_bones(J);
+    ins_synth_pose(posed, &c, id, INS_SYNTH_DEFORM_DQS);
+    for (size_t i = 0; i < 3 * V; i++) ck_assert_float_eq_tol(posed[i], c.mesh.positions[i], 1e-6);
+    free(id);
+    /* Two poses: the kick's peak (right thigh up 75 degrees), and the whole body pitched
+     * forward 30 degrees about the hips (the hem should keep hanging down). */
+    ins_io_motion m;
+    ck_assert_int_eq(ins_synth_motion(&m, sk, "kick", 20, 0), INS_OK);
+    float *pitch = malloc(12 * (size_t)J * sizeof *pitch);
+    memcpy(pitch, sk->rest_local, 12 * (size_t)J * sizeof *pitch);
+    double R[12];
+    synth_test_rx(R, 30);
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) pitch[4 * i + k] = (float)R[4 * i + k];
+    for (int pose = 0; pose < 2; pose++) {
+        if (pose == 0) ck_assert_int_eq(ins_io_motion_bones(sk, &m, 10, bones), INS_IO_STATUS_OK);
+        else ck_assert_int_eq(ins_synth_bones_from_local(bones, sk, pitch), INS_OK);
+        for (int d = 0; d < 2; d++) {
+            ins_synth_pose(posed, &c, bones, (ins_synth_deform)d);
+            ins_synth_skin(skinned, c.mesh.positions, c.joints, c.weights, V, bones, J, (ins_synth_deform)d);
+            for (size_t v = 0; v < V; v++)
+                if (c.skirt.weight[v] == 0)
+                    for (int i = 0; i < 3; i++) ck_assert_msg(posed[3 * v + i] == skinned[3 * v + i], "vertex %zu", v);
+        }
+        /* Hem vertices against LBS with their own weights. */
+        ins_synth_pose(posed, &c, bones, INS_SYNTH_DEFORM_LBS);
+        ins_synth_skin(lbs, c.mesh.positions, c.joints, c.weights, V, bones, J, INS_SYNTH_DEFORM_LBS);
+        size_t hem = 0, far = 0;
+        double sum = 0, worst = 0;
+        for (size_t v = 0; v < V; v++) {
+            if (c.skirt.weight[v] <= 0.9f) continue;
+            double d2 = 0;
+            for (int i = 0; i < 3; i++) d2 += (posed[3 * v + i] - lbs[3 * v + i]) * (posed[3 * v + i] - lbs[3 * v + i]);
+            double d = sqrt(d2);
+            hem++;
+            far += d > 0.01;
+            sum += d;
+            worst = fmax(worst, d);
+        }
+        printf("skirt %s: %zu of %zu hem vertices > 1 cm from LBS, mean %.3f m, max %.3f m\n",
+               pose ? "pitch" : "kick", far, hem, sum / hem, worst);
+        if (pose == 0) {
+            ck_assert_msg(far > hem / 3, "%zu of %zu", far, hem);
+            ck_assert_msg(sum / hem > 0.02 && worst > 0.08, "mean %g, max %g", sum / hem, worst);
+        } else {
+            /* All but the hem next to the legs, which goes with the thighs. */
+            ck_assert_msg(far > 3 * hem / 4 && sum / hem > 0.05, "%zu of %zu, mean %g", far, hem, sum / hem);
+            /* Hanging: the hem's mean lies below the pelvis-rigid hem's mean height... */
+            double ylbs = 0, ycloth = 0;
+            for (size_t v = 0; v < V; v++)
+                if (c.skirt.weight[v] > 0.9f) {
+                    ylbs += lbs[3 * v + 1];
+                    ycloth += posed[3 * v + 1];
+                }
+            ck_assert_msg(ycloth < ylbs - 0.01 * hem, "cloth hem %g, LBS hem %g", ycloth / hem, ylbs / hem);
+        }
+        /* No tearing: no posed edge much longer than LBS's longest (the kicked thigh stretches
+         * the hem's underside under both), and edges in the waist band barely stretch. */
+        double longest[2] = {0, 0}, waist[2] = {0, 0};
+        for (size_t f = 0; f < c.mesh.num_faces; f++)
+            for (int e = 0; e < 3; e++) {
+                uint32_t a = c.mesh.faces[3 * f + e], b = c.mesh.faces[3 * f + (e + 1) % 3];
+                double l[2] = {0, 0}, r = 0;
+                for (int i = 0; i < 3; i++) {
+                    double q = posed[3 * a + i] - posed[3 * b + i], w = lbs[3 * a + i] - lbs[3 * b + i];
+                    double o = c.mesh.positions[3 * a + i] - c.mesh.positions[3 * b + i];
+                    l[0] += q * q;
+                    l[1] += w * w;
+                    r += o * o;
+                }
+                for (int k = 0; k < 2; k++) longest[k] = fmax(longest[k], sqrt(l[k]));
+                float ca = c.skirt.weight[a], cb = c.skirt.weight[b];
+                if (ca < 0.3f && cb < 0.3f && (ca > 0 || cb > 0) && c.mesh.positions[3 * a + 1] > 1.0f)
+                    for (int k = 0; k < 2; k++) waist[k] = fmax(waist[k], sqrt(l[k] / r));
+            }
+        printf("skirt %s: longest edge %.4f m (LBS %.4f m), waist band stretch at most %.3f (LBS %.3f)\n",
+               pose ? "pitch" : "kick", longest[0], longest[1], waist[0], waist[1]);
+        /* (On the pitch the hem's underside behind the legs, where the hanging cloth crosses
+         * the thighs, stretches to about 14 cm edges: README "Skirt", limits.) */
+        if (pose == 0)
+            ck_assert_msg(longest[0] < 1.25 * longest[1], "longest edge %g m, LBS %g m", longest[0], longest[1]);
+        else
+            ck_assert_msg(longest[0] < 0.2, "longest edge %g m", longest[0]);
+        ck_assert_msg(waist[0] > 0 && waist[0] < waist[1] + 0.25, "waist band stretch %g, LBS %g", waist[0], waist[1]);
+    }
+    ins_io_motion_free(&m);
+    free(pitch);
+    free(bones);
+    free(posed);
+    free(skinned);
+    free(lbs);
+    ins_synth_character_free(&c);
+}
+END_TEST
+
+/* ------------------------------------------------------------ texture and UVs */
+
+START_TEST(texture_and_uvs)
+{
+    const ins_io_mesh *m = &character.mesh;
+    size_t V = m->num_vertices;
+    ck_assert_ptr_nonnull(m->uvs);
+    ck_assert_ptr_nonnull(character.texture.pixels);
+    ck_assert_int_eq(character.texture.width, 1120);
+    ck_assert_int_eq(character.texture.height, 640);
+    /* Every part's tile gets vertices (27 parts in 7 x 4 tiles); the crown is in HEAD's (6). */
+    int tiles[28] = {0};
+    size_t top = 0;
+    for (size_t v = 0; v < V; v++) {
+        float u = m->uvs[2 * v], w = m->uvs[2 * v + 1];
+        ck_assert_msg(u >= 0 && u <= 1 && w >= 0 && w <= 1, "vertex %zu: uv (%g, %g)", v, u, w);
+        tiles[(int)(w * 4) * 7 + (int)(u * 7)]++;
+        if (m->positions[3 * v + 1] > m->positions[3 * top + 1]) top = v;
+    }
+    /* (NECK's cone, tile 4, lies inside the chest and Neck1 and owns no surface.) */
+    for (int k = 0; k < 27; k++)
+        if (k != 4) ck_assert_msg(tiles[k] > 0, "tile %d has no vertices", k);
+    ck_assert_int_eq(tiles[27], 0);
+    ck_assert_int_eq((int)(m->uvs[2 * top + 1] * 4) * 7 + (int)(m->uvs[2 * top] * 7), 6);
+    /* Written with the dataset: the PNG and "uv". */
+    char *tmp = ins_test_temp_dir_make();
+    char *dir = ins_test_path_join(tmp, "tex");
+    synth_to(dir, "walk", 1, INS_SYNTH_DEFORM_LBS);
+    char *png = ins_test_path_join(dir, "rest/texture.png"), *skin = ins_test_path_join(dir, "rest/skin.safetensors");
+    ins_io_image8 im = {0};
+    ck_assert_msg(ins_io_png_read(png, &im) == INS_IO_STATUS_OK, "%s", ins_io_last_error());
+    ck_assert_int_eq(im.width, 1120);
+    ck_assert_int_eq(im.height, 640);
+    ck_assert(!memcmp(im.pixels, character.texture.pixels, (size_t)im.width * im.height * 3));
+    /* Neighbouring tiles have different colours. */
+    const uint8_t *a = im.pixels + 3 * (20 * 1120 + 20), *b = im.pixels + 3 * (20 * 1120 + 180);
+    ck_assert(memcmp(a, b, 3));
+    ins_st_file *st;
+    ins_st_tensor t;
+    ck_assert_int_eq(ins_st_read(&st, skin), INS_OK);
+    ck_assert(ins_st_get(st, "uv", &t));
+    ck_assert_int_eq(t.shape[0], (int64_t)V);
+    ck_assert_int_eq(t.shape[1], 2);
+    ins_st_free(st);
+    ins_io_image8_free(&im);
+    free(png);
+    free(skin);
+    free(dir);
+    ins_test_temp_dir_remove(tmp);
+}
+END_TEST
+
+/* ------------------------------------------------------------ random motion on any skeleton */
+
+START_TEST(random_motion_on_gltf_skeleton)
+{
+    const char *glb = ins_test_data_path("CesiumMan.glb");
+    if (!glb) return;
+    ins_synth_character g;
+    ck_assert_msg(ins_synth_character_gltf(&g, NULL, glb, NULL, 0) == INS_OK, "%s", ins_last_error());
+    const ins_io_skeleton *sk = &g.skeleton;
+    int J = sk->num_joints, F = 20;
+    ins_io_motion a, b, c;
+    ck_assert_msg(ins_synth_motion(&a, sk, "random", F, 3) == INS_OK, "%s", ins_last_error());
+    ck_assert_int_eq(ins_synth_motion(&b, sk, "random", F, 3), INS_OK);
+    ck_assert_int_eq(ins_synth_motion(&c, sk, "random", F, 4), INS_OK);
+    ck_assert_int_eq(a.num_frames, F);
+    ck_assert_int_eq(a.num_joints, J);
+    ck_assert(!memcmp(a.local, b.local, (size_t)F * J * 12 * sizeof(float)));
+    ck_assert(memcmp(a.local, c.local, (size_t)F * J * 12 * sizeof(float)));
+    /* Rigid bones; the root stays; the rest moves, by at most 35 degrees per axis per joint. */
+    float *bones = malloc(12 * (size_t)J * sizeof *bones);
+    double moved = 0;
+    for (int f = 0; f < F; f++) {
+        ck_assert_int_eq(ins_io_motion_bones(sk, &a, f, bones), INS_IO_STATUS_OK);
+        for (int j = 0; j < J; j++) {
+            const float *r = bones + 12 * j;
+            for (int i = 0; i < 3; i++)
+                for (int k = 0; k < 3; k++) {
+                    double dot = r[4 * i] * r[4 * k] + r[4 * i + 1] * r[4 * k + 1] + r[4 * i + 2] * r[4 * k + 2];
+                    ck_assert_msg(fabs(dot - (i == k)) < 1e-4, "frame %d joint %d not rigid", f, j);
+                }
+            double tr = r[0] + r[5] + r[10];
+            if (sk->parents[j] < 0) ck_assert_msg(tr > 3 - 1e-5, "the root turns");
+            moved = fmax(moved, acos(fmax(-1, fmin(1, (tr - 1) / 2))) * 180 / M_PI);
+        }
+        const float *L = a.local + (size_t)f * J * 12;
+        for (int j = 0; j < J; j++)
+            for (int i = 0; i < 3; i++) /* offsets kept */
+                ck_assert_float_eq_tol(L[12 * j + 4 * i + 3], sk->rest_local[12 * j + 4 * i + 3], 1e-6);
+    }
+    ck_assert_msg(moved > 20, "largest bone rotation %g degrees", moved);
+    /* A dataset from it, with CesiumMan's own texture and UVs. */
+    char *tmp = ins_test_temp_dir_make();
+    ins_synth_dataset_options o = {.motion_name = "random"};
+    ck_assert_msg(ins_synth_dataset_write(tmp, &g, &a, &o) == INS_OK, "%s", ins_last_error());
+    char *png = ins_test_path_join(tmp, "rest/texture.png");
+    ins_io_image8 im = {0};
+    ck_assert_msg(ins_io_png_read(png, &im) == INS_IO_STATUS_OK, "%s", ins_io_last_error());
+    ck_assert_int_eq(im.width, g.texture.width);
+    ck_assert_ptr_nonnull(g.mesh.uvs);
+    ins_io_image8_free(&im);
+    free(png);
+    ins_test_temp_dir_remove(tmp);
+    free(bones);
+    ins_io_motion_free(&a);
+    ins_io_motion_free(&b);
+    ins_io_motion_free(&c);
+    ins_synth_character_free(&g);
+}
+END_TEST
+
 static Suite *synth_suite(void)
 {
     Suite *s = suite_create("synth");
@@ -382,6 +645,10 @@ static Suite *synth_suite(void)
     tcase_add_test(tc, bvh_dataset_dqs);
     tcase_add_test(tc, bvh_with_other_joints_is_refused);
     tcase_add_test(tc, gltf_character_dataset);
+    tcase_add_test(tc, skirt_mesh_is_one_watertight_piece);
+    tcase_add_test(tc, skirt_rule_is_not_skinning);
+    tcase_add_test(tc, texture_and_uvs);
+    tcase_add_test(tc, random_motion_on_gltf_skeleton);
     suite_add_tcase(s, tc);
     return s;
 }
