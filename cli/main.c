@@ -18,6 +18,7 @@ static const command commands[] = {
     {"extract", cmd_extract, "the canonical mesh, once, by marching cubes on the occupancy"},
     {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames"},
     {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)"},
+    {"export", cmd_export, "the canonical mesh reposed into every frame of a motion, to glb/EXR/PLY files"},
 };
 
 static void usage(FILE *f)

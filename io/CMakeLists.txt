@@ -16,6 +16,7 @@ add_library(ins_io STATIC
   weld.c
   bvh.c
   gltf_skin.cpp
+  gltf_read_mesh.cpp
   gltf_write.c
 )
 target_include_directories(ins_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

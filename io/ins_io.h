@@ -271,6 +271,31 @@ typedef struct ins_io_gltf_counts {
 /* Loads a binary glTF (.glb) with TinyGLTF and counts its parts into `out`. */
 ins_io_status ins_io_gltf_probe(const char *path, ins_io_gltf_counts *out);
 
+/* A static mesh read from a glTF file (io/gltf_read_mesh.cpp). */
+typedef struct ins_io_glb_mesh_data {
+    ins_io_mesh mesh;         /* the first mesh's TRIANGLES primitives concatenated, in file
+                               * order; uvs = TEXCOORD_0, NULL unless every primitive has it */
+    float *normals;           /* [V,3] as stored, or NULL unless every primitive has them */
+    uint8_t *texture;         /* the base-colour image's bytes as stored (encoded, e.g. PNG),
+                               * or NULL when the first textured material has none */
+    size_t texture_size;
+    char texture_mime[32];    /* "image/png", "image/jpeg" (from the bytes), or "" */
+    size_t num_morph_targets; /* morph targets of the first primitive */
+    size_t num_animations;
+    int draco;                /* 1: a primitive was KHR_draco_mesh_compression (decoded;
+                               * normals are then NULL) */
+} ins_io_glb_mesh_data;
+
+/* Reads the first mesh of a .glb (or .gltf with its resources beside it) into `out`
+ * (overwritten; zeroed on failure). Errors: INS_IO_STATUS_IO_ERROR (cannot open),
+ * INS_IO_STATUS_BAD_FILE (not glTF, no mesh or triangles, accessors out of bounds,
+ * non-finite positions), INS_IO_STATUS_UNSUPPORTED (non-triangle primitives, sparse
+ * accessors). */
+ins_io_status ins_io_glb_mesh_read(const char *path, ins_io_glb_mesh_data *out);
+
+/* Releases everything in `data` and zeroes it (no-op when zeroed). */
+void ins_io_glb_mesh_data_free(ins_io_glb_mesh_data *data);
+
 /* -------------------------------------------------------- glTF writing */
 
 /* Binary glTF 2.0 (.glb) writers (io/gltf_write.c): one mesh in one node in one scene,

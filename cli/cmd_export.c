@@ -1,0 +1,244 @@
+/* ins export --model MODEL.safetensors --mesh CANONICAL.glb --motion SPEC [--data DIR]
+ *            [--frames N] [--fps F] --format anim-glb|glb-seq|vat|ply [--draco] --out PATH [--json]
+ * The canonical mesh reposed into every frame of a motion and written frame by frame. */
+#include "cli.h"
+
+#include <getopt.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ins_io.h"
+#include "ins_texprop.h"
+
+static const char *help =
+    "usage: ins export --model MODEL.safetensors --mesh CANONICAL.glb|.ply|.obj --motion SPEC\n"
+    "                  [--data DIR] [--frames N] [--fps F] --format anim-glb|glb-seq|vat|ply\n"
+    "                  [--draco] --out PATH [--viewer] [--seed S] [--linear] [--progress] [--json]\n"
+    "Repose the canonical mesh (from `ins extract`) into every frame of a motion with the\n"
+    "model's closed-form repose pass, recompute its normals, and stream the frames to PATH.\n"
+    "Every frame has the canonical mesh's vertices, faces and UVs, so its texture follows.\n"
+    "  --mesh M       a .glb (its first mesh, UVs and PNG base-colour texture) or an untextured\n"
+    "                 .ply/.obj, in canonical space\n"
+    "  --motion SPEC  where each frame's pose comes from, on the model's skeleton (the one its\n"
+    "                 checkpoint stores):\n"
+    "                   data          the poses of --data DIR (poses.safetensors), its first N\n"
+    "                                 frames (all by default), at its fps\n"
+    "                   walk, squat, arms, twist, kick, random\n"
+    "                                 procedural motions of the CMU skeleton (120 frames by\n"
+    "                                 default); FILE.bvh retargets a clip by joint name (its own\n"
+    "                                 frame count by default). Joint names come from --data DIR\n"
+    "                                 when given (the glTF character its dataset.json names, if\n"
+    "                                 any), else the model must be of the built-in character\n"
+    "                   anim:NAME_OR_INDEX\n"
+    "                                 an animation of the glTF character that --data DIR was\n"
+    "                                 made from (dataset.json source.character); needs --data\n"
+    "                 Giving --data never changes where the poses come from: only 'data' reads them.\n"
+    "  --frames N     frames to export (default: as above)\n"
+    "  --fps F        playback rate written to the files (default: the motion's, else 30)\n"
+    "  --format F     anim-glb: one .glb, a morph target per frame, weights animation\n"
+    "                 glb-seq:  folder of frame_000000.glb ... (textured)\n"
+    "                 vat:      folder of positions.exr, normals.exr (one row per frame, vertex\n"
+    "                           index along the row, channels X,Y,Z) and vat.glb that plays them\n"
+    "                 ply:      folder of frame_000000.ply ...\n"
+    "  --draco        glb-seq only: KHR_draco_mesh_compression, sequential (vertex order kept),\n"
+    "                 14 position bits, UV bits for half a texel of the texture (>= 12), 10 normal bits\n"
+    "  --out PATH     the file (anim-glb) or folder; folders are built in PATH.tmp-XXXXXX and\n"
+    "                 renamed at the end, replacing an earlier export (never other files)\n"
+    "  --viewer       anim-glb only: also write viewer.html and three/ beside PATH, a three.js page\n"
+    "                 that plays it (URL hash #t=0.5 shows that fraction of the animation, paused).\n"
+    "                 three.js is copied from $INS_THREE_DIR when set, else from the source tree's\n"
+    "                 tools/viewer/node_modules/three (npm ci --prefix tools/viewer)\n"
+    "  --seed S       seed of the random motion (default 1)\n"
+    "  --linear       anim-glb: interpolate linearly between frames (default: step)\n"
+    "  --progress     progress (frames, fps, ETA) on standard error even when not a terminal\n"
+    "  --json         one JSON object on standard output: frames, vertices, seconds,\n"
+    "                 seconds_per_frame, bytes, failed_vertices\n"
+    "Vertices whose repose comes out non-finite keep their last good position; they are\n"
+    "counted (failed_vertices) and reported on standard error.\n";
+
+typedef struct {
+    double t0;
+    int shown;
+} progress_state;
+
+static double now_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static void show_progress(void *p, int done, int total)
+{
+    progress_state *st = p;
+    double el = now_seconds() - st->t0, fps = el > 0 ? done / el : 0;
+    double eta = fps > 0 ? (total - done) / fps : 0;
+    fprintf(stderr, "\r  export: frame %d of %d, %.1f frames/s, ETA %.0f s   ", done, total, fps, eta);
+    if (done == total) fputc('\n', stderr);
+    st->shown = 1;
+}
+
+static int has_ext(const char *path, const char *ext)
+{
+    size_t n = strlen(path), e = strlen(ext);
+    return n > e && strcasecmp(path + n - e, ext) == 0;
+}
+
+/* The canonical mesh: a .glb (with UVs and PNG texture) or an untextured .ply/.obj. */
+typedef struct {
+    ins_io_glb_mesh_data glb;
+    ins_io_mesh plain;
+    ins_texprop_canonical c;
+} canonical_mesh;
+
+static int load_mesh(canonical_mesh *cm, const char *path)
+{
+    memset(cm, 0, sizeof *cm);
+    ins_io_status is;
+    if (has_ext(path, ".glb") || has_ext(path, ".gltf")) {
+        if ((is = ins_io_glb_mesh_read(path, &cm->glb))) goto fail;
+        ins_io_glb_mesh_data *g = &cm->glb;
+        cm->c = (ins_texprop_canonical){g->mesh.positions, g->mesh.uvs, g->mesh.faces, g->mesh.num_vertices,
+                                        g->mesh.num_faces, NULL, 0};
+        if (g->texture && !strcmp(g->texture_mime, "image/png") && g->mesh.uvs) {
+            cm->c.texture_png = g->texture;
+            cm->c.texture_png_size = g->texture_size;
+        } else if (g->texture) {
+            fprintf(stderr, "ins export: warning: %s: its texture (%s%s) is not carried; only PNG textures with UVs are\n",
+                    path, g->texture_mime[0] ? g->texture_mime : "unknown type", g->mesh.uvs ? "" : ", no UVs");
+        }
+        return 0;
+    }
+    if (!has_ext(path, ".ply") && !has_ext(path, ".obj"))
+        return cli_usage_error("export", "--mesh must end in .glb, .gltf, .ply or .obj: %s", path);
+    if ((is = ins_io_mesh_read(path, &cm->plain))) goto fail;
+    cm->c = (ins_texprop_canonical){cm->plain.positions, NULL, cm->plain.faces, cm->plain.num_vertices,
+                                    cm->plain.num_faces, NULL, 0};
+    return 0;
+fail:
+    fprintf(stderr, "ins export: %s\n", ins_io_last_error());
+    return is == INS_IO_STATUS_NO_MEMORY || is == INS_IO_STATUS_INTERNAL ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+}
+
+static void free_mesh(canonical_mesh *cm)
+{
+    ins_io_glb_mesh_data_free(&cm->glb);
+    ins_io_mesh_free(&cm->plain);
+}
+
+int cmd_export(int argc, char **argv)
+{
+    static const struct option opts[] = {{"model", required_argument, 0, 'm'},
+                                         {"mesh", required_argument, 0, 'M'},
+                                         {"motion", required_argument, 0, 'n'},
+                                         {"data", required_argument, 0, 'd'},
+                                         {"frames", required_argument, 0, 'f'},
+                                         {"fps", required_argument, 0, 'r'},
+                                         {"format", required_argument, 0, 'F'},
+                                         {"draco", no_argument, 0, 'D'},
+                                         {"out", required_argument, 0, 'o'},
+                                         {"viewer", no_argument, 0, 'v'},
+                                         {"seed", required_argument, 0, 's'},
+                                         {"linear", no_argument, 0, 'l'},
+                                         {"progress", no_argument, 0, 'P'},
+                                         {"json", no_argument, 0, 'j'},
+                                         {"help", no_argument, 0, 'h'},
+                                         {0, 0, 0, 0}};
+    const char *model = NULL, *mesh = NULL, *motion = NULL, *data = NULL, *format = NULL, *out = NULL;
+    long frames = 0, seed = 1;
+    double fps = 0;
+    int draco = 0, viewer = 0, linear = 0, progress = isatty(2), json = 0, c;
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'm': model = optarg; break;
+        case 'M': mesh = optarg; break;
+        case 'n': motion = optarg; break;
+        case 'd': data = optarg; break;
+        case 'F': format = optarg; break;
+        case 'o': out = optarg; break;
+        case 'D': draco = 1; break;
+        case 'v': viewer = 1; break;
+        case 'l': linear = 1; break;
+        case 'P': progress = 1; break;
+        case 'j': json = 1; break;
+        case 'f':
+            if (!cli_parse_int(optarg, 1, 1000000, &frames))
+                return cli_usage_error("export", "--frames must be an integer from 1 to 1000000, not '%s'", optarg);
+            break;
+        case 's':
+            if (!cli_parse_int(optarg, 0, 2147483647L, &seed))
+                return cli_usage_error("export", "--seed must be a non-negative integer, not '%s'", optarg);
+            break;
+        case 'r': {
+            char *end;
+            fps = strtod(optarg, &end);
+            if (*end || end == optarg || !isfinite(fps) || fps <= 0 || fps > 1000)
+                return cli_usage_error("export", "--fps must be a number above 0 and at most 1000, not '%s'", optarg);
+            break;
+        }
+        case 'h': fputs(help, stdout); return CLI_EXIT_OK;
+        default: return cli_usage_error("export", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
+        }
+    }
+    if (optind < argc) return cli_usage_error("export", "unexpected argument '%s'", argv[optind]);
+    if (!model || !mesh || !motion || !format || !out)
+        return cli_usage_error("export", "--model, --mesh, --motion, --format and --out are required");
+    ins_texprop_format fmt;
+    ins_status s;
+    if ((s = ins_texprop_format_parse(format, &fmt))) return cli_status_error("export", s);
+    if (draco && fmt != INS_TEXPROP_FORMAT_GLB_SEQ) return cli_usage_error("export", "--draco is for --format glb-seq only");
+    if (viewer && fmt != INS_TEXPROP_FORMAT_ANIM_GLB) return cli_usage_error("export", "--viewer is for --format anim-glb only");
+    if (fmt == INS_TEXPROP_FORMAT_ANIM_GLB && !has_ext(out, ".glb"))
+        return cli_usage_error("export", "--format anim-glb writes one file: --out must end in .glb");
+    const char *three = viewer ? ins_texprop_viewer_three_dir() : NULL;
+    if (viewer && (!three || access(three, R_OK) != 0))
+        return cli_usage_error("export", "--viewer needs three.js: run 'npm ci --prefix tools/viewer' or set INS_THREE_DIR (%s)",
+                               three ? three : "no default");
+    ins_model *m;
+    if ((s = ins_checkpoint_load(&m, model))) return cli_status_error("export", s);
+    canonical_mesh cm;
+    int rc = load_mesh(&cm, mesh);
+    ins_texprop_motion *mo = NULL;
+    ins_texprop_motion_options mopt = {.data_dir = data, .num_frames = (int)frames, .seed = (uint64_t)seed};
+    if (!rc && (s = ins_texprop_motion_open(&mo, m, motion, &mopt))) rc = cli_status_error("export", s);
+    ins_texprop_export_report rep = {0};
+    progress_state ps = {now_seconds(), 0};
+    if (!rc) {
+        ins_texprop_export_options eo = {.format = fmt, .draco = draco, .fps = (float)fps, .linear = linear,
+                                         .progress = progress ? show_progress : NULL, .progress_ctx = &ps};
+        s = ins_texprop_export(out, m, &cm.c, mo, &eo, &rep);
+        if (s && ps.shown) fputc('\n', stderr);
+        if (s) rc = cli_status_error("export", s);
+    }
+    if (!rc && viewer && (s = ins_texprop_viewer_write(out, three, &rep.bytes))) rc = cli_status_error("export", s);
+    if (!rc && rep.failed_vertices)
+        fprintf(stderr, "ins export: warning: %zu vertex positions in %d of %d frames came out non-finite and kept "
+                "their last good position\n", rep.failed_vertices, rep.failed_frames, rep.frames);
+    if (!rc) {
+        double spf = rep.frames ? rep.seconds / rep.frames : 0;
+        if (json) {
+            json_t *o = json_pack("{sIsIsfsfsIsI}", "frames", (json_int_t)rep.frames, "vertices", (json_int_t)rep.vertices,
+                                  "seconds", rep.seconds, "seconds_per_frame", spf, "bytes", (json_int_t)rep.bytes,
+                                  "failed_vertices", (json_int_t)rep.failed_vertices);
+            char *t = json_dumps(o, JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(6));
+            puts(t);
+            free(t);
+            json_decref(o);
+        } else if (progress) {
+            fprintf(stderr, "ins export: %s: %d frames of %zu vertices, %.2f s (%.4f s per frame), %llu bytes\n", out,
+                    rep.frames, rep.vertices, rep.seconds, spf, (unsigned long long)rep.bytes);
+        }
+    }
+    ins_texprop_motion_free(mo);
+    free_mesh(&cm);
+    ins_model_free(m);
+    return rc;
+}

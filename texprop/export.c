@@ -1,0 +1,393 @@
+/* Every frame of a motion, reposed, streamed to one of four formats; folders built beside
+ * the target and renamed into place at the end. */
+#define _DEFAULT_SOURCE /* mkdtemp, DT_* in strict C11 */
+#include "texprop_impl.h"
+
+#include "ins_io.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+static const char *const format_names[INS_TEXPROP_FORMAT_COUNT] = {"anim-glb", "glb-seq", "vat", "ply"};
+
+ins_status ins_texprop_format_parse(const char *name, ins_texprop_format *out)
+{
+    TEXPROP_ASSERT(name && out);
+    for (int f = 0; f < INS_TEXPROP_FORMAT_COUNT; f++)
+        if (!strcmp(name, format_names[f])) {
+            *out = (ins_texprop_format)f;
+            return INS_OK;
+        }
+    return ins_fail(INS_ERR_INVALID, "unknown format '%s' (anim-glb, glb-seq, vat or ply)", name);
+}
+
+const char *ins_texprop_format_name(ins_texprop_format f)
+{
+    TEXPROP_ASSERT(f >= 0 && f < INS_TEXPROP_FORMAT_COUNT);
+    return format_names[f];
+}
+
+int ins_texprop_format_is_folder(ins_texprop_format f) { return f != INS_TEXPROP_FORMAT_ANIM_GLB; }
+
+static ins_status io_fail(ins_io_status s)
+{
+    ins_status r = s == INS_IO_STATUS_NO_MEMORY ? INS_ERR_NOMEM
+                   : s == INS_IO_STATUS_BAD_INPUT || s == INS_IO_STATUS_UNSUPPORTED ? INS_ERR_INVALID
+                   : s == INS_IO_STATUS_BAD_FILE ? INS_ERR_FORMAT
+                                                 : INS_ERR_IO;
+    return ins_fail(r, "%s", ins_io_last_error());
+}
+
+static double now_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static uint64_t file_size(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 ? (uint64_t)st.st_size : 0;
+}
+
+/* ---- folders: built beside PATH, renamed into place ------------------------------------ */
+
+/* A name this module writes into a folder: frame_NNNNNN.ply/.glb, or a VAT file. */
+static int is_export_file(const char *name)
+{
+    if (!strcmp(name, "positions.exr") || !strcmp(name, "normals.exr") || !strcmp(name, "vat.glb")) return 1;
+    if (strncmp(name, "frame_", 6)) return 0;
+    const char *p = name + 6;
+    int digits = 0;
+    while (*p >= '0' && *p <= '9') p++, digits++;
+    return digits >= 6 && (!strcmp(p, ".ply") || !strcmp(p, ".glb"));
+}
+
+/* 1 when dir holds only files is_export_file accepts (an earlier export, or empty). */
+static int is_export_folder(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    int ok = 1;
+    struct dirent *e;
+    while (ok && (e = readdir(d)))
+        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) ok = is_export_file(e->d_name);
+    closedir(d);
+    return ok;
+}
+
+/* Removes a folder this module made: its export files, then itself (best effort). */
+static void remove_export_folder(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) return;
+    struct dirent *e;
+    char path[4200];
+    while ((e = readdir(d)))
+        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
+            snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+            unlink(path);
+        }
+    closedir(d);
+    rmdir(dir);
+}
+
+/* May `path` be written (replaced)? A missing path, a file for a file format, or an
+ * earlier export folder for a folder format. */
+static ins_status check_target(const char *path, int folder)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) {
+        if (errno == ENOENT) return INS_OK;
+        return ins_fail(INS_ERR_IO, "%s: %s", path, strerror(errno));
+    }
+    if (!folder && S_ISDIR(st.st_mode)) return ins_fail(INS_ERR_INVALID, "%s is a directory; this format writes one file", path);
+    if (folder && !S_ISDIR(st.st_mode)) return ins_fail(INS_ERR_INVALID, "%s exists and is not a directory; this format writes a folder", path);
+    if (folder && !is_export_folder(path))
+        return ins_fail(INS_ERR_INVALID, "%s exists and holds files an export does not write: not replacing it", path);
+    return INS_OK;
+}
+
+static void fsync_dir(const char *dir)
+{
+    int fd = open(dir, O_RDONLY | O_DIRECTORY);
+    if (fd >= 0) fsync(fd), close(fd);
+}
+
+static void parent_dir(char *out, size_t size, const char *path)
+{
+    snprintf(out, size, "%s", path);
+    char *slash = strrchr(out, '/');
+    if (!slash) snprintf(out, size, ".");
+    else if (slash == out) out[1] = '\0';
+    else *slash = '\0';
+}
+
+/* Moves the finished folder `tmp` to `path`: an earlier export there is moved aside to
+ * PATH.old-XXXXXX (rename may replace an empty directory) and removed after. */
+static ins_status commit_folder(const char *tmp, const char *path)
+{
+    ins_status s = check_target(path, 1);
+    if (s) return s;
+    fsync_dir(tmp);
+    char old[4200];
+    int have_old = 0;
+    struct stat st;
+    if (stat(path, &st) == 0) {
+        snprintf(old, sizeof old, "%s.old-XXXXXX", path);
+        if (!mkdtemp(old)) return ins_fail(INS_ERR_IO, "cannot create a folder beside %s: %s", path, strerror(errno));
+        if (rename(path, old) != 0) {
+            int e = errno;
+            rmdir(old);
+            return ins_fail(INS_ERR_IO, "cannot move the earlier %s aside: %s", path, strerror(e));
+        }
+        have_old = 1;
+    }
+    if (rename(tmp, path) != 0) {
+        int e = errno;
+        if (have_old) rename(old, path);
+        return ins_fail(INS_ERR_IO, "cannot rename %s to %s: %s", tmp, path, strerror(e));
+    }
+    char parent[4200];
+    parent_dir(parent, sizeof parent, path);
+    fsync_dir(parent);
+    if (have_old) remove_export_folder(old);
+    return INS_OK;
+}
+
+/* ---- the frame loop -------------------------------------------------------------------- */
+
+typedef struct {
+    const ins_texprop_canonical *mesh;
+    const ins_texprop_export_options *opt;
+    const char *path; /* the file (anim-glb) or the temporary folder */
+    int F;
+    float fps;
+    size_t V;
+    uint64_t bytes;
+    float *vat_pos, *vat_nrm; /* vat: [F, V, 3] */
+    ins_io_anim_glb *anim;
+} sink;
+
+static ins_io_glb_mesh glb_mesh(const sink *k, const float *positions, const float *normals)
+{
+    ins_io_glb_mesh g = {.positions = positions, .normals = normals, .uvs = k->mesh->uvs,
+                         .faces = k->mesh->faces, .num_vertices = k->V, .num_faces = k->mesh->num_faces,
+                         .texture_png = k->mesh->texture_png, .texture_png_size = k->mesh->texture_png_size};
+    return g;
+}
+
+/* UV bits for Draco: half a texel of the texture (its PNG header's width and height),
+ * at least 12. */
+static int draco_uv_bits(const ins_texprop_canonical *m)
+{
+    uint32_t w = 0, h = 0;
+    const uint8_t *p = m->texture_png;
+    if (p && m->texture_png_size >= 24 && !memcmp(p + 12, "IHDR", 4)) {
+        w = (uint32_t)p[16] << 24 | (uint32_t)p[17] << 16 | (uint32_t)p[18] << 8 | p[19];
+        h = (uint32_t)p[20] << 24 | (uint32_t)p[21] << 16 | (uint32_t)p[22] << 8 | p[23];
+    }
+    uint32_t side = w > h ? w : h;
+    int bits = 1;
+    while (bits < 20 && (1u << bits) < 2 * side) bits++;
+    return bits < 12 ? 12 : bits;
+}
+
+/* The canonical mesh's normals [V, 3], malloc'd (NULL with the failure set). */
+static float *canonical_normals(const sink *k, ins_status *s)
+{
+    float *n = malloc(sizeof(float) * 3 * k->V);
+    ins_io_mesh m = {(float *)k->mesh->positions, NULL, (uint32_t *)k->mesh->faces, k->V, k->mesh->num_faces};
+    ins_io_status is = n ? ins_io_mesh_normals(n, &m) : INS_IO_STATUS_NO_MEMORY;
+    if (is) {
+        free(n);
+        *s = is == INS_IO_STATUS_NO_MEMORY ? ins_fail(INS_ERR_NOMEM, "out of memory") : io_fail(is);
+        return NULL;
+    }
+    return n;
+}
+
+static ins_status sink_open(sink *k)
+{
+    ins_texprop_format f = k->opt->format;
+    if (f == INS_TEXPROP_FORMAT_VAT) {
+        size_t n = (size_t)k->F * k->V * 3;
+        k->vat_pos = malloc(sizeof(float) * n);
+        k->vat_nrm = malloc(sizeof(float) * n);
+        if (!k->vat_pos || !k->vat_nrm) return ins_fail(INS_ERR_NOMEM, "out of memory for the %d x %zu vertex-animation textures", k->F, k->V);
+    }
+    if (f == INS_TEXPROP_FORMAT_ANIM_GLB) {
+        ins_status s = INS_OK;
+        float *n0 = canonical_normals(k, &s);
+        if (!n0) return s;
+        ins_io_glb_mesh g = glb_mesh(k, k->mesh->positions, n0);
+        ins_io_anim_glb_options ao = {k->fps, k->opt->linear};
+        ins_io_status is = ins_io_anim_glb_open(&k->anim, k->path, &g, k->F, &ao);
+        free(n0);
+        if (is) return io_fail(is);
+    }
+    return INS_OK;
+}
+
+static ins_status sink_frame(sink *k, int frame, const float *positions, const float *normals)
+{
+    char file[4200];
+    ins_io_status is = INS_IO_STATUS_OK;
+    switch (k->opt->format) {
+    case INS_TEXPROP_FORMAT_PLY: {
+        snprintf(file, sizeof file, "%s/frame_%06d.ply", k->path, frame);
+        ins_io_mesh om = {(float *)positions, (float *)k->mesh->uvs, (uint32_t *)k->mesh->faces, k->V, k->mesh->num_faces};
+        is = ins_io_mesh_write(file, &om);
+        break;
+    }
+    case INS_TEXPROP_FORMAT_VAT:
+        memcpy(k->vat_pos + (size_t)frame * k->V * 3, positions, sizeof(float) * 3 * k->V);
+        memcpy(k->vat_nrm + (size_t)frame * k->V * 3, normals, sizeof(float) * 3 * k->V);
+        return INS_OK;
+    case INS_TEXPROP_FORMAT_GLB_SEQ: {
+        snprintf(file, sizeof file, "%s/frame_%06d.glb", k->path, frame);
+        ins_io_glb_mesh g = glb_mesh(k, positions, normals);
+        if (k->opt->draco) {
+            ins_io_draco_options d = {.method = INS_IO_DRACO_METHOD_SEQUENTIAL,
+                                      .position_bits = INS_TEXPROP_DRACO_POSITION_BITS,
+                                      .uv_bits = draco_uv_bits(k->mesh),
+                                      .normal_bits = INS_TEXPROP_DRACO_NORMAL_BITS};
+            is = ins_io_glb_draco_write(file, &g, &d);
+        } else {
+            is = ins_io_glb_write(file, &g);
+        }
+        break;
+    }
+    case INS_TEXPROP_FORMAT_ANIM_GLB:
+        is = ins_io_anim_glb_add_frame(k->anim, positions, normals);
+        return is ? io_fail(is) : INS_OK;
+    default: TEXPROP_ASSERT(0);
+    }
+    if (is) return io_fail(is);
+    k->bytes += file_size(file);
+    return INS_OK;
+}
+
+static ins_status sink_close(sink *k)
+{
+    ins_io_status is = INS_IO_STATUS_OK;
+    char file[4200];
+    if (k->opt->format == INS_TEXPROP_FORMAT_VAT) {
+        static const char *const xyz[3] = {"X", "Y", "Z"};
+        ins_io_image img = {k->vat_pos, (int)k->V, k->F, 3};
+        snprintf(file, sizeof file, "%s/positions.exr", k->path);
+        if (!(is = ins_io_exr_write(file, &img, xyz))) {
+            k->bytes += file_size(file);
+            img.pixels = k->vat_nrm;
+            snprintf(file, sizeof file, "%s/normals.exr", k->path);
+            is = ins_io_exr_write(file, &img, xyz);
+        }
+        if (!is) {
+            k->bytes += file_size(file);
+            ins_status s = INS_OK;
+            float *n0 = canonical_normals(k, &s);
+            if (!n0) return s;
+            ins_io_glb_mesh g = glb_mesh(k, k->mesh->positions, n0);
+            snprintf(file, sizeof file, "%s/vat.glb", k->path);
+            is = ins_io_vat_glb_write(file, &g, k->F, k->fps, "positions.exr", "normals.exr");
+            free(n0);
+        }
+    }
+    if (k->opt->format == INS_TEXPROP_FORMAT_ANIM_GLB) {
+        is = ins_io_anim_glb_commit(k->anim);
+        k->anim = NULL;
+        if (!is) k->bytes += file_size(k->path);
+        return is ? io_fail(is) : INS_OK;
+    }
+    if (is) return io_fail(is);
+    if (k->opt->format == INS_TEXPROP_FORMAT_VAT) k->bytes += file_size(file);
+    return INS_OK;
+}
+
+static void sink_free(sink *k)
+{
+    ins_io_anim_glb_abort(k->anim);
+    k->anim = NULL;
+    free(k->vat_pos), free(k->vat_nrm);
+    k->vat_pos = k->vat_nrm = NULL;
+}
+
+ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_texprop_canonical *mesh,
+                              const ins_texprop_motion *motion, const ins_texprop_export_options *opt,
+                              ins_texprop_export_report *report)
+{
+    TEXPROP_ASSERT(path && m && mesh && motion);
+    static const ins_texprop_export_options defaults = {0};
+    if (!opt) opt = &defaults;
+    TEXPROP_ASSERT(opt->format >= 0 && opt->format < INS_TEXPROP_FORMAT_COUNT);
+    ins_texprop_export_report rep = {0};
+    if (report) *report = rep;
+    if (!*path) return ins_fail(INS_ERR_INVALID, "empty output path");
+    if (opt->draco && opt->format != INS_TEXPROP_FORMAT_GLB_SEQ)
+        return ins_fail(INS_ERR_INVALID, "Draco compression is for glb-seq only, not %s", format_names[opt->format]);
+    if (!(opt->fps >= 0) || !isfinite(opt->fps)) return ins_fail(INS_ERR_INVALID, "fps must be positive");
+    if (ins_texprop_motion_num_bones(motion) != ins_model_config(m)->n_bones)
+        return ins_fail(INS_ERR_MISMATCH, "the motion has %d bones, the model %d", ins_texprop_motion_num_bones(motion),
+                        ins_model_config(m)->n_bones);
+    int folder = ins_texprop_format_is_folder(opt->format);
+    ins_status s = check_target(path, folder);
+    if (s) return s;
+    ins_texprop *tp;
+    if ((s = ins_texprop_create(&tp, m, mesh->positions, mesh->num_vertices, mesh->faces, mesh->num_faces))) return s;
+    size_t V = mesh->num_vertices;
+    float *pos = malloc(sizeof(float) * 3 * V), *nrm = malloc(sizeof(float) * 3 * V);
+    float bones[INS_MAX_BONES * 12];
+    char tmp[4200];
+    int have_tmp = 0;
+    double fps = opt->fps > 0 ? opt->fps : ins_texprop_motion_fps(motion) > 0 ? ins_texprop_motion_fps(motion) : 30;
+    sink k = {mesh, opt, path, ins_texprop_motion_num_frames(motion), (float)fps, V, 0, NULL, NULL, NULL};
+    if (!pos || !nrm) s = ins_fail(INS_ERR_NOMEM, "out of memory");
+    if (!s && folder) {
+        snprintf(tmp, sizeof tmp, "%s.tmp-XXXXXX", path);
+        if (!mkdtemp(tmp)) s = ins_fail(INS_ERR_IO, "cannot create a folder beside %s: %s", path, strerror(errno));
+        else {
+            mode_t mask = umask(0); /* mkdtemp makes 0700; give the mode mkdir would */
+            umask(mask);
+            chmod(tmp, 0777 & ~mask);
+            have_tmp = 1, k.path = tmp;
+        }
+    }
+    double t0 = now_seconds();
+    if (!s) s = sink_open(&k);
+    for (int f = 0; !s && f < k.F; f++) {
+        size_t failed = 0;
+        if ((s = ins_texprop_motion_bones(motion, f, bones))) break;
+        double r0 = now_seconds();
+        if ((s = ins_texprop_frame(tp, bones, pos, nrm, &failed))) {
+            s = ins_fail(s, "frame %d: %s", f, ins_last_error());
+            break;
+        }
+        rep.repose_seconds += now_seconds() - r0;
+        rep.failed_vertices += failed;
+        rep.failed_frames += failed > 0;
+        if ((s = sink_frame(&k, f, pos, nrm))) break;
+        rep.frames = f + 1;
+        if (opt->progress) opt->progress(opt->progress_ctx, f + 1, k.F);
+    }
+    if (!s) s = sink_close(&k);
+    sink_free(&k);
+    if (!s && folder) {
+        if (!(s = commit_folder(tmp, path))) have_tmp = 0;
+    }
+    if (have_tmp) remove_export_folder(tmp);
+    rep.seconds = now_seconds() - t0;
+    rep.vertices = V;
+    rep.bytes = k.bytes;
+    free(pos), free(nrm);
+    ins_texprop_free(tp);
+    if (s) rep.frames = 0;
+    if (report) *report = rep;
+    return s;
+}

@@ -1,0 +1,166 @@
+/* ins_texprop: the canonical mesh, extracted once, moved into every frame by the repose pass
+ * (SPEC 1) with its UVs and texture kept (SPEC 7, texture propagation), and streamed frame
+ * by frame to a file format (anim-glb, glb-seq, vat, ply). See README.md here.
+ *
+ * Conventions: arrays row-major, shapes written [N, 3]; bone transforms are [J, 3, 4] rows
+ * of [R | t] mapping the rest pose to the frame, as in libins/ins.h and io/ins_io.h.
+ *
+ * Errors, two tiers: NULL where a pointer is required aborts (assert); anything a user can
+ * cause (an unknown motion, NaN in a pose, a file that cannot be written) returns an
+ * ins_status with a one-line message in ins_last_error(). Nothing here calls exit().
+ *
+ * Ownership: *_create / *_open allocate; the matching *_free releases everything (NULL is
+ * a no-op). Inputs are copied or only read during the call, never kept, unless said.
+ *
+ * Threads: one object is used by one thread at a time; the repose inside uses libins'
+ * parallel tiles (ins_set_threads), and the normals pass is parallel over vertices with a
+ * result that does not depend on the thread count.
+ */
+#ifndef INS_TEXPROP_H
+#define INS_TEXPROP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ins.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- reposing one mesh ----------------------------------------------------------------- */
+
+typedef struct ins_texprop ins_texprop;
+
+/* A reposer for one canonical mesh under model m: positions [V, 3] (finite, else
+ * INS_ERR_INVALID), faces [F, 3] (indices < V, else INS_ERR_INVALID), both copied. The
+ * model is borrowed: it must outlive the reposer. V >= 1, F >= 1. */
+ins_status ins_texprop_create(ins_texprop **out, const ins_model *m, const float *positions,
+                              size_t num_vertices, const uint32_t *faces, size_t num_faces);
+void ins_texprop_free(ins_texprop *t);
+
+size_t ins_texprop_num_vertices(const ins_texprop *t);
+
+/* Moves every canonical vertex into the frame given by bones [J, 3, 4] (J = the model's
+ * bones): positions [V, 3] and, unless NULL, area-weighted unit vertex normals [V, 3], both
+ * overwritten. The repose pass is closed form (no root finding), so a vertex can only fail
+ * by coming out non-finite (a PIN overflowing far outside its training range); such a
+ * vertex keeps its position from the last frame it succeeded in (its canonical position
+ * before any), and is counted in *failed (may be NULL). A pose with NaN/Inf or a non-rigid
+ * rotation gives INS_ERR_INVALID and leaves the outputs unspecified. The normals are those
+ * of ins_io_mesh_normals (area-weighted, (0, 0, 1) where no face of non-zero area meets),
+ * computed per vertex in parallel. */
+ins_status ins_texprop_frame(ins_texprop *t, const float *bones, float *positions, float *normals,
+                             size_t *failed);
+
+/* ---- where the bones of each frame come from ------------------------------------------- */
+
+typedef struct ins_texprop_motion ins_texprop_motion;
+
+/* All zero means defaults (num_frames: the motion's own length, or 120 for a procedural
+ * motion; fps: the motion's own). */
+typedef struct ins_texprop_motion_options {
+    const char *data_dir; /* a dataset (docs/DATASET.md), or NULL */
+    int num_frames;       /* frames wanted, 0: default */
+    uint64_t seed;        /* the random motion's seed */
+} ins_texprop_motion_options;
+
+/* The bones of every frame of `spec` for model m's skeleton (the rest joints and parents
+ * stored in its checkpoint). The rule, also in `ins export --help`:
+ *  - "data": the dataset's poses.safetensors (needs data_dir), its first num_frames frames
+ *    (all by default), at its fps.
+ *  - "walk", "squat", "arms", "twist", "kick", "random": a procedural motion (synth) of the
+ *    CMU skeleton; joint names come from data_dir's dataset.json when given, else the
+ *    model's skeleton must be the built-in character's (31 joints, its parents).
+ *  - FILE.bvh: retargeted by joint name as `ins synth` does (names as above).
+ *  - anim:NAME_OR_INDEX: an animation of the glTF character the dataset was made from
+ *    (data_dir's dataset.json source.character, a .glb path), sampled at num_frames.
+ * The skeleton (joint count, parents) must equal the model's: INS_ERR_MISMATCH otherwise.
+ * Frames are computed on request, so only the motion's joint transforms are held. */
+ins_status ins_texprop_motion_open(ins_texprop_motion **out, const ins_model *m, const char *spec,
+                                   const ins_texprop_motion_options *opt);
+void ins_texprop_motion_free(ins_texprop_motion *mo);
+int ins_texprop_motion_num_frames(const ins_texprop_motion *mo);
+double ins_texprop_motion_fps(const ins_texprop_motion *mo); /* 0 when unknown */
+int ins_texprop_motion_num_bones(const ins_texprop_motion *mo);
+/* bones [J, 3, 4] (overwritten) of frame 0 <= frame < num_frames (contract). A non-finite
+ * transform gives INS_ERR_INVALID naming the frame and bone. */
+ins_status ins_texprop_motion_bones(const ins_texprop_motion *mo, int frame, float *bones);
+
+/* ---- export: every frame to a file format ---------------------------------------------- */
+
+typedef enum ins_texprop_format {
+    INS_TEXPROP_FORMAT_ANIM_GLB = 0, /* one .glb: a morph target per frame, weights animated */
+    INS_TEXPROP_FORMAT_GLB_SEQ,      /* folder of frame_000000.glb ... (optionally Draco) */
+    INS_TEXPROP_FORMAT_VAT,          /* folder: positions.exr, normals.exr, vat.glb */
+    INS_TEXPROP_FORMAT_PLY,          /* folder of frame_000000.ply ... */
+    INS_TEXPROP_FORMAT_COUNT
+} ins_texprop_format;
+
+/* "anim-glb", "glb-seq", "vat", "ply"; INS_ERR_INVALID otherwise. */
+ins_status ins_texprop_format_parse(const char *name, ins_texprop_format *out);
+const char *ins_texprop_format_name(ins_texprop_format f);
+/* 1 when the format writes a folder, 0 for a single file. */
+int ins_texprop_format_is_folder(ins_texprop_format f);
+
+/* Draco quantisation of glb-seq --draco (see README.md for why). */
+#define INS_TEXPROP_DRACO_POSITION_BITS 14
+#define INS_TEXPROP_DRACO_NORMAL_BITS 10
+
+/* The canonical mesh as exported. uvs and texture are optional (NULL). */
+typedef struct ins_texprop_canonical {
+    const float *positions;     /* [V, 3] */
+    const float *uvs;           /* [V, 2] glTF convention (v down), or NULL */
+    const uint32_t *faces;      /* [F, 3] */
+    size_t num_vertices, num_faces;
+    const uint8_t *texture_png; /* encoded PNG base colour, or NULL */
+    size_t texture_png_size;
+} ins_texprop_canonical;
+
+typedef struct ins_texprop_export_options { /* all zero: defaults */
+    ins_texprop_format format;
+    int draco;           /* glb-seq only: KHR_draco_mesh_compression */
+    float fps;           /* playback rate; 0: the motion's, else 30 */
+    int linear;          /* anim-glb: LINEAR weights interpolation instead of STEP */
+    /* Called after each frame is written (may be NULL). */
+    void (*progress)(void *ctx, int done, int total);
+    void *progress_ctx;
+} ins_texprop_export_options;
+
+typedef struct ins_texprop_export_report {
+    int frames;
+    size_t vertices;
+    double seconds;          /* wall time of repose + write, all frames */
+    double repose_seconds;   /* of which the repose and normals */
+    uint64_t bytes;          /* size of everything written */
+    size_t failed_vertices;  /* summed over frames (see ins_texprop_frame) */
+    int failed_frames;       /* frames with at least one failed vertex */
+} ins_texprop_export_report;
+
+/* Writes every frame of `motion` (its bones through model m) to `path` in opt->format.
+ * Atomic: a single file through a temporary file and rename; a folder is built in
+ * PATH.tmp-XXXXXX beside it and renamed to PATH at the end, replacing an earlier export
+ * there (a folder holding only files this function writes) and refusing anything else
+ * (INS_ERR_INVALID). Interrupted or failed, it leaves PATH as it was. Memory holds one
+ * frame, except vat, whose two images hold [frames, V, 3] floats each. */
+ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_texprop_canonical *mesh,
+                              const ins_texprop_motion *motion, const ins_texprop_export_options *opt,
+                              ins_texprop_export_report *report);
+
+/* ---- the browser viewer --------------------------------------------------------------- */
+
+/* Writes viewer.html beside the animated glb at glb_path (a three.js page that plays its
+ * first animation; the URL hash #t=F, 0 <= F <= 1, shows that fraction of it, paused) and
+ * copies the three.js modules it imports from three_dir (the npm package's folder) into
+ * three/ beside it; each file atomically. Adds the bytes written to *bytes (may be NULL). */
+ins_status ins_texprop_viewer_write(const char *glb_path, const char *three_dir, uint64_t *bytes);
+
+/* $INS_THREE_DIR when set, else this source tree's tools/viewer/node_modules/three (a
+ * build-time path; it may not exist), or NULL. */
+const char *ins_texprop_viewer_three_dir(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* INS_TEXPROP_H */
