@@ -62,6 +62,66 @@ size_t ins_atlas_surface_num_faces(const ins_atlas_surface *s);
 /* Releases the surface; NULL is a no-op. */
 void ins_atlas_surface_free(ins_atlas_surface *s);
 
+/* ---- UV atlas (atlas.c, charts.c, lscm.c, pack.c) --------------------------------- */
+
+/* All zero means defaults. */
+typedef struct ins_atlas_options {
+    int texture_size;         /* texels per side the packing is made for; 0 = 1024 */
+    int padding;              /* texels between charts (half of it to the border); 0 = 4 */
+    float max_normal_degrees; /* every face normal of a chart within this angle of the
+                                 chart's axis, in (0, 90); 0 = 60 */
+    float max_stretch;        /* a chart whose L2 stretch norm exceeds this is split;
+                                 0 = 1.2 (1 is isometric) */
+    int lloyd_iterations;     /* re-seeding rounds of the chart segmentation; 0 = 4, < 0: none */
+} ins_atlas_options;
+
+typedef struct ins_atlas_stats {
+    int num_charts;
+    int num_splits;         /* charts split after segmentation (not a disc, flips, stretch) */
+    double used_fraction;   /* area of all uv triangles / area of the unit square */
+    /* Sander et al.'s L2 stretch of the uv -> surface map, normalised by the atlas's
+     * global scale so that 1 means isometric at one texel density everywhere: */
+    double stretch_l2;      /* its area-weighted RMS norm over the mesh */
+    double stretch_l2_max;  /* its largest value on one face */
+    double conformal_mean;  /* sigma_max / sigma_min of the surface -> uv map, area-weighted */
+    double conformal_max;
+    size_t flipped_faces;   /* faces of non-zero area with uv area <= 0 (0 expected) */
+    double texels_per_unit; /* texels per unit of 3D length at texture_size */
+    double seconds;         /* wall time of ins_atlas_build */
+} ins_atlas_stats;
+
+/* A mesh with one UV per vertex: the input cut along chart seams. Face f is input face
+ * f; output vertex i is input vertex source_vertex[i] (same position), so per-vertex
+ * data of the input (e.g. posed positions) moves to the output by that map. */
+typedef struct ins_atlas {
+    float *positions;         /* [num_vertices, 3] */
+    float *uvs;               /* [num_vertices, 2] in [0, 1], v down (image rows) */
+    uint32_t *faces;          /* [num_faces, 3] */
+    uint32_t *source_vertex;  /* [num_vertices] input vertex */
+    uint32_t *face_chart;     /* [num_faces] chart of each face */
+    size_t num_vertices;
+    size_t num_faces;
+    int texture_size;         /* the size the charts were packed for (padding in texels) */
+    int padding;
+    ins_atlas_stats stats;
+} ins_atlas;
+
+/* Builds the atlas of faces [num_faces, 3] over positions [num_vertices, 3] (meant for
+ * closed canonical meshes of about 10K-100K faces; open or non-manifold meshes work too,
+ * cut wherever an edge is not shared by exactly two faces) into *out (overwritten).
+ * Steps: charts grown on face normals with a compactness term (every chart within
+ * max_normal_degrees of its axis), Lloyd re-seeding; a chart that is not a topological
+ * disc is split; each chart flattened by LSCM (or its projection along the axis when
+ * that is better); charts with flipped faces or stretch above max_stretch split again;
+ * then packed. Errors: INS_ERR_INVALID (no faces, bad index, non-finite position, bad
+ * option, more charts than the texture can hold), INS_ERR_NOMEM. */
+ins_status ins_atlas_build(ins_atlas *out, const float *positions, size_t num_vertices,
+                           const uint32_t *faces, size_t num_faces,
+                           const ins_atlas_options *options);
+
+/* Releases the atlas's arrays and zeroes it. */
+void ins_atlas_free(ins_atlas *atlas);
+
 #ifdef __cplusplus
 }
 #endif
