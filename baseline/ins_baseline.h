@@ -94,6 +94,36 @@ void ins_baseline_texture_colors(const ins_baseline_texture *t, const float *can
 void ins_baseline_position_colors(const float *canonical, size_t n, const float lo[3],
                                   const float hi[3], float *colors);
 
+/* The colour source of a dataset: its rest mesh (rest/mesh.ply) with the UVs of
+ * rest/skin.safetensors ("uv") and rest/texture.png, when it has them (else colours by
+ * position over the rest mesh). INS_ERR_IO / INS_ERR_FORMAT for a dataset without a rest
+ * mesh or with unreadable files. */
+ins_status ins_baseline_texture_from_dataset(ins_baseline_texture **out, const char *dataset_dir);
+
+/* The colour source of a canonical mesh file: .ply or .obj (UVs when the file has them, no
+ * texture: colours by position). */
+ins_status ins_baseline_texture_from_file(ins_baseline_texture **out, const char *path);
+
+/* ---- output folders, atomically ----------------------------------------------------- */
+
+/* A folder built beside its final path and renamed into place at the end. */
+typedef struct ins_baseline_folder {
+    char *path;      /* the final path */
+    char *temp_path; /* PATH.tmp-XXXXXX, where files go first */
+} ins_baseline_folder;
+
+/* Creates PATH.tmp-XXXXXX. Refuses (INS_ERR_INVALID) when path exists and is not a folder
+ * holding only files whose names start with one of the prefixes in `allowed` (n_allowed
+ * strings; a previous output, which commit then replaces). */
+ins_status ins_baseline_folder_begin(ins_baseline_folder *f, const char *path,
+                                     const char *const *allowed, int n_allowed);
+/* "TEMP/name" in buf (size bytes); 0 when it does not fit. */
+int ins_baseline_folder_file(const ins_baseline_folder *f, const char *name, char *buf, size_t size);
+/* Renames the temporary folder to path (replacing the earlier output) and frees f. */
+ins_status ins_baseline_folder_commit(ins_baseline_folder *f);
+/* Removes the temporary folder with its files and frees f; a zeroed f is a no-op. */
+void ins_baseline_folder_abort(ins_baseline_folder *f);
+
 #ifdef __cplusplus
 }
 #endif

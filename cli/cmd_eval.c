@@ -38,7 +38,7 @@ static ins_status pose_of(ins_pose *pose, const ins_model *m, const ins_dataset 
 }
 
 /* Canonical points of frame 0's vertices (best valid candidate), then reposed into each frame. */
-static ins_status corr_error(double *err, const ins_model *m, const ins_dataset *d, const int *fl, int nf)
+ins_status cli_eval_corr_error(double *err, const ins_model *m, const ins_dataset *d, const int *fl, int nf)
 {
     char path[4096];
     ins_io_mesh ref = {0}, cur = {0};
@@ -99,6 +99,60 @@ static ins_status corr_error(double *err, const ins_model *m, const ins_dataset 
     return s;
 }
 
+ins_status cli_model_inside(void *ctx, int frame, const float *points, size_t n, unsigned char *inside,
+                            long *no_root)
+{
+    const cli_model_inside_ctx *c = ctx;
+    ins_pose pose;
+    ins_status s = pose_of(&pose, c->model, c->data, frame);
+    if (s) return s;
+    ins_real *x = malloc(sizeof(ins_real) * 3 * n), *logit = malloc(sizeof(ins_real) * n);
+    for (size_t i = 0; x && i < 3 * n; i++) x[i] = points[i];
+    ins_query_stats st = {0};
+    ins_query_out o = {.logit = logit};
+    if (!x || !logit) s = ins_fail(INS_ERR_NOMEM, "out of memory");
+    if (!s) s = ins_query(c->model, &pose, x, (int)n, NULL, &o, &st);
+    for (size_t i = 0; !s && i < n; i++) inside[i] = logit[i] > 0;
+    *no_root = st.no_root;
+    free(x), free(logit);
+    ins_pose_free(&pose);
+    return s;
+}
+
+ins_status cli_eval_iou(cli_iou *out, const ins_dataset *d, const int *fl, int nf, size_t points, int progress,
+                        cli_inside_fn inside_fn, void *ctx)
+{
+    ins_frame_samples *fs = NULL;
+    ins_status s = ins_frame_samples_open(&fs, d, EVAL_SAMPLE_SEED, points, progress);
+    double inter[2] = {0}, uni[2] = {0};
+    long no_root = 0, total = 0;
+    for (int f = 0; !s && f < nf; f++) {
+        const float *P;
+        const unsigned char *L, *kinds;
+        size_t n;
+        if ((s = ins_frame_samples_set(fs, fl[f], &P, &L, &kinds, &n))) break;
+        unsigned char *h = malloc(n ? n : 1);
+        long nr = 0;
+        if (!h) s = ins_fail(INS_ERR_NOMEM, "out of memory");
+        if (!s) s = inside_fn(ctx, fl[f], P, n, h, &nr);
+        for (size_t i = 0; !s && i < n; i++) {
+            int k = kinds[i] == INS_SAMPLE_KIND_UNIFORM ? 0 : 1, g = L[i] != 0;
+            inter[k] += g && h[i];
+            uni[k] += g || h[i];
+        }
+        free(h);
+        no_root += nr;
+        total += (long)n;
+        if (progress && !s) fprintf(stderr, "\r  evaluated frame %d (%d of %d)", fl[f], f + 1, nf);
+    }
+    if (progress && !s) fputc('\n', stderr);
+    ins_frame_samples_free(fs);
+    out->iou_bbox = uni[0] > 0 ? inter[0] / uni[0] : 1;
+    out->iou_surface = uni[1] > 0 ? inter[1] / uni[1] : 1;
+    out->no_root_fraction = total ? (double)no_root / total : 0;
+    return s;
+}
+
 int cmd_eval(int argc, char **argv)
 {
     static const struct option opts[] = {{"model", required_argument, 0, 'm'},
@@ -146,43 +200,14 @@ int cmd_eval(int argc, char **argv)
         for (int f = 0; fl && f < nf; f++) fl[f] = f;
     }
     int progress = isatty(2);
-    ins_frame_samples *fs = NULL;
-    if (!rc && (s = ins_frame_samples_open(&fs, d, EVAL_SAMPLE_SEED, (size_t)points, progress))) rc = cli_status_error("eval", s);
-    double inter[2] = {0}, uni[2] = {0};
-    long no_root = 0, total = 0;
-    for (int f = 0; !rc && f < nf; f++) {
-        const float *P;
-        const unsigned char *L, *kinds;
-        size_t n;
-        ins_pose pose;
-        if ((s = ins_frame_samples_set(fs, fl[f], &P, &L, &kinds, &n)) || (s = pose_of(&pose, m, d, fl[f]))) {
-            rc = cli_status_error("eval", s);
-            break;
-        }
-        ins_real *x = malloc(sizeof(ins_real) * 3 * n), *logit = malloc(sizeof(ins_real) * n);
-        for (size_t i = 0; x && i < 3 * n; i++) x[i] = P[i];
-        ins_query_stats st = {0};
-        ins_query_out o = {.logit = logit};
-        if (!x || !logit) s = ins_fail(INS_ERR_NOMEM, "out of memory");
-        if (s || (s = ins_query(m, &pose, x, (int)n, NULL, &o, &st))) rc = cli_status_error("eval", s);
-        for (size_t i = 0; !rc && i < n; i++) {
-            int k = kinds[i] == INS_SAMPLE_KIND_UNIFORM ? 0 : 1, g = L[i] != 0, h = logit[i] > 0;
-            inter[k] += g && h;
-            uni[k] += g || h;
-        }
-        no_root += st.no_root;
-        total += st.points;
-        if (progress) fprintf(stderr, "\r  evaluated frame %d (%d of %d)", fl[f], f + 1, nf);
-        free(x), free(logit);
-        ins_pose_free(&pose);
-    }
-    if (progress && !rc) fputc('\n', stderr);
+    cli_iou iou = {0};
+    cli_model_inside_ctx mctx = {m, d};
+    if (!rc && (s = cli_eval_iou(&iou, d, fl, nf, (size_t)points, progress, cli_model_inside, &mctx))) rc = cli_status_error("eval", s);
     double corr = NAN;
     int has_corr = ins_dataset_has_correspondence(d);
-    if (!rc && has_corr && (s = corr_error(&corr, m, d, fl, nf))) rc = cli_status_error("eval", s);
+    if (!rc && has_corr && (s = cli_eval_corr_error(&corr, m, d, fl, nf))) rc = cli_status_error("eval", s);
     if (!rc) {
-        double iou_bbox = uni[0] > 0 ? inter[0] / uni[0] : 1, iou_surf = uni[1] > 0 ? inter[1] / uni[1] : 1;
-        double nr = total ? (double)no_root / total : 0;
+        double iou_bbox = iou.iou_bbox, iou_surf = iou.iou_surface, nr = iou.no_root_fraction;
         if (json) {
             json_t *fr = json_array();
             for (int f = 0; f < nf; f++) json_array_append_new(fr, json_integer(fl[f]));
@@ -199,7 +224,6 @@ int cmd_eval(int argc, char **argv)
             printf("\n");
         }
     }
-    ins_frame_samples_free(fs);
     free(fl);
     ins_dataset_free(d);
     ins_model_free(m);

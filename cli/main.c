@@ -15,6 +15,8 @@ typedef struct {
 static const command commands[] = {
     {"model-info", cmd_model_info, "parameter counts of a preset and variant"},
     {"train", cmd_train, "train a model on a dataset"},
+    {"snarf-extract", cmd_snarf_extract, "the SNARF-style baseline: every frame meshed in deformed space"},
+    {"compare", cmd_compare, "compare methods on a dataset: metrics, charts, contact sheet"},
     {"extract", cmd_extract, "the canonical mesh, once, by marching cubes on the occupancy"},
     {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames"},
     {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)"},
