@@ -5,7 +5,10 @@ add_library(ins_atlas STATIC
   lscm.c
   pack.c
   atlas.c
+  bake.c
+  bake_checker.c
+  bake_transfer.c
 )
 target_include_directories(ins_atlas PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ins_atlas PUBLIC ins ins_io PRIVATE ins::openmp m)
+target_link_libraries(ins_atlas PUBLIC ins ins_io PRIVATE ins_draw ins::openmp m)
 set_target_properties(ins_atlas PROPERTIES POSITION_INDEPENDENT_CODE ON)

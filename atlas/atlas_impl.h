@@ -128,4 +128,23 @@ double atlas_triangle_sigmas(const float *a, const float *b, const float *c, con
  * unit), or 0 when nothing fits, -1 on out of memory. */
 double atlas_pack(atlas_param *params, size_t count, int size, int padding);
 
+/* ---- bakes (bake.c) */
+
+typedef struct atlas_bake {
+    int size, passes;
+    int32_t *face;     /* [size * size] face of each texel centre, or -1 */
+    float *bary;       /* [size * size, 3] */
+    uint8_t *coverage; /* [size * size] INS_ATLAS_TEXEL_* */
+} atlas_bake;
+
+/* Reads the options, allocates *out (RGB, black) and the raster of the atlas. */
+ins_status atlas_bake_begin(atlas_bake *b, ins_io_image8 *out, const ins_atlas *atlas,
+                            const ins_atlas_bake_options *options);
+/* The 3D point p [3] of covered texel t. */
+void atlas_texel_point(const ins_atlas *atlas, const atlas_bake *b, size_t t, float *p);
+/* Dilates, copies the coverage out (when not NULL) and releases b. */
+void atlas_bake_finish(atlas_bake *b, ins_io_image8 *out, uint8_t *coverage);
+/* Releases b without output. */
+void atlas_bake_end(atlas_bake *b);
+
 #endif /* INS_ATLAS_IMPL_H */

@@ -122,6 +122,75 @@ ins_status ins_atlas_build(ins_atlas *out, const float *positions, size_t num_ve
 /* Releases the atlas's arrays and zeroes it. */
 void ins_atlas_free(ins_atlas *atlas);
 
+/* ---- texture bakes into an atlas (bake.c, bake_checker.c, bake_transfer.c) ---------- */
+
+/* Coverage values of a bake's optional coverage map [size, size]. */
+enum {
+    INS_ATLAS_TEXEL_EMPTY = 0,   /* outside every chart and beyond the dilation */
+    INS_ATLAS_TEXEL_DILATED = 1, /* filled by dilation */
+    INS_ATLAS_TEXEL_INSIDE = 2   /* its centre lies in a uv triangle (baked directly) */
+};
+
+/* All zero means defaults. */
+typedef struct ins_atlas_bake_options {
+    int size;          /* texels per side; 0 = the atlas's texture_size */
+    int dilate_passes; /* rings of texels filled past chart borders; 0 = 8, < 0: none */
+} ins_atlas_bake_options;
+
+typedef struct ins_atlas_checker_options {
+    ins_atlas_bake_options bake;
+    int cells;     /* patches along the longest side of the mesh's bounding box; 0 = 6 */
+    int squares;   /* checker squares along a patch's side; 0 = 4 */
+    int no_labels; /* nonzero: no patch numbers */
+} ins_atlas_checker_options;
+
+/* A labelled checker: the surface is cut into patches by a 3D grid of cubic cells (cells
+ * along the longest side of the bounding box), numbered 0, 1, ... in order of their
+ * (x, y, z) cell index; each patch gets its own hue (golden-ratio steps), a lighter and
+ * darker checker of `squares` per side, and its number drawn in its largest piece (in
+ * one chart), clipped to the patch. The colour of a texel is a function of its 3D point,
+ * so patches can be followed across frames of a reposed mesh. Writes an RGB image
+ * (sRGB) into *out (overwritten; free with ins_io_image8_free), and coverage [size,
+ * size] (INS_ATLAS_TEXEL_*) when not NULL. Empty texels are black. INS_ERR_INVALID for
+ * bad options, INS_ERR_NOMEM. */
+ins_status ins_atlas_bake_checker(ins_io_image8 *out, uint8_t *coverage, const ins_atlas *atlas,
+                                  const ins_atlas_checker_options *options);
+
+/* A textured source mesh in the same space as the atlas's mesh (e.g. a character's
+ * rest mesh and the canonical mesh extracted from it). */
+typedef struct ins_atlas_source {
+    const float *positions;       /* [num_vertices, 3] */
+    const float *uvs;             /* [num_vertices, 2], v down (glTF) */
+    const uint32_t *faces;        /* [num_faces, 3] */
+    size_t num_vertices;
+    size_t num_faces;
+    const ins_io_image8 *texture; /* sRGB, 3 or 4 channels (alpha ignored) */
+} ins_atlas_source;
+
+/* Transfers the source's texture into the atlas: each texel's 3D point goes to the
+ * closest point of the source surface (ins_atlas_surface), whose interpolated uv is
+ * sampled bilinearly (in linear light, wrapping) from the source texture. Output and
+ * coverage as ins_atlas_bake_checker. INS_ERR_INVALID for a bad source (no faces, bad
+ * index, no uvs or texture, non-finite data), INS_ERR_NOMEM. */
+ins_status ins_atlas_bake_transfer(ins_io_image8 *out, uint8_t *coverage, const ins_atlas *atlas,
+                                   const ins_atlas_source *source,
+                                   const ins_atlas_bake_options *options);
+
+/* The texels of a size x size image whose centres lie in a uv triangle of the atlas:
+ * face [size * size] (the face, or -1) and bary [size * size, 3] (barycentrics of the
+ * centre on it), row 0 at v = 0. A centre on an edge shared by two faces goes to one of
+ * them. Overwrites both. */
+void ins_atlas_rasterize(const ins_atlas *atlas, int size, int32_t *face, float *bary);
+
+/* Pushes colours outward `passes` times: each pass gives every texel with coverage 0 and
+ * a covered texel among its 8 neighbours the mean of those neighbours' colours and
+ * coverage INS_ATLAS_TEXEL_DILATED. image: 3 or 4 channels; coverage [width * height]. */
+void ins_atlas_dilate(ins_io_image8 *image, uint8_t *coverage, int passes);
+
+/* The same image in linear light as float RGB (sRGB decoded; alpha dropped), for EXR.
+ * *out is overwritten (free with ins_io_image_free). INS_ERR_NOMEM. */
+ins_status ins_atlas_image_linear(ins_io_image *out, const ins_io_image8 *image);
+
 #ifdef __cplusplus
 }
 #endif
