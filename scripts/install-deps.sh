@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs everything ins needs to build, test and benchmark, on Debian 12, as root.
 # Safe to run again: when every package is already installed it does nothing,
-# so it also works on a machine that cannot reach the package registry.
+# so it also works on a machine that cannot reach the package registry. Then the
+# Khronos glTF validator (npm, pinned by tools/validator/package-lock.json) goes into
+# tools/validator/node_modules, skipped when that is already what the lock file says.
 set -euo pipefail
 
 packages=(
@@ -16,6 +18,7 @@ packages=(
   python3-numpy python3-torch          # reference dumps for gradient tests
   python3-skimage                      # reference marching cubes for benchmarks
   assimp-testmodels                    # CMU motion-capture BVH clips
+  nodejs                               # the Khronos glTF validator (tests)
 )
 
 missing=()
@@ -24,15 +27,28 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
-if ((${#missing[@]} == 0)); then
-  exit 0
+# npm: Debian's package, unless a nodejs build that bundles npm is installed (it would
+# conflict with Debian's npm).
+if ! command -v npm >/dev/null && [[ "$(dpkg-query -W -f='${db:Status-Status}' npm 2>/dev/null)" != installed ]]; then
+  missing+=(npm)
 fi
-if ((EUID != 0)); then
-  echo "install-deps: missing packages: ${missing[*]}; run this script as root" >&2
-  exit 1
+if ((${#missing[@]} > 0)); then
+  if ((EUID != 0)); then
+    echo "install-deps: missing packages: ${missing[*]}; run this script as root" >&2
+    exit 1
+  fi
+  echo "install-deps: installing ${missing[*]}" >&2
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-echo "install-deps: installing ${missing[*]}" >&2
-export DEBIAN_FRONTEND=noninteractive
-apt-get update -qq
-apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+# The glTF validator: npm ci installs exactly the lock file's versions. A copy of the
+# lock file in node_modules marks an install that is up to date.
+validator="$(cd "$(dirname "$0")/.." && pwd)/tools/validator"
+stamp="$validator/node_modules/.ins-package-lock.json"
+if ! cmp -s "$validator/package-lock.json" "$stamp"; then
+  echo "install-deps: npm ci --prefix tools/validator" >&2
+  npm ci --prefix "$validator" --no-audit --no-fund --loglevel=error
+  cp "$validator/package-lock.json" "$stamp"
+fi

@@ -13,3 +13,14 @@ set(INS_BVH_DIR "/usr/share/assimp/models/BVH" CACHE PATH "Directory of test BVH
 ins_add_check_test(test_io_bvh SOURCES test_bvh.c LIBS ins_io m)
 set_property(TEST test_io_bvh APPEND PROPERTY ENVIRONMENT "INS_BVH_DIR=${INS_BVH_DIR}")
 ins_add_check_test(test_io_gltf_skin SOURCES test_gltf_skin.c LIBS ins_io m)
+# glTF writers: read back with TinyGLTF and libdraco (ins::gltf before ins::draco, as in
+# io/), and the Khronos validator over one file of each kind (tools/validator, installed
+# by scripts/install-deps.sh; the test fails when it is missing).
+ins_add_check_test(test_io_gltf_write
+  SOURCES test_gltf_write.c gltf_write_fixture.c gltf_write_readback.cpp
+  LIBS ins_io ins::gltf ins::draco ins::jansson m)
+add_executable(gltf_write_samples gltf_write_samples.c gltf_write_fixture.c)
+target_link_libraries(gltf_write_samples PRIVATE ins_io m)
+add_test(NAME check_gltf_validator
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_gltf_validator.sh
+          $<TARGET_FILE:gltf_write_samples> ${PROJECT_SOURCE_DIR}/tools/validator)
