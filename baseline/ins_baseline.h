@@ -100,8 +100,9 @@ void ins_baseline_position_colors(const float *canonical, size_t n, const float 
  * mesh or with unreadable files. */
 ins_status ins_baseline_texture_from_dataset(ins_baseline_texture **out, const char *dataset_dir);
 
-/* The colour source of a canonical mesh file: .ply or .obj (UVs when the file has them, no
- * texture: colours by position). */
+/* The colour source of a canonical mesh file: a .glb (its first mesh, UVs and PNG
+ * base-colour texture, as ins extract writes it), or a .ply / .obj (no texture: colours by
+ * position). */
 ins_status ins_baseline_texture_from_file(ins_baseline_texture **out, const char *path);
 
 /* ---- output folders, atomically ----------------------------------------------------- */

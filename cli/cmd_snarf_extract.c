@@ -1,5 +1,5 @@
 /* ins snarf-extract --model MODEL.safetensors --motion SPEC [--data DIR] [--frames N] --res R
- *                   --out DIR [--mesh FILE] [--json]
+ *                   --out DIR [--mesh FILE.glb|.ply|.obj] [--json]
  * The SNARF-style baseline (SPEC 6): every frame meshed on its own in deformed space. */
 #include "cli.h"
 
@@ -30,7 +30,8 @@ static const char *help =
     "  --res R        cells along the longest side of each frame's box (8..2048)\n"
     "  --out DIR      folder of frame_000000.glb ... (per-vertex colours), built beside DIR and\n"
     "                 renamed at the end, replacing an earlier output (never other files)\n"
-    "  --mesh FILE    colour source: a canonical .ply/.obj (colours by canonical position);\n"
+    "  --mesh FILE    colour source: the canonical .glb of `ins extract` (its UVs and texture),\n"
+    "                 or a .ply/.obj (colours by canonical position);\n"
     "                 default: --data DIR's rest mesh with its texture, else colours by position\n"
     "  --data DIR     the dataset (poses for --motion data, joint names, the canonical box)\n"
     "  --json         one JSON object on standard output: frames, seconds, seconds_per_frame,\n"

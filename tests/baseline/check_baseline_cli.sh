@@ -16,6 +16,12 @@ trap 'rm -rf "$tmp"' EXIT
 # an INS model works too, and a second run replaces the first output
 "$ins" snarf-extract --model "$tmp/ins.safetensors" --motion data --data "$tmp/data" --frames 2 --res 16 --out "$tmp/seq" --json > "$tmp/s2.json"
 /usr/bin/python3 "$here/check_glb_frames.py" "$tmp/s2.json" "$tmp/seq" 2
+# colours from a canonical mesh file: a .glb (here one of the frames) and a .ply
+cp "$tmp/seq/frame_000000.glb" "$tmp/canon.glb"
+"$ins" snarf-extract --model "$tmp/ins.safetensors" --motion data --data "$tmp/data" --frames 1 --res 16 --mesh "$tmp/canon.glb" --out "$tmp/seq_glb" --json > "$tmp/s3.json"
+/usr/bin/python3 "$here/check_glb_frames.py" "$tmp/s3.json" "$tmp/seq_glb" 1
+"$ins" snarf-extract --model "$tmp/ins.safetensors" --motion data --data "$tmp/data" --frames 1 --res 16 --mesh "$tmp/data/rest/mesh.ply" --out "$tmp/seq_ply" --json > "$tmp/s4.json"
+/usr/bin/python3 "$here/check_glb_frames.py" "$tmp/s4.json" "$tmp/seq_ply" 1
 if ls "$tmp" | grep -q 'tmp-\|old-'; then echo "temporary folders left behind:"; ls "$tmp"; exit 1; fi
 
 # refusals: exit 2, one line, nothing written
