@@ -143,7 +143,8 @@ ins_status ins_synth_bones_from_local(float *bones, const ins_io_skeleton *skele
  * frames of its clip. `out` is overwritten (zeroed on failure); its fps is set. Errors:
  * INS_ERR_INVALID (unknown SPEC, num_frames < 1, a procedural motion on a skeleton that
  * lacks the CMU joints it moves), INS_ERR_FORMAT (a bad BVH file), INS_ERR_MISMATCH (a
- * BVH whose joints do not match). */
+ * BVH whose joints do not match). Several SPECs joined by '+' ("walk+squat+arms") play one
+ * after the other, num_frames frames each (a training set of several motions). */
 ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
                             const char *spec, int num_frames, uint64_t seed);
 

@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <string.h>
+#include <unistd.h>
 
 typedef enum { MOTION_WALK, MOTION_SQUAT, MOTION_ARMS, MOTION_TWIST, MOTION_KICK, MOTION_RANDOM } motion_kind;
 
@@ -418,12 +419,10 @@ static int ends_with(const char *s, const char *suffix)
     return 1;
 }
 
-ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
-                            const char *spec, int num_frames, uint64_t seed)
+static ins_status motion_one(ins_io_motion *out, const ins_io_skeleton *skeleton,
+                             const char *spec, int num_frames, uint64_t seed)
 {
-    SYNTH_ASSERT(out && skeleton && spec);
     memset(out, 0, sizeof *out);
-    if (num_frames < 1) return ins_fail(INS_ERR_INVALID, "the number of frames must be at least 1, not %d", num_frames);
     if (ends_with(spec, ".bvh")) return motion_bvh(out, skeleton, spec, num_frames);
     if (!strcmp(spec, "random") && !has_cmu(skeleton)) return motion_random_generic(out, skeleton, num_frames, seed);
     for (size_t i = 0; i < sizeof motion_names / sizeof *motion_names; i++)
@@ -431,4 +430,41 @@ ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
             return motion_procedural(out, skeleton, motion_names[i].kind, num_frames, seed);
     return ins_fail(INS_ERR_INVALID,
                     "unknown motion '%s' (walk, squat, arms, twist, kick, random, or a .bvh file)", spec);
+}
+
+/* "walk+squat": each part's frames one after the other, num_frames each. A training set of
+ * several motions is then one dataset; "+" never occurs in the motion names and a BVH path
+ * containing one is taken whole when it exists as a single file. */
+ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
+                            const char *spec, int num_frames, uint64_t seed)
+{
+    SYNTH_ASSERT(out && skeleton && spec);
+    memset(out, 0, sizeof *out);
+    if (num_frames < 1) return ins_fail(INS_ERR_INVALID, "the number of frames must be at least 1, not %d", num_frames);
+    if (!strchr(spec, '+') || access(spec, F_OK) == 0) return motion_one(out, skeleton, spec, num_frames, seed);
+
+    size_t J = (size_t)skeleton->num_joints, per = J * 12;
+    char *copy = strdup(spec);
+    if (!copy) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    ins_status s = INS_OK;
+    char *save = NULL;
+    for (char *part = strtok_r(copy, "+", &save); part && !s; part = strtok_r(NULL, "+", &save)) {
+        ins_io_motion m;
+        if ((s = motion_one(&m, skeleton, part, num_frames, seed))) break;
+        float *grown = realloc(out->local, sizeof(float) * per * (size_t)(out->num_frames + m.num_frames));
+        if (!grown) {
+            s = ins_fail(INS_ERR_NOMEM, "out of memory");
+        } else {
+            out->local = grown;
+            memcpy(out->local + per * (size_t)out->num_frames, m.local, sizeof(float) * per * (size_t)m.num_frames);
+            out->num_frames += m.num_frames;
+            out->num_joints = m.num_joints;
+            out->fps = m.fps;
+        }
+        ins_io_motion_free(&m);
+    }
+    free(copy);
+    if (!s && out->num_frames == 0) s = ins_fail(INS_ERR_INVALID, "motion '%s' names no motion", spec);
+    if (s) ins_io_motion_free(out);
+    return s;
 }

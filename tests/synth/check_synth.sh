@@ -61,6 +61,13 @@ if [ -n "$bvh" ] && [ -r "$bvh" ]; then
 else
   echo "skipped the BVH run: ${bvh:-no clip given} is absent"
 fi
-[ ! -e "$tmp/a" ] && [ ! -e "$tmp/b" ]
+# Motions joined by '+' play one after the other: walk's frames, then squat's.
+"$ins" synth --motion walk+squat --frames 3 --out "$tmp/joined"
+grep -q '"frames": 6' "$tmp/joined/dataset.json"
+"$ins" synth --motion walk --frames 3 --out "$tmp/walk3"
+cmp "$tmp/joined/frames/000002.ply" "$tmp/walk3/frames/000002.ply"
+! cmp -s "$tmp/joined/frames/000003.ply" "$tmp/walk3/frames/000000.ply"
+expect2 --motion walk+moonwalk --frames 2 --out "$tmp/f"
+[ ! -e "$tmp/a" ] && [ ! -e "$tmp/b" ] && [ ! -e "$tmp/f" ]
 "$ins" synth --help | grep -q usage
 echo "synth cli: ok"
