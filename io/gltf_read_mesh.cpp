@@ -1,11 +1,16 @@
 // Reading the first mesh of a glTF 2.0 file with TinyGLTF, as a static textured mesh:
 // positions, normals, TEXCOORD_0, triangles, and the base-colour image's encoded bytes
-// as stored (not decoded). Draco-compressed primitives are decoded with io's Draco
-// codec. Linking: see gltf_probe.cpp (ins::gltf before ins::draco; check_linkage()).
+// as stored (not decoded). Debian's TinyGLTF is built without Draco and refuses the
+// accessors of KHR_draco_mesh_compression (they have no buffer view), so a .glb that
+// requires it is read here by hand (GLB container, JSON by jansson) and its bitstreams
+// decoded with io's Draco codec. Linking: see gltf_probe.cpp (ins::gltf before
+// ins::draco; check_linkage()).
 //
 // Errors inside throw read_error after ins_io_fail has recorded the message; the
 // extern "C" functions catch it (and everything else) at the boundary.
 #include "gltf_common.h"
+
+#include <jansson.h>
 
 #include <cerrno>
 #include <cmath>
@@ -41,13 +46,145 @@ bool keep_image_bytes(tinygltf::Image *image, const int, std::string *, std::str
     return true;
 }
 
+// ---------------------------------------------------------------- Draco .glb by hand
+
+uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+struct json_ref {
+    json_t *p;
+    ~json_ref() { json_decref(p); }
+};
+
+struct buffer_ref {
+    ins_io_buffer b{};
+    ~buffer_ref() { ins_io_buffer_free(&b); }
+};
+
+struct draco_glb {
+    const char *path;
+    json_t *g = nullptr;
+    const uint8_t *bin = nullptr;
+    size_t bin_size = 0;
+
+    json_t *at(json_t *array, json_t *index, const char *what) const
+    {
+        if (!json_is_integer(index) || json_integer_value(index) < 0 ||
+            (size_t)json_integer_value(index) >= json_array_size(array))
+            fail(INS_IO_STATUS_BAD_FILE, "%s: %s is missing or out of range", path, what);
+        return json_array_get(array, (size_t)json_integer_value(index));
+    }
+
+    // The bytes of buffer view `index` (buffer 0, the BIN chunk).
+    const uint8_t *view(json_t *index, size_t *size, const char *what) const
+    {
+        json_t *v = at(json_object_get(g, "bufferViews"), index, what);
+        json_int_t off = json_integer_value(json_object_get(v, "byteOffset"));
+        json_int_t len = json_integer_value(json_object_get(v, "byteLength"));
+        json_int_t buf = json_integer_value(json_object_get(v, "buffer"));
+        if (buf != 0 || off < 0 || len <= 0 || (size_t)off > bin_size || (size_t)len > bin_size - (size_t)off)
+            fail(INS_IO_STATUS_BAD_FILE, "%s: %s lies outside the binary chunk", path, what);
+        *size = (size_t)len;
+        return bin + off;
+    }
+
+    // Returns false when the file is not a .glb that requires KHR_draco_mesh_compression.
+    bool load(ins_io_glb_mesh_data *out)
+    {
+        buffer_ref file;
+        ins_io_status st = ins_io_file_read(&file.b, path);
+        if (st != INS_IO_STATUS_OK) throw read_error{st};
+        const uint8_t *b = file.b.data;
+        size_t n = file.b.size;
+        if (n < 20 || std::memcmp(b, "glTF", 4) != 0 || get_u32(b + 16) != 0x4E4F534Au) return false;
+        size_t json_size = get_u32(b + 12);
+        if (json_size > n - 20) return false;
+        json_error_t err;
+        json_ref root{json_loadb((const char *)b + 20, json_size, 0, &err)};
+        if (!root.p) return false;
+        g = root.p;
+        bool required = false;
+        json_t *req = json_object_get(g, "extensionsRequired");
+        for (size_t i = 0; i < json_array_size(req); i++) {
+            const char *e = json_string_value(json_array_get(req, i));
+            required |= e && !std::strcmp(e, "KHR_draco_mesh_compression");
+        }
+        if (!required) return false;
+        size_t at_bin = 20 + ((json_size + 3) & ~(size_t)3);
+        if (at_bin + 8 > n || get_u32(b + at_bin + 4) != 0x004E4942u || get_u32(b + at_bin) > n - at_bin - 8)
+            fail(INS_IO_STATUS_BAD_FILE, "%s: the binary chunk is missing or truncated", path);
+        bin = b + at_bin + 8;
+        bin_size = get_u32(b + at_bin);
+        json_t *meshes = json_object_get(g, "meshes");
+        json_t *prims = json_object_get(json_array_get(meshes, 0), "primitives");
+        if (!json_array_size(prims)) fail(INS_IO_STATUS_BAD_FILE, "%s: no mesh with primitives", path);
+        out->num_morph_targets = json_array_size(json_object_get(json_array_get(prims, 0), "targets"));
+        out->num_animations = json_array_size(json_object_get(g, "animations"));
+        std::vector<float> positions, uvs;
+        std::vector<uint32_t> faces;
+        bool any_uvs = true;
+        json_t *texture_image = nullptr;
+        for (size_t i = 0; i < json_array_size(prims); i++) {
+            json_t *prim = json_array_get(prims, i);
+            json_t *ext = json_object_get(json_object_get(prim, "extensions"), "KHR_draco_mesh_compression");
+            json_t *mode = json_object_get(prim, "mode");
+            if (mode && json_integer_value(mode) != TINYGLTF_MODE_TRIANGLES)
+                fail(INS_IO_STATUS_UNSUPPORTED, "%s: a primitive has mode %lld; only triangles (4) are read", path,
+                     (long long)json_integer_value(mode));
+            if (!ext) fail(INS_IO_STATUS_UNSUPPORTED, "%s: Draco and plain primitives mixed", path);
+            size_t size;
+            const uint8_t *bytes = view(json_object_get(ext, "bufferView"), &size, "the Draco bitstream");
+            ins_io_mesh dm = {};
+            st = ins_io_draco_decode(&dm, bytes, size);
+            if (st != INS_IO_STATUS_OK) throw read_error{st};
+            size_t base = positions.size() / 3;
+            positions.insert(positions.end(), dm.positions, dm.positions + 3 * dm.num_vertices);
+            if (!dm.uvs) any_uvs = false;
+            else uvs.insert(uvs.end(), dm.uvs, dm.uvs + 2 * dm.num_vertices);
+            for (size_t k = 0; k < 3 * dm.num_faces; k++) faces.push_back((uint32_t)(base + dm.faces[k]));
+            ins_io_mesh_free(&dm);
+            json_t *mat = json_object_get(prim, "material");
+            if (!texture_image && mat) {
+                json_t *m = at(json_object_get(g, "materials"), mat, "a material");
+                json_t *bc = json_object_get(json_object_get(m, "pbrMetallicRoughness"), "baseColorTexture");
+                if (bc) {
+                    json_t *t = at(json_object_get(g, "textures"), json_object_get(bc, "index"), "a texture");
+                    json_t *src = json_object_get(t, "source");
+                    if (src) texture_image = at(json_object_get(g, "images"), src, "an image");
+                }
+            }
+        }
+        if (positions.empty() || faces.empty()) fail(INS_IO_STATUS_BAD_FILE, "%s: the first mesh has no triangles", path);
+        if (ins_io_mesh_alloc(&out->mesh, positions.size() / 3, faces.size() / 3, any_uvs) != INS_IO_STATUS_OK)
+            throw std::bad_alloc();
+        std::memcpy(out->mesh.positions, positions.data(), sizeof(float) * positions.size());
+        std::memcpy(out->mesh.faces, faces.data(), sizeof(uint32_t) * faces.size());
+        if (any_uvs) std::memcpy(out->mesh.uvs, uvs.data(), sizeof(float) * uvs.size());
+        out->draco = 1;
+        if (texture_image && json_object_get(texture_image, "bufferView")) {
+            size_t size;
+            const uint8_t *bytes = view(json_object_get(texture_image, "bufferView"), &size, "the texture image");
+            const char *mime = json_string_value(json_object_get(texture_image, "mimeType"));
+            std::snprintf(out->texture_mime, sizeof out->texture_mime, "%s", mime ? mime : "");
+            out->texture = static_cast<uint8_t *>(std::malloc(size));
+            if (!out->texture) throw std::bad_alloc();
+            std::memcpy(out->texture, bytes, size);
+            out->texture_size = size;
+        }
+        return true;
+    }
+};
+
+// ------------------------------------------------------------------- TinyGLTF
+
 struct reader {
     const char *path;
     tinygltf::Model model;
     std::vector<float> positions, normals, uvs;
     std::vector<uint32_t> faces;
     bool any_normals = true, any_uvs = true;
-    bool draco = false;
     int texture_material = -1;
 
     // The bytes of buffer view `view` from `offset`, holding `count` elements of
@@ -123,34 +260,6 @@ struct reader {
         return out;
     }
 
-    void read_draco(const tinygltf::Primitive &prim, const tinygltf::Value &ext, size_t base)
-    {
-        const tinygltf::Value &bv = ext.Get("bufferView");
-        if (!bv.IsInt()) fail(INS_IO_STATUS_BAD_FILE, "%s: KHR_draco_mesh_compression without a bufferView", path);
-        int view = bv.Get<int>();
-        size_t len = (size_t)view >= 0 && (size_t)view < model.bufferViews.size()
-                         ? model.bufferViews[(size_t)view].byteLength
-                         : 0;
-        const unsigned char *bytes = view_bytes(view, 0, 1, 1, len, "the Draco bitstream");
-        ins_io_mesh dm = {};
-        ins_io_status st = ins_io_draco_decode(&dm, bytes, len);
-        if (st != INS_IO_STATUS_OK) throw read_error{st};
-        std::vector<float> p(dm.positions, dm.positions + 3 * dm.num_vertices);
-        std::vector<float> uv;
-        if (dm.uvs) uv.assign(dm.uvs, dm.uvs + 2 * dm.num_vertices);
-        std::vector<uint32_t> f(dm.faces, dm.faces + 3 * dm.num_faces);
-        size_t nv = dm.num_vertices;
-        ins_io_mesh_free(&dm);
-        (void)prim;
-        positions.insert(positions.end(), p.begin(), p.end());
-        any_normals = false; // io's Draco decoder returns positions and UVs only
-        if (uv.empty()) any_uvs = false;
-        else uvs.insert(uvs.end(), uv.begin(), uv.end());
-        for (uint32_t i : f) faces.push_back((uint32_t)(base + i));
-        (void)nv;
-        draco = true;
-    }
-
     void read_mesh(ins_io_glb_mesh_data *out)
     {
         if (model.meshes.empty()) fail(INS_IO_STATUS_BAD_FILE, "%s: no mesh", path);
@@ -161,9 +270,8 @@ struct reader {
             if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1)
                 fail(INS_IO_STATUS_UNSUPPORTED, "%s: a primitive has mode %d; only triangles (4) are read", path, prim.mode);
             size_t base = positions.size() / 3;
-            auto dr = prim.extensions.find("KHR_draco_mesh_compression");
-            if (dr != prim.extensions.end()) {
-                read_draco(prim, dr->second, base);
+            if (prim.extensions.count("KHR_draco_mesh_compression")) {
+                fail(INS_IO_STATUS_UNSUPPORTED, "%s: Draco primitives are read from .glb files only", path);
             } else {
                 auto attribute = [&](const char *name) {
                     auto it = prim.attributes.find(name);
@@ -217,7 +325,6 @@ struct reader {
             if (!out->normals) throw std::bad_alloc();
             std::memcpy(out->normals, normals.data(), sizeof(float) * normals.size());
         }
-        out->draco = draco;
     }
 
     void read_texture(ins_io_glb_mesh_data *out)
@@ -285,6 +392,10 @@ extern "C" ins_io_status ins_io_glb_mesh_read(const char *path, ins_io_glb_mesh_
     std::memset(out, 0, sizeof *out);
     ins_io_status st = ins_io_guard(path, [&]() -> ins_io_status {
         try {
+            draco_glb d;
+            d.path = path;
+            if (d.load(out)) return INS_IO_STATUS_OK;
+            ins_io_glb_mesh_data_free(out);
             reader r;
             r.path = path;
             return r.load(out);

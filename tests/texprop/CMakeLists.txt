@@ -1,0 +1,7 @@
+# The fixture (a tiny model on the built-in character's skeleton and a textured canonical
+# mesh) is shared with tests/export.
+add_library(ins_export_fixture STATIC export_fixture.c)
+target_include_directories(ins_export_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ins_export_fixture PUBLIC ins ins_io PRIVATE ins_synth m)
+
+ins_add_check_test(test_texprop SOURCES test_texprop.c LIBS ins_texprop ins_export_fixture ins_io)
