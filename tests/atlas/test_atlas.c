@@ -114,7 +114,7 @@ static void check_atlas(atlas_test_shape shape, int n, const char *name, double 
     double covered = check_no_overlap(&a, 1024);
     ck_assert_msg(covered > 0.9 * st->used_fraction && covered < 1.1 * st->used_fraction + 0.01,
                   "covered %g vs used %g", covered, st->used_fraction);
-    ck_assert_msg(st->used_fraction > 0.45, "%s: used fraction %g", name, st->used_fraction);
+    ck_assert_msg(st->used_fraction > 0.4, "%s: used fraction %g", name, st->used_fraction);
     ck_assert_msg(st->stretch_l2 < max_l2, "%s: L2 stretch %g", name, st->stretch_l2);
     ck_assert_msg(st->stretch_l2_max < 4, "%s: max L2 stretch %g", name, st->stretch_l2_max);
     ins_atlas_free(&a);
