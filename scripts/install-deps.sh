@@ -19,6 +19,7 @@ packages=(
   python3-skimage                      # reference marching cubes for benchmarks
   assimp-testmodels                    # CMU motion-capture BVH clips
   nodejs                               # the Khronos glTF validator (tests)
+  chromium                             # headless browser for the export viewer's test
 )
 
 missing=()
@@ -51,4 +52,13 @@ if ! cmp -s "$validator/package-lock.json" "$stamp"; then
   echo "install-deps: npm ci --prefix tools/validator" >&2
   npm ci --prefix "$validator" --no-audit --no-fund --loglevel=error
   cp "$validator/package-lock.json" "$stamp"
+fi
+
+# three.js for `ins export --viewer` (tools/viewer), the same way.
+viewer="$(cd "$(dirname "$0")/.." && pwd)/tools/viewer"
+stamp="$viewer/node_modules/.ins-package-lock.json"
+if ! cmp -s "$viewer/package-lock.json" "$stamp"; then
+  echo "install-deps: npm ci --prefix tools/viewer" >&2
+  npm ci --prefix "$viewer" --no-audit --no-fund --loglevel=error
+  cp "$viewer/package-lock.json" "$stamp"
 fi

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #define TEXTURE_SIZE 128
+#define LBS_FIT_STEPS 150
 
 void export_fixture_free(export_fixture *f)
 {
@@ -50,7 +51,22 @@ int export_fixture_make(export_fixture *f, int cells)
     ins_config cfg;
     int rc = ins_config_preset(&cfg, INS_PRESET_TINY, INS_VARIANT_INS, sk->num_joints) ||
              ins_model_create(&f->model, &cfg, 7, sk->rest_joints, sk->parents);
+    if (rc) fprintf(stderr, "fixture: %s\n", ins_last_error());
     size_t V = ch.mesh.num_vertices, F = ch.mesh.num_faces;
+    /* A random LBS network gives nearly one bone everywhere; fit it to the character's skin
+     * weights (PINs stay the identity), so the model poses the body as skinning would. */
+    float *dense = malloc(sizeof(float) * V * (size_t)sk->num_joints);
+    ins_real *pts = malloc(sizeof(ins_real) * 3 * V), *w = malloc(sizeof(ins_real) * V * (size_t)sk->num_joints);
+    double ce = 0;
+    if (!rc && dense && pts && w) {
+        ins_synth_weights_dense(dense, &ch);
+        for (size_t i = 0; i < 3 * V; i++) pts[i] = ch.mesh.positions[i];
+        for (size_t i = 0; i < V * (size_t)sk->num_joints; i++) w[i] = dense[i];
+        rc = ins_lbs_fit(f->model, pts, w, (int)V, LBS_FIT_STEPS, (ins_real)1e-2, &ce) != INS_OK;
+    } else {
+        rc = 1;
+    }
+    free(dense), free(pts), free(w);
     f->mesh.positions = malloc(sizeof(float) * 3 * V);
     f->mesh.uvs = malloc(sizeof(float) * 2 * V);
     f->mesh.faces = malloc(sizeof(uint32_t) * 3 * F);

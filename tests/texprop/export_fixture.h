@@ -1,6 +1,6 @@
 /* A small model and canonical mesh for the texprop and export tests: the built-in
- * character's skeleton, a tiny-preset model with its initial weights (PINs = identity),
- * and the character's rest mesh as the canonical mesh with cylindrical UVs and a colourful
+ * character's skeleton, a tiny-preset model whose LBS network is fitted to the character's
+ * skin weights and whose PINs keep their initial identity, and the character's rest mesh as the canonical mesh with cylindrical UVs and a colourful
  * PNG texture. */
 #ifndef INS_EXPORT_FIXTURE_H
 #define INS_EXPORT_FIXTURE_H

@@ -1,5 +1,5 @@
 /* texprop: the repose of the canonical mesh per frame, motions, and export to every format
- * read back. A tiny model with its initial weights: both PINs are then the identity
+ * read back. A tiny model whose PINs keep their initial weights: both are then the identity
  * (SPEC 2, C.1), so the repose is LBS of the canonical point, which the tests can predict. */
 #include "ins_test.h"
 
