@@ -9,6 +9,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -40,6 +41,83 @@ static int is_ply_type(const char *t)
     return 0;
 }
 
+/* Bytes of one value of a PLY type in a binary file (is_ply_type must hold). */
+static int ply_type_size(const char *t)
+{
+    if (strstr(t, "64") || strcmp(t, "double") == 0) {
+        return 8;
+    }
+    if (strstr(t, "32") || strcmp(t, "int") == 0 || strcmp(t, "uint") == 0 || strcmp(t, "float") == 0) {
+        return 4;
+    }
+    if (strstr(t, "16") || strcmp(t, "short") == 0 || strcmp(t, "ushort") == 0) {
+        return 2;
+    }
+    return 1;
+}
+
+enum { PLY_MAX_ELEMENTS = 16, PLY_MAX_PROPS = 32 };
+
+typedef struct ply_prop {
+    int size;      /* a scalar's bytes, or a list's count field's */
+    int item_size; /* a list's item bytes; 0 for a scalar */
+} ply_prop;
+
+/* The elements and properties of a PLY header, for walking a binary body. */
+typedef struct ply_layout {
+    int num_elements;
+    long long count[PLY_MAX_ELEMENTS];
+    int num_props[PLY_MAX_ELEMENTS];
+    ply_prop props[PLY_MAX_ELEMENTS][PLY_MAX_PROPS];
+    int too_complex; /* more elements or properties than the arrays hold: not walked */
+} ply_layout;
+
+/* Bytes a binary body with this layout spans from the current position: records with
+ * fixed-size properties are skipped whole, lists by their counts. Stops (returning more
+ * than `have`) as soon as the body would run past `have` bytes. */
+static double walk_binary(FILE *f, const ply_layout *layout, int big_endian, double have)
+{
+    double at = 0;
+    for (int e = 0; e < layout->num_elements; e++) {
+        int fixed = 1, record = 0;
+        for (int p = 0; p < layout->num_props[e]; p++) {
+            fixed = fixed && layout->props[e][p].item_size == 0;
+            record += layout->props[e][p].size;
+        }
+        if (fixed) {
+            at += (double)layout->count[e] * record;
+            if (at > have || fseek(f, (long)((double)layout->count[e] * record), SEEK_CUR) != 0) {
+                return have + 1;
+            }
+            continue;
+        }
+        for (long long r = 0; r < layout->count[e]; r++) {
+            for (int p = 0; p < layout->num_props[e]; p++) {
+                const ply_prop *pr = &layout->props[e][p];
+                uint8_t b[8];
+                if (at + pr->size > have || fread(b, 1, (size_t)pr->size, f) != (size_t)pr->size) {
+                    return have + 1;
+                }
+                at += pr->size;
+                if (pr->item_size == 0) {
+                    continue;
+                }
+                /* The count field: an unsigned reading is an upper bound of any signed one. */
+                uint64_t n = 0;
+                for (int i = 0; i < pr->size; i++) {
+                    n = (n << 8) | b[big_endian ? i : pr->size - 1 - i];
+                }
+                double skip = (double)n * pr->item_size;
+                if (at + skip > have || fseek(f, (long)skip, SEEK_CUR) != 0) {
+                    return have + 1;
+                }
+                at += skip;
+            }
+        }
+    }
+    return at;
+}
+
 static int is_count(const char *s)
 {
     char *end;
@@ -53,7 +131,14 @@ static ins_io_status check_ply(const char *path, FILE *f)
     char *line = NULL;
     size_t cap = 0;
     ins_io_status status = INS_IO_STATUS_OK;
-    int have_format = 0, have_element = 0, done = 0;
+    int have_format = 0, have_element = 0, done = 0, binary = 0, format_big_endian = 0;
+    /* The least the body can hold: per element, count x (its fixed-size properties plus
+     * the count field of each list, lists being possibly empty) in a binary file, and
+     * count x properties (one character each) in an ASCII one. A header announcing more
+     * than the file has is truncated or corrupt, and OpenMesh would allocate for it. */
+    double need = 0, count = 0, record = 0;
+    long long element_line = 0;
+    ply_layout layout = {0};
     for (int n = 0; status == INS_IO_STATUS_OK && !done && n < MAX_HEADER_LINES; n++) {
         if (getline(&line, &cap, f) < 0) {
             break;
@@ -73,11 +158,22 @@ static ins_io_status check_ply(const char *path, FILE *f)
             have_format = k == 3 && strcmp(w[2], "1.0") == 0 &&
                           (strcmp(w[1], "ascii") == 0 || strcmp(w[1], "binary_little_endian") == 0 ||
                            strcmp(w[1], "binary_big_endian") == 0);
+            binary = have_format && strcmp(w[1], "ascii") != 0;
+            format_big_endian = have_format && strcmp(w[1], "binary_big_endian") == 0;
             if (!have_format) {
                 status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: bad PLY format line", path);
             }
         } else if (strcmp(w[0], "element") == 0) {
+            need += count * record;
             have_element = k == 3 && is_count(w[2]);
+            count = have_element ? strtod(w[2], NULL) : 0;
+            record = 0;
+            element_line = n + 1;
+            if (layout.num_elements < PLY_MAX_ELEMENTS) {
+                layout.count[layout.num_elements++] = (long long)count;
+            } else {
+                layout.too_complex = 1;
+            }
             if (!have_element) {
                 status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: bad PLY element line %d", path,
                                      n + 1);
@@ -89,6 +185,16 @@ static ins_io_status check_ply(const char *path, FILE *f)
             if (!ok) {
                 status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: bad PLY property line %d", path,
                                      n + 1);
+            } else {
+                record += binary ? ply_type_size(k == 3 ? w[1] : w[2]) : 1;
+                int e = layout.num_elements - 1;
+                if (e >= 0 && layout.num_props[e] < PLY_MAX_PROPS) {
+                    ply_prop *pr = &layout.props[e][layout.num_props[e]++];
+                    pr->size = ply_type_size(k == 3 ? w[1] : w[2]);
+                    pr->item_size = k == 5 ? ply_type_size(w[3]) : 0;
+                } else {
+                    layout.too_complex = 1;
+                }
             }
         } else if (strcmp(w[0], "end_header") == 0 && k == 1) {
             done = 1;
@@ -102,6 +208,29 @@ static ins_io_status check_ply(const char *path, FILE *f)
         status = ins_io_fail(INS_IO_STATUS_BAD_FILE,
                              "%s: PLY header has no %s (truncated or not PLY)", path,
                              have_format ? "end_header" : "format line");
+    }
+    need += count * record;
+    long body_start = ftell(f);
+    if (status == INS_IO_STATUS_OK && body_start >= 0 && fseek(f, 0, SEEK_END) == 0) {
+        long size = ftell(f);
+        double have = size >= body_start ? (double)(size - body_start) : 0;
+        if (need <= have && binary && !layout.too_complex && fseek(f, body_start, SEEK_SET) == 0) {
+            /* Walk every record, lists included: the exact size a body must have. */
+            /* Bytes beyond the elements are left alone, as OpenMesh ignores them. */
+            if (walk_binary(f, &layout, format_big_endian, have) > have) {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE,
+                                     "%s: binary PLY body is truncated: the header's elements "
+                                     "need more than the %.0f bytes after it",
+                                     path, have);
+            }
+        }
+        if (need > have) {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE,
+                                 "%s: PLY header announces elements of at least %.0f bytes "
+                                 "(last: line %lld) but the file has %.0f after the header "
+                                 "(truncated, or counts that are wrong)",
+                                 path, need, element_line, have);
+        }
     }
     return status;
 }

@@ -185,6 +185,19 @@ static ins_status parse(ins_model **out, const ins_st_file *f, const char *path)
     char *end = NULL;
     long step = strtol(steps, &end, 10);
     if (!s && (*end || end == steps || step < 0)) s = ins_fail(INS_ERR_FORMAT, "%s: bad step in checkpoint", path);
+    /* The CRC only says the bytes are the ones written: a file made elsewhere (or by a run
+     * that diverged) can still hold NaN or Inf, which would make every query silently NaN. */
+    const ins_real *bufs[3] = {m->params, m->adam_m, m->adam_v};
+    for (int g = 0; !s && g < 3; g++)
+        for (size_t i = 0; i < m->n_params; i++)
+            if (!isfinite(bufs[g][i])) {
+                s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint %s value %zu is not finite (NaN or Inf)", path,
+                             g == 0 ? "parameter" : "optimizer-moment", i);
+                break;
+            }
+    for (int j = 0; !s && j < 3 * m->cfg.n_bones; j++)
+        if (!isfinite(m->rest_joints[j]))
+            s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint rest joint %d is not finite (NaN or Inf)", path, j / 3);
     if (!s && ins_skeleton_check(m->parents, m->cfg.n_bones))
         s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint skeleton is broken: %s", path, ins_last_error());
     free(e);
