@@ -1,10 +1,13 @@
 #!/bin/sh
 # ins export from the command line: every format, the JSON, user errors (exit 2, one line),
 # NaN poses, and SIGKILL mid-export leaving no half folder.
-# Usage: check_export.sh INS MAKE_EXPORT_FIXTURE
+# Usage: check_export.sh INS MAKE_EXPORT_FIXTURE [VALIDATOR_DIR]
+# With VALIDATOR_DIR (tools/validator, installed), every kind of .glb written must pass the
+# Khronos glTF validator with 0 errors.
 set -eu
 ins=$1
 fixture=$2
+validator=${3:-}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$fixture" "$tmp"
@@ -36,6 +39,12 @@ small=$(sed 's/.*"bytes": \([0-9]*\).*/\1/' "$tmp/draco.json")
 [ "$small" -lt "$plain" ] || fail "Draco ($small bytes) is not smaller than plain glb ($plain)"
 "$ins" export --model "$m" --mesh "$tmp/canonical.ply" --motion arms --frames 2 --format anim-glb --out "$tmp/arms.glb"
 [ -s "$tmp/arms.glb" ] || fail "anim-glb from a .ply mesh missing"
+if [ -n "$validator" ] && [ -f "$validator/node_modules/gltf-validator/package.json" ]; then
+  node "$validator/validate.js" "$tmp/walk.glb" "$tmp/out-glb-seq/frame_000003.glb" "$tmp/draco/frame_000003.glb" \
+    "$tmp/out-vat/vat.glb" > "$tmp/validator.txt" 2>&1 || fail "glTF validator: $(cat "$tmp/validator.txt")"
+else
+  echo "check_export: glTF validator not installed (scripts/install-deps.sh): not validating"
+fi
 [ -z "$(find "$tmp" -name '*.tmp*')" ] || fail "temporary files left: $(find "$tmp" -name '*.tmp*')"
 
 # --motion data: a dataset on the same (built-in) skeleton.
