@@ -1,0 +1,8 @@
+# Faults: numerical (hard poses, non-finite gradients and inputs, roots that do not
+# converge) and process/disk faults of training (SIGKILL at random moments, a full disk).
+ins_add_check_test(test_faults_numeric SOURCES test_numeric.c LIBS ins)
+target_include_directories(test_faults_numeric PRIVATE ${PROJECT_SOURCE_DIR}/tests/libins)
+add_test(NAME faults_train
+         COMMAND /bin/bash ${CMAKE_CURRENT_SOURCE_DIR}/check_train_faults.sh $<TARGET_FILE:ins_cli>
+                 ${PROJECT_SOURCE_DIR}/tests/train/make_toy_dataset.py)
+set_tests_properties(faults_train PROPERTIES TIMEOUT 900)
