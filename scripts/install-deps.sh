@@ -19,6 +19,9 @@ packages=(
   python3-skimage                      # reference marching cubes for benchmarks
   assimp-testmodels                    # CMU motion-capture BVH clips
   nodejs                               # the Khronos glTF validator (tests)
+  clang-14 libclang-rt-14-dev          # libFuzzer harnesses (fuzz/, bench/fuzz.sh)
+  libomp-14-dev                        # OpenMP for clang (the fuzz build)
+  valgrind                             # scripts/valgrind.sh (memcheck over the Check suites)
   chromium                             # headless browser for the export viewer's test
 )
 
