@@ -15,6 +15,8 @@ int cmd_eval(int argc, char **argv);
 int cmd_extract(int argc, char **argv);
 int cmd_synth(int argc, char **argv);
 int cmd_export(int argc, char **argv);
+int cmd_demo(int argc, char **argv);
+int cmd_render(int argc, char **argv);
 
 /* Print "ins CMD: message" on stderr and return CLI_EXIT_USAGE. */
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

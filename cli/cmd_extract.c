@@ -1,6 +1,9 @@
-/* ins extract --model MODEL.safetensors --res R --out FILE.ply|FILE.obj [--data DIR]
- *             [--bbox X0,Y0,Z0,X1,Y1,Z1] [--json]
- * The canonical mesh: marching cubes, coarse to fine, on the occupancy network (SPEC 7). */
+/* ins extract --model MODEL.safetensors --res R [--decimate VERTS]
+ *             [--texture none|checker|transfer:FILE.glb|transfer:DATASET_DIR] [--texture-size PX]
+ *             --out FILE.glb|FILE.ply|FILE.obj [--json]
+ * The canonical mesh, once: marching cubes, coarse to fine, on the occupancy network
+ * (SPEC 7), cleaned (largest component, degenerate faces, optional decimation), then
+ * UV-mapped and textured (extract_texture.c). */
 #include "cli.h"
 
 #include <getopt.h>
@@ -12,6 +15,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "extract_texture.h"
 #include "ins_io.h"
 #include "ins_mesher.h"
 #include "ins_train.h"
@@ -20,16 +24,30 @@
 #define REFINE_STEPS 4
 
 static const char *help =
-    "usage: ins extract --model MODEL.safetensors --res R --out FILE.ply|FILE.obj [--data DIR]\n"
-    "                   [--bbox X0,Y0,Z0,X1,Y1,Z1] [--json]\n"
+    "usage: ins extract --model MODEL.safetensors --res R [--decimate VERTS]\n"
+    "                   [--texture none|checker|transfer:FILE.glb|transfer:DATASET_DIR]\n"
+    "                   [--texture-size PX] --out FILE.glb|FILE.ply|FILE.obj [--json]\n"
     "Extract the canonical mesh once, by marching cubes on the occupancy network, evaluating\n"
-    "the network only near the surface (coarse to fine).\n"
-    "  --res R      cells along the longest side of the box (e.g. 256)\n"
-    "  --data DIR   take the box from the dataset's rest mesh (grown by 10%)\n"
-    "  --bbox ...   the box in canonical space (default: the rest skeleton, generously grown)\n"
-    "  --keep-all   keep every connected component (default: only the largest)\n"
-    "  --json       one JSON object on standard output\n"
-    "Not yet: .glb output, --decimate and --texture (come with the canonical-mesh work).\n";
+    "the network only near the surface (coarse to fine); keep its largest piece, drop\n"
+    "degenerate faces, and optionally decimate and texture it.\n"
+    "  --res R             cells along the longest side of the box (e.g. 256)\n"
+    "  --decimate VERTS    reduce to about VERTS vertices (quadric decimation, stays closed)\n"
+    "  --texture T         none (default); checker: a labelled checker of numbered patches to\n"
+    "                      follow across frames; transfer:FILE.glb: the skinned character's own\n"
+    "                      texture; transfer:DIR: a dataset's rest texture (rest/texture.png)\n"
+    "                      through the closest point of its rest surface\n"
+    "  --texture-size PX   texture side in texels (default 1024; 64..8192)\n"
+    "  --out FILE          .glb (binary glTF, textured), .ply or .obj (with UVs when textured);\n"
+    "                      a texture also goes beside it as FILE.texture.png (8-bit sRGB)\n"
+    "                      and FILE.texture.exr (linear float)\n"
+    "  --data DIR          take the box from the dataset's rest mesh (grown by 10%)\n"
+    "  --bbox ...          X0,Y0,Z0,X1,Y1,Z1: the box in canonical space (default: the rest\n"
+    "                      skeleton, generously grown)\n"
+    "  --keep-all          keep every connected component (default: only the largest)\n"
+    "  --progress          progress on standard error even when it is not a terminal\n"
+    "  --json              one JSON object on standard output\n"
+    "A textured mesh is cut along its UV charts' seams (one UV per vertex); \"watertight\" and\n"
+    "\"components\" describe the surface before the cut.\n";
 
 typedef struct {
     const ins_model *m;
@@ -118,59 +136,82 @@ static ins_status dataset_box(const char *dir, float *lo, float *hi)
     return INS_OK;
 }
 
-static uint32_t find_root(uint32_t *parent, uint32_t v)
-{
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-}
-
-/* Keeps the connected component with the most triangles (marching cubes on a network
- * that is not yet trained well leaves small detached blobs), reindexing the vertices.
- * Returns 0 when out of memory. */
-static int keep_largest_component(ins_mc_mesh *m)
-{
-    size_t nv = m->n_vertices, nt = m->n_triangles;
-    uint32_t *parent = malloc(sizeof(uint32_t) * (nv ? nv : 1)), *count = calloc(nv ? nv : 1, sizeof(uint32_t));
-    uint32_t *remap = malloc(sizeof(uint32_t) * (nv ? nv : 1));
-    if (!parent || !count || !remap) {
-        free(parent), free(count), free(remap);
-        return 0;
-    }
-    for (size_t v = 0; v < nv; v++) parent[v] = (uint32_t)v;
-    for (size_t t = 0; t < nt; t++)
-        for (int k = 1; k < 3; k++) {
-            uint32_t a = find_root(parent, m->triangles[3 * t]), b = find_root(parent, m->triangles[3 * t + k]);
-            if (a != b) parent[a < b ? b : a] = a < b ? a : b;
-        }
-    uint32_t best = 0;
-    for (size_t t = 0; t < nt; t++) {
-        uint32_t r = find_root(parent, m->triangles[3 * t]);
-        if (++count[r] > count[best]) best = r;
-    }
-    size_t kv = 0, kt = 0;
-    for (size_t v = 0; v < nv; v++) {
-        remap[v] = UINT32_MAX;
-        if (find_root(parent, (uint32_t)v) == best) {
-            remap[v] = (uint32_t)kv;
-            memmove(m->vertices + 3 * kv, m->vertices + 3 * v, sizeof(float) * 3);
-            kv++;
-        }
-    }
-    for (size_t t = 0; t < nt; t++) {
-        if (remap[m->triangles[3 * t]] == UINT32_MAX) continue;
-        for (int k = 0; k < 3; k++) m->triangles[3 * kt + k] = remap[m->triangles[3 * t + k]];
-        kt++;
-    }
-    m->n_vertices = kv;
-    m->n_triangles = kt;
-    free(parent), free(count), free(remap);
-    return 1;
-}
-
 static int has_ext(const char *path, const char *ext)
 {
     size_t n = strlen(path), e = strlen(ext);
     return n > e && strcasecmp(path + n - e, ext) == 0;
+}
+
+/* What was written, for the JSON and the terminal line. */
+typedef struct {
+    size_t vertices, faces;
+    int64_t components;
+    int watertight;
+    char *png, *exr;
+    ins_atlas_stats atlas;
+    int textured;
+} extract_result;
+
+/* Cleans the marching-cubes mesh, textures it if asked and writes it. */
+static int write_mesh(extract_result *r, ins_io_mesh *mesh, const char *out, int keep_all, long decimate,
+                      extract_texture_kind tex, const char *tex_source, int tex_size, int progress)
+{
+    ins_io_clean_options co = {.target_vertices = (size_t)decimate, .keep_all_components = keep_all};
+    if (progress && decimate) fprintf(stderr, "  decimating to about %ld vertices...\n", decimate);
+    if (ins_io_mesh_clean(mesh, &co, NULL))
+        return fprintf(stderr, "ins extract: %s\n", ins_io_last_error()), CLI_EXIT_INTERNAL;
+    ins_mc_edge_report rep = {0};
+    if (ins_mc_check_watertight(&rep, mesh->faces, mesh->num_faces, mesh->num_vertices) ||
+        ins_mc_count_components(&r->components, mesh->faces, mesh->num_faces, mesh->num_vertices))
+        return fprintf(stderr, "ins extract: %s\n", ins_mc_last_error()), CLI_EXIT_INTERNAL;
+    r->watertight = rep.watertight;
+
+    /* Normals on the closed surface, so the UV cut leaves no shading seam. */
+    float *normals = malloc(sizeof(float) * 3 * mesh->num_vertices);
+    if (!normals || ins_io_mesh_normals(normals, mesh)) {
+        free(normals);
+        return fprintf(stderr, "ins extract: out of memory\n"), CLI_EXIT_INTERNAL;
+    }
+    extract_texture t = {0};
+    int rc = 0;
+    ins_status st = INS_OK;
+    ins_io_mesh w = *mesh; /* what is written: the mesh, or its atlas */
+    float *wn = normals;
+    if (tex != EXTRACT_TEXTURE_NONE) {
+        if (progress) fprintf(stderr, "  UV atlas and %s texture (%d px)...\n", tex == EXTRACT_TEXTURE_CHECKER ? "checker" : "transferred", tex_size);
+        st = extract_texture_make(&t, mesh, tex, tex_source, tex_size);
+        if (!st) {
+            w = (ins_io_mesh){t.atlas.positions, t.atlas.uvs, t.atlas.faces, t.atlas.num_vertices, t.atlas.num_faces};
+            wn = malloc(sizeof(float) * 3 * w.num_vertices);
+            if (!wn) st = ins_fail(INS_ERR_NOMEM, "out of memory");
+            for (size_t i = 0; wn && i < w.num_vertices; i++)
+                memcpy(wn + 3 * i, normals + 3 * (size_t)t.atlas.source_vertex[i], sizeof(float) * 3);
+            r->atlas = t.atlas.stats;
+            r->textured = 1;
+        }
+        if (!st) st = extract_texture_write_images(&t, out, &r->png, &r->exr);
+        if (st) rc = cli_status_error("extract", st);
+    }
+    if (!rc && has_ext(out, ".glb")) {
+        ins_io_buffer png = {0};
+        if (r->textured && ins_io_png_encode(&png, &t.image)) {
+            rc = (fprintf(stderr, "ins extract: %s\n", ins_io_last_error()), CLI_EXIT_INTERNAL);
+        } else {
+            ins_io_glb_mesh g = {.positions = w.positions, .normals = wn, .uvs = w.uvs, .faces = w.faces,
+                                 .num_vertices = w.num_vertices, .num_faces = w.num_faces,
+                                 .texture_png = png.data, .texture_png_size = png.size};
+            if (ins_io_glb_write(out, &g)) rc = (fprintf(stderr, "ins extract: %s\n", ins_io_last_error()), CLI_EXIT_USAGE);
+        }
+        ins_io_buffer_free(&png);
+    } else if (!rc && ins_io_mesh_write(out, &w)) {
+        rc = (fprintf(stderr, "ins extract: %s\n", ins_io_last_error()), CLI_EXIT_USAGE);
+    }
+    r->vertices = w.num_vertices;
+    r->faces = w.num_faces;
+    if (wn != normals) free(wn);
+    free(normals);
+    extract_texture_free(&t);
+    return rc;
 }
 
 int cmd_extract(int argc, char **argv)
@@ -180,13 +221,18 @@ int cmd_extract(int argc, char **argv)
                                          {"out", required_argument, 0, 'o'},
                                          {"data", required_argument, 0, 'd'},
                                          {"bbox", required_argument, 0, 'b'},
+                                         {"decimate", required_argument, 0, 'D'},
+                                         {"texture", required_argument, 0, 't'},
+                                         {"texture-size", required_argument, 0, 's'},
                                          {"json", no_argument, 0, 'j'},
                                          {"keep-all", no_argument, 0, 'k'},
+                                         {"progress", no_argument, 0, 'P'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
-    const char *model = NULL, *out = NULL, *data = NULL, *bbox = NULL;
-    int keep_all = 0;
-    long res = 0;
+    const char *model = NULL, *out = NULL, *data = NULL, *bbox = NULL, *tex_source = NULL;
+    extract_texture_kind tex = EXTRACT_TEXTURE_NONE;
+    int keep_all = 0, progress = isatty(2);
+    long res = 0, decimate = 0, tex_size = 1024;
     int json = 0, c;
     optind = 1;
     opterr = 0;
@@ -198,8 +244,19 @@ int cmd_extract(int argc, char **argv)
         case 'b': bbox = optarg; break;
         case 'j': json = 1; break;
         case 'k': keep_all = 1; break;
+        case 'P': progress = 1; break;
         case 'r':
             if (!cli_parse_int(optarg, 8, 2048, &res)) return cli_usage_error("extract", "--res must be an integer from 8 to 2048");
+            break;
+        case 'D':
+            if (!cli_parse_int(optarg, 100, 100000000, &decimate)) return cli_usage_error("extract", "--decimate must be a vertex count from 100 up");
+            break;
+        case 's':
+            if (!cli_parse_int(optarg, 64, 8192, &tex_size)) return cli_usage_error("extract", "--texture-size must be an integer from 64 to 8192");
+            break;
+        case 't':
+            if (!extract_texture_parse(optarg, &tex, &tex_source))
+                return cli_usage_error("extract", "--texture must be none, checker, transfer:FILE.glb or transfer:DATASET_DIR, not '%s'", optarg);
             break;
         case 'h': fputs(help, stdout); return CLI_EXIT_OK;
         default: return cli_usage_error("extract", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
@@ -207,9 +264,8 @@ int cmd_extract(int argc, char **argv)
     }
     if (optind < argc) return cli_usage_error("extract", "unexpected argument '%s'", argv[optind]);
     if (!model || !out || !res) return cli_usage_error("extract", "--model, --res and --out are required");
-    if (has_ext(out, ".glb")) return cli_usage_error("extract", ".glb output is not implemented yet: write .ply or .obj");
-    if (!has_ext(out, ".ply") && !has_ext(out, ".obj"))
-        return cli_usage_error("extract", "--out must end in .ply or .obj");
+    if (!has_ext(out, ".glb") && !has_ext(out, ".ply") && !has_ext(out, ".obj"))
+        return cli_usage_error("extract", "--out must end in .glb, .ply or .obj");
     float lo[3], hi[3];
     if (bbox && !parse_bbox(bbox, lo, hi)) return cli_usage_error("extract", "--bbox must be six numbers X0,Y0,Z0,X1,Y1,Z1 with X1>X0, Y1>Y0, Z1>Z0");
     ins_model *m;
@@ -237,42 +293,48 @@ int cmd_extract(int argc, char **argv)
     ins_mc_mesh mesh = {0};
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    if (isatty(2)) fprintf(stderr, "  extracting %dx%dx%d...\n", g.dims[0], g.dims[1], g.dims[2]);
+    if (progress) fprintf(stderr, "  extracting %dx%dx%d...\n", g.dims[0], g.dims[1], g.dims[2]);
     ins_mc_status ms = ins_mc_mesh_field(&mesh, eval_occupancy, &ctx, &g, &mo, &st);
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     int rc = 0;
     if (ms) rc = ctx.failed ? cli_status_error("extract", INS_ERR_INVALID)
                             : (fprintf(stderr, "ins extract: %s\n", ins_mc_last_error()), CLI_EXIT_INTERNAL);
     if (!rc && mesh.n_triangles == 0)
         rc = cli_usage_error("extract", "the model has no surface inside the box: train longer, or give --bbox or --data");
-    if (!rc && !keep_all && !keep_largest_component(&mesh)) rc = cli_status_error("extract", ins_fail(INS_ERR_NOMEM, "out of memory"));
-    ins_mc_edge_report rep = {0};
-    int64_t comps = 0;
-    if (!rc && (ins_mc_check_watertight(&rep, mesh.triangles, mesh.n_triangles, mesh.n_vertices) ||
-                ins_mc_count_components(&comps, mesh.triangles, mesh.n_triangles, mesh.n_vertices)))
-        rc = (fprintf(stderr, "ins extract: %s\n", ins_mc_last_error()), CLI_EXIT_INTERNAL);
+    /* The mesher's arrays move into an io mesh (both malloc'd) for clean-up and writing. */
+    ins_io_mesh om = {mesh.vertices, NULL, mesh.triangles, mesh.n_vertices, mesh.n_triangles};
+    mesh = (ins_mc_mesh){0};
+    extract_result r = {0};
+    if (!rc) rc = write_mesh(&r, &om, out, keep_all, decimate, tex, tex_source, (int)tex_size, progress);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     if (!rc) {
-        ins_io_mesh om = {mesh.vertices, NULL, mesh.triangles, mesh.n_vertices, mesh.n_triangles};
-        if (ins_io_mesh_write(out, &om)) rc = (fprintf(stderr, "ins extract: %s\n", ins_io_last_error()), CLI_EXIT_USAGE);
-    }
-    if (!rc) {
-        json_t *o = json_pack("{sIsIsIsbsfsI}", "vertices", (json_int_t)mesh.n_vertices, "faces",
-                              (json_int_t)mesh.n_triangles, "components", (json_int_t)comps, "watertight",
-                              rep.watertight, "seconds", secs, "field_evaluations",
-                              (json_int_t)(st.n_evals + st.n_refine_evals));
+        long long evals = (long long)(st.n_evals + st.n_refine_evals);
+        json_t *o = json_pack("{sIsIsIsbsfsI}", "vertices", (json_int_t)r.vertices, "faces", (json_int_t)r.faces,
+                              "components", (json_int_t)r.components, "watertight", r.watertight, "seconds", secs,
+                              "field_evaluations", (json_int_t)evals);
+        json_object_set_new(o, "grid_points", json_integer((json_int_t)g.dims[0] * g.dims[1] * g.dims[2]));
+        if (r.textured) {
+            json_object_set_new(o, "texture_png", json_string(r.png));
+            json_object_set_new(o, "texture_exr", json_string(r.exr));
+            json_object_set_new(o, "atlas", json_pack("{sisfsfsfsI}", "charts", r.atlas.num_charts, "used_fraction",
+                                                      r.atlas.used_fraction, "stretch_l2", r.atlas.stretch_l2,
+                                                      "stretch_l2_max", r.atlas.stretch_l2_max, "flipped_faces",
+                                                      (json_int_t)r.atlas.flipped_faces));
+        }
         if (json) {
             char *t = json_dumps(o, JSON_PRESERVE_ORDER);
             puts(t);
             free(t);
-        } else if (isatty(2)) {
-            fprintf(stderr, "ins extract: %s: %zu vertices, %zu faces, %lld components, %s, %.2f s, %lld field evaluations\n",
-                    out, mesh.n_vertices, mesh.n_triangles, (long long)comps, rep.watertight ? "watertight" : "NOT watertight",
-                    secs, (long long)(st.n_evals + st.n_refine_evals));
         }
+        if (progress)
+            fprintf(stderr, "ins extract: %s: %zu vertices, %zu faces, %lld components, %s, %.2f s, %lld field evaluations\n",
+                    out, r.vertices, r.faces, (long long)r.components, r.watertight ? "watertight" : "NOT watertight",
+                    secs, evals);
         json_decref(o);
     }
-    ins_mc_mesh_free(&mesh);
+    free(r.png);
+    free(r.exr);
+    ins_io_mesh_free(&om);
     free(ctx.buf);
     ins_model_free(m);
     return rc;

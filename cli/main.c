@@ -20,6 +20,8 @@ static const command commands[] = {
     {"extract", cmd_extract, "the canonical mesh, once, by marching cubes on the occupancy"},
     {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames"},
     {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)"},
+    {"render", cmd_render, "a picture of a (textured) mesh from several sides, as PNG"},
+    {"demo", cmd_demo, "the whole pipeline on the built-in character (--quick: a few minutes)"},
     {"export", cmd_export, "the canonical mesh reposed into every frame of a motion, to glb/EXR/PLY files"},
 };
 

@@ -73,8 +73,40 @@ assert o["watertight"] is True and o["components"] == 1 and o["vertices"] > 100 
 assert 0 < o["field_evaluations"] < 49 ** 3, o
 ' "$tmp/x.json"
 [ -s "$tmp/c.ply" ] && [ -s "$tmp/c.obj" ] || { echo "extract wrote no mesh"; exit 1; }
-set +e
-"$ins" extract --model "$tmp/c.safetensors" --res 48 --out "$tmp/c.glb" 2> "$tmp/err"; rc=$?
-set -e
-[ "$rc" = 2 ] && [ ! -e "$tmp/c.glb" ] || { echo "extract to .glb: exit $rc"; exit 1; }
+# textured binary glTF: a UV atlas with a labelled checker; valid for the Khronos validator
+"$ins" extract --model "$tmp/c.safetensors" --res 48 --data "$tmp/data" --texture checker --texture-size 256 \
+  --out "$tmp/c.glb" --json > "$tmp/g.json"
+/usr/bin/python3 -c '
+import json, sys
+o = json.load(open(sys.argv[1]))
+assert o["watertight"] is True and o["components"] == 1, o
+assert o["atlas"]["charts"] >= 1 and o["atlas"]["flipped_faces"] == 0 and 0 < o["atlas"]["used_fraction"] <= 1, o
+assert o["texture_png"].endswith("c.texture.png") and o["texture_exr"].endswith("c.texture.exr"), o
+' "$tmp/g.json"
+[ -s "$tmp/c.texture.png" ] && [ -s "$tmp/c.texture.exr" ] || { echo "extract wrote no texture images"; exit 1; }
+node "$here/../../tools/validator/validate.js" "$tmp/c.glb"
+# decimation keeps the surface closed and in one piece
+"$ins" extract --model "$tmp/c.safetensors" --res 48 --data "$tmp/data" --decimate 300 --out "$tmp/d.ply" --json > "$tmp/d.json"
+/usr/bin/python3 -c '
+import json, sys
+o, d = (json.load(open(p)) for p in sys.argv[1:3])
+assert d["watertight"] is True and d["components"] == 1 and 250 <= d["vertices"] <= 350 < o["vertices"], (o, d)
+' "$tmp/x.json" "$tmp/d.json"
+"$ins" render --mesh "$tmp/c.glb" --out "$tmp/c.png" --size 128
+[ -s "$tmp/c.png" ] || { echo "render wrote nothing"; exit 1; }
+# user mistakes: one line, exit 2, nothing written
+bad_extract() {
+  set +e
+  msg=$("$ins" extract --model "$tmp/c.safetensors" --res 32 "$@" 2>&1 >/dev/null); rc=$?
+  set -e
+  [ "$rc" = 2 ] && [ "$(printf '%s\n' "$msg" | wc -l)" = 1 ] || { echo "extract $*: exit $rc: $msg"; exit 1; }
+  echo "ok: $msg"
+}
+bad_extract --texture plaid --out "$tmp/e.glb"
+bad_extract --texture "transfer:$tmp/data" --out "$tmp/e.glb"   # the toy dataset has no texture
+bad_extract --texture "transfer:$tmp/nowhere.glb" --out "$tmp/e.glb"
+bad_extract --texture-size 7 --out "$tmp/e.glb"
+bad_extract --decimate 5 --out "$tmp/e.glb"
+bad_extract --out "$tmp/e.stl"
+[ ! -e "$tmp/e.glb" ] && [ ! -e "$tmp/e.texture.png" ] || { echo "a failed extract left files"; exit 1; }
 echo "train cli: ok"
