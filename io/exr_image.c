@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 /* OpenEXR reports details through a callback on the failing thread; keep the last
  * one so our message can say more than the bare result code. */
@@ -241,6 +242,9 @@ static ins_io_status check_layout(exr_context_t ctx, const char *path, const cha
     return INS_IO_STATUS_OK;
 }
 
+/* 2^28 pixels: 16384 x 16384, or a vertex-animation texture of 100000 vertices x 2684 frames. */
+#define INS_IO_EXR_MAX_PIXELS (1 << 28)
+
 ins_io_status ins_io_exr_read(const char *path, const char *const *channel_names,
                               int num_channels, ins_io_image *out)
 {
@@ -273,6 +277,25 @@ ins_io_status ins_io_exr_read(const char *path, const char *const *channel_names
     if (status == INS_IO_STATUS_OK) {
         if (exr_get_data_window(ctx, 0, &window) != EXR_ERR_SUCCESS) {
             status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: no data window", path);
+        }
+    }
+    if (status == INS_IO_STATUS_OK) {
+        /* A header may claim any size: a few hundred bytes asking for gigabytes (found by
+         * fuzz/fuzz_exr). Every chunk has an 8-byte entry in the offset table, which must
+         * fit in the file, and no image here needs more than INS_IO_EXR_MAX_PIXELS. */
+        int64_t w = (int64_t)window.max.x - window.min.x + 1;
+        int64_t h = (int64_t)window.max.y - window.min.y + 1;
+        int32_t chunks = 0;
+        struct stat st;
+        if (stat(path, &st) != 0 || exr_get_chunk_count(ctx, 0, &chunks) != EXR_ERR_SUCCESS ||
+            chunks < 0 || (int64_t)chunks * 8 > (int64_t)st.st_size) {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: OpenEXR header claims %lld chunks, "
+                                 "more than the file holds (truncated or corrupt)", path,
+                                 (long long)chunks);
+        } else if (w > 0 && h > 0 && w * h > INS_IO_EXR_MAX_PIXELS) {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: OpenEXR image of %lld x %lld pixels "
+                                 "is larger than the %d this reader accepts (corrupt?)", path,
+                                 (long long)w, (long long)h, INS_IO_EXR_MAX_PIXELS);
         }
     }
     if (status == INS_IO_STATUS_OK) {

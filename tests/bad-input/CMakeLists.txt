@@ -9,3 +9,7 @@ add_test(NAME bad_input
                  $<TARGET_FILE:ins_cli> $<TARGET_FILE:make_checkpoint>
                  ${PROJECT_SOURCE_DIR}/tests/train/make_toy_dataset.py)
 set_tests_properties(bad_input PROPERTIES TIMEOUT 600)
+
+# The inputs the fuzzers found (tests/bad-input/fuzz/), read by the readers they broke.
+ins_add_check_test(test_fuzz_regressions SOURCES test_fuzz_regressions.c LIBS ins_io)
+target_compile_definitions(test_fuzz_regressions PRIVATE INS_BAD_INPUT_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -1,0 +1,48 @@
+/* Inputs the fuzzers (fuzz/) found, read by the reader that failed on them: each must now be
+ * refused with INS_IO_STATUS_BAD_FILE and a message, quickly and without a huge allocation.
+ * The files are the fuzzers' own outputs (mutations of seeds fuzz/make_corpus wrote), with
+ * the harness's selector byte removed. */
+#include <check.h>
+#include <string.h>
+#include <sys/resource.h>
+
+#include "ins_io.h"
+
+static char *input(const char *name)
+{
+    static char path[4096];
+    snprintf(path, sizeof path, "%s/fuzz/%s", INS_BAD_INPUT_DIR, name);
+    return path;
+}
+
+/* Found by fuzz_exr in its first minute: a 457-byte file whose data window claims
+ * 16 million rows; the reader called calloc for 4.8 GB, then decoded for seconds. */
+START_TEST(exr_huge_window)
+{
+    static const char *const xyz[] = {"X", "Y", "Z"};
+    ins_io_image im;
+    ck_assert_int_eq(ins_io_exr_read(input("exr_huge_window_xyz.exr"), xyz, 3, &im), INS_IO_STATUS_BAD_FILE);
+    ck_assert_ptr_null(im.pixels);
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "exr_huge_window_xyz.exr"));
+}
+END_TEST
+
+int main(void)
+{
+    /* 1 GB of address space is plenty for these files: a reader that asks for more fails. */
+    struct rlimit lim = {1ul << 30, 1ul << 30};
+#if !defined(__SANITIZE_ADDRESS__)
+    setrlimit(RLIMIT_AS, &lim);
+#else
+    (void)lim;
+#endif
+    Suite *s = suite_create("fuzz_regressions");
+    TCase *tc = tcase_create("readers");
+    tcase_add_test(tc, exr_huge_window);
+    suite_add_tcase(s, tc);
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? 1 : 0;
+}
