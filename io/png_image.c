@@ -189,8 +189,10 @@ static ins_io_status decode_named(const uint8_t *data, size_t size, ins_io_image
     const int alpha = (image.format & PNG_FORMAT_FLAG_ALPHA) != 0;
     image.format = alpha ? PNG_FORMAT_RGBA : PNG_FORMAT_RGB;
     const int channels = alpha ? 4 : 3;
+    /* A 67-byte file may claim a million by a million pixels: refuse sizes no texture
+     * here needs (2^28 pixels, 16384 x 16384) before allocating for them. */
     if (image.width < 1 || image.height < 1 || image.width > 0x7fffffff / 4 ||
-        image.height > 0x7fffffff) {
+        image.height > 0x7fffffff || (uint64_t)image.width * image.height > (1u << 28)) {
         png_image_free(&image);
         return ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: PNG size %u x %u is out of range", what,
                            (unsigned)image.width, (unsigned)image.height);

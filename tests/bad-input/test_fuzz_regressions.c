@@ -27,6 +27,18 @@ START_TEST(exr_huge_window)
 }
 END_TEST
 
+/* Not a fuzzer's find (libpng checks the header's CRC, which mutations rarely keep): a valid
+ * 1 x 1 PNG whose header claims 10^6 x 10^6 pixels (make_bad_inputs.png_bytes). The decoder
+ * asked calloc for 3 TB. */
+START_TEST(png_huge_claim)
+{
+    ins_io_image8 im;
+    ck_assert_int_eq(ins_io_png_read(input("png_huge_claim.png"), &im), INS_IO_STATUS_BAD_FILE);
+    ck_assert_ptr_null(im.pixels);
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "1000000 x 1000000"));
+}
+END_TEST
+
 int main(void)
 {
     /* 1 GB of address space is plenty for these files: a reader that asks for more fails. */
@@ -39,6 +51,7 @@ int main(void)
     Suite *s = suite_create("fuzz_regressions");
     TCase *tc = tcase_create("readers");
     tcase_add_test(tc, exr_huge_window);
+    tcase_add_test(tc, png_huge_claim);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
