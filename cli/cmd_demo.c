@@ -36,10 +36,11 @@ typedef struct {
     int steps;
     int res;          /* extraction and comparison grid */
     int texture_size;
+    int eval_points;  /* per frame */
 } demo_plan;
 
-static const demo_plan plan_full = {12, 8, 1500, 256, 1024};
-static const demo_plan plan_quick = {4, 4, 60, 96, 512};
+static const demo_plan plan_full = {12, 8, 1500, 256, 1024, 100000};
+static const demo_plan plan_quick = {4, 4, 60, 96, 512, 20000};
 
 static int progress_flag;
 
@@ -140,12 +141,13 @@ int cmd_demo(int argc, char **argv)
     int rc = prepare_out(out);
     if (rc) return rc;
 
-    char tf[16], vf[16], steps[16], res[16], tsize[16];
+    char tf[16], vf[16], steps[16], res[16], tsize[16], points[16];
     snprintf(tf, sizeof tf, "%d", p->train_frames);
     snprintf(vf, sizeof vf, "%d", p->test_frames);
     snprintf(steps, sizeof steps, "%d", p->steps);
     snprintf(res, sizeof res, "%d", p->res);
     snprintf(tsize, sizeof tsize, "%d", p->texture_size);
+    snprintf(points, sizeof points, "%d", p->eval_points);
 
     char *logs = join(out, "logs"), *train = join(out, "train"), *test = join(out, "test-kick");
     char *ins_model = join(out, "ins.safetensors"), *snarf_model = join(out, "snarf.safetensors");
@@ -180,7 +182,7 @@ int cmd_demo(int argc, char **argv)
                        "--init-lbs-from-skin", "--out", snarf_model, "--json", (char *)NULL);
     if (!rc)
         rc = run_stage("evaluating INS on the unseen kick", j_eval, "eval", "--model", ins_model,
-                       "--data", test, "--json", (char *)NULL);
+                       "--data", test, "--points", points, "--json", (char *)NULL);
     if (!rc)
         rc = run_stage("extracting the canonical mesh once, textured", j_extract, "extract",
                        "--model", ins_model, "--res", res, "--texture", "checker",
@@ -201,8 +203,8 @@ int cmd_demo(int argc, char **argv)
         } else {
             snprintf(models, n, "ins=%s,snarf=%s", ins_model, snarf_model);
             rc = run_stage("comparing INS with SNARF-style per-frame extraction", j_cmp, "compare",
-                           "--data", test, "--models", models, "--res", res, "--out", report,
-                           "--json", (char *)NULL);
+                           "--data", test, "--models", models, "--res", res, "--points", points,
+                           "--out", report, "--json", (char *)NULL);
         }
     }
     if (!rc) {

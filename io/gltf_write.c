@@ -552,8 +552,8 @@ static json_t *add_primitive(glb *g, const prepared *p, size_t nv, size_t ni, co
         set(g, attributes, "TEXCOORD_0",
             integer(glb_float_accessor(g, p->uvs, nv, 2, "VEC2", 0, GL_ARRAY_BUFFER)));
     }
-    if (uv1) {
-        set(g, attributes, "TEXCOORD_1",
+    if (uv1) { /* the first free set: glTF allows no gap in TEXCOORD_n */
+        set(g, attributes, p->uvs ? "TEXCOORD_1" : "TEXCOORD_0",
             integer(glb_float_accessor(g, uv1, nv, 2, "VEC2", 0, GL_ARRAY_BUFFER)));
     }
     if (p->colors) {
@@ -710,8 +710,8 @@ ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh
         return ins_io_fail(INS_IO_STATUS_BAD_INPUT,
                            "%s: the EXR file names must be non-empty UTF-8", path);
     }
-    json_t *vat = json_pack("{s:o,s:o,s:i,s:f}", "positions", positions, "normals", normals,
-                            "frames", num_frames, "fps", (double)fps);
+    json_t *vat = json_pack("{s:o,s:o,s:i,s:f,s:i}", "positions", positions, "normals", normals,
+                            "frames", num_frames, "fps", (double)fps, "uv_set", mesh->uvs ? 1 : 0);
     json_t *extras = vat ? json_pack("{s:o}", "ins_vat", vat) : NULL;
     size_t nv = mesh->num_vertices;
     float *uv1 = malloc(nv * 2 * sizeof(float));

@@ -375,9 +375,10 @@ void ins_io_anim_glb_abort(ins_io_anim_glb *w);
 
 /* The canonical mesh for a vertex-animation-texture player: as ins_io_glb_write plus
  * TEXCOORD_1 = ((i + 0.5) / V, 0.5) for vertex i (the texel column of the vertex in
- * the EXR textures, one row per frame), and the mesh's extras
+ * the EXR textures, one row per frame; TEXCOORD_0 when the mesh has no UVs, since glTF
+ * allows no gap in the sets), and the mesh's extras
  * {"ins_vat": {"positions": positions_exr, "normals": normals_exr, "frames": num_frames,
- * "fps": fps}}. The EXR names are stored as given (relative to the .glb, by convention),
+ * "fps": fps, "uv_set": 1 or 0}}. The EXR names are stored as given (relative to the .glb, by convention),
  * non-empty UTF-8; num_frames >= 1, fps > 0 finite, else INS_IO_STATUS_BAD_INPUT. */
 ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh,
                                    int num_frames, float fps, const char *positions_exr,

@@ -26,8 +26,8 @@ trap 'rm -rf "$work"' EXIT
 
 "$samples" "$work"
 files=("$work"/*.glb)
-if ((${#files[@]} < 9)); then
-  echo "check_gltf_validator: expected 9 sample files, got ${#files[@]}" >&2
+if ((${#files[@]} < 10)); then
+  echo "check_gltf_validator: expected 10 sample files, got ${#files[@]}" >&2
   exit 1
 fi
 node "$validator/validate.js" "${files[@]}"

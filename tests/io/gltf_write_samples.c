@@ -83,6 +83,10 @@ int main(int argc, char **argv)
     bad |= ins_io_vat_glb_write(join(dir, "vat.glb"), &small.mesh, 60, 24.0f, "positions.exr",
                                 "normals.exr") != INS_IO_STATUS_OK &&
            failed("vat.glb");
+    /* Untextured: the vertex index goes in TEXCOORD_0 (no gap in the sets). */
+    bad |= ins_io_vat_glb_write(join(dir, "vat_plain.glb"), &plain, 60, 24.0f, "positions.exr",
+                                "normals.exr") != INS_IO_STATUS_OK &&
+           failed("vat_plain.glb");
     gltf_fixture_free(&small);
     gltf_fixture_free(&big);
     return bad ? 1 : 0;
