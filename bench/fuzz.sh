@@ -37,6 +37,8 @@ for name in "${fuzzers[@]}"; do
   [[ -x $exe ]] || { echo "fuzz.sh: no fuzzer $name" >&2; exit 2; }
   corpus=$build/corpus/$name crashes=$build/crashes/$name log=$build/fuzz-$name.log
   mkdir -p "$corpus" "$crashes"
+  stamp=$build/.fuzz-start-$name
+  touch "$stamp"
   # -rss_limit_mb: a reader asking for gigabytes for a small file is a finding too.
   set +e
   nice "$exe" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
@@ -47,7 +49,7 @@ for name in "${fuzzers[@]}"; do
   runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   speed=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*' || echo 0)
-  found=$(find "$crashes" -type f | wc -l)
+  found=$(find "$crashes" -type f -newer "$stamp" | wc -l) # this run's, not earlier ones
   line=$(printf '%-12s %5ss  %9s runs  %6s exec/s  cov %6s  corpus %5s  crashes %s  (exit %s)' \
     "$name" "$seconds" "$runs" "$speed" "$cov" "$(ls "$corpus" | wc -l)" "$found" "$rc")
   echo "$line" | tee -a "$summary"

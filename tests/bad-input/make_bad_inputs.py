@@ -472,7 +472,7 @@ def make_cases(work, base):
     controls = [["synth", "--character", os.path.join(d, "character.glb"), "--motion", "random", "--frames", "2",
                  "--out", os.path.join(d, "out")],
                 ["extract", "--model", model, "--res", "16", "--out", os.path.join(d, "mesh.ply")],
-                ["train", "--data", data, "--steps", "1", "--out", os.path.join(d, "model.safetensors"),
+                ["train", "--data", one, "--steps", "1", "--out", os.path.join(d, "model.safetensors"),
                  "--init-lbs-from-skin", "--preset", "tiny"]]
     if os.path.exists(BVH_SOURCE):
         open(os.path.join(d, "clip.bvh"), "w").write(bvh_text(*bvh_short()))
