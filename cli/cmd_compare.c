@@ -75,6 +75,7 @@ typedef struct {
     double jitter_sum, corr_sum, seconds, vertices;
     long jitter_count, corr_count;
     int frames;
+    int empty_frames;     /* per-frame method: frames whose extraction found no surface */
     /* results */
     cli_iou iou;
     double corr, jitter;
@@ -230,8 +231,6 @@ static ins_status method_frame(frame_mesh *fm, method *me, const compare_ctx *cc
             float lo[3], hi[3];
             ins_baseline_posed_box(me->m, &pose, cc->clo, cc->chi, lo, hi);
             s = ins_baseline_extract_frame(&fm->snarf, me->m, &pose, lo, hi, res, NULL);
-            if (!s && fm->snarf.num_faces == 0)
-                s = ins_fail(INS_ERR_INVALID, "%s: no surface in frame %d's box (train longer?)", me->path, frame);
             fm->posed = fm->snarf.positions, fm->canonical = fm->snarf.canonical, fm->faces = fm->snarf.faces;
             fm->V = fm->snarf.num_vertices, fm->F = fm->snarf.num_faces;
         }
@@ -409,16 +408,19 @@ static ins_status write_report(const ins_baseline_folder *folder, method *ms, in
 {
     char path[4200];
     json_t *root = json_object(), *methods = json_object(), *ext = json_object(), *frames = json_array();
+    json_t *empty = json_object();
     for (int f = 0; f < cc->nf; f++) json_array_append_new(frames, json_integer(cc->fl[f]));
     for (int i = 0; i < nm; i++) {
         json_t *o = json_object();
         for (int k = 0; k < N_MEASURES; k++) json_object_set_new(o, measures[k].key, num(measure_value(&ms[i], k)));
         json_object_set_new(methods, ms[i].name, o);
+        if (ms[i].kind == METHOD_SNARF) json_object_set_new(empty, ms[i].name, json_integer(ms[i].empty_frames));
         if (ms[i].kind == METHOD_INS) json_object_set_new(ext, ms[i].name, num(ms[i].extract_seconds));
     }
     json_object_set_new(root, "methods", methods);
     json_object_set_new(root, "frames", frames);
     json_object_set_new(root, "extract_seconds", ext);
+    json_object_set_new(root, "empty_frames", empty); /* per-frame methods: frames with no surface */
     char *text = json_dumps(root, JSON_PRESERVE_ORDER | JSON_INDENT(2) | JSON_REAL_PRECISION(6));
     ins_status s = text ? INS_OK : ins_fail(INS_ERR_NOMEM, "out of memory");
     if (!s && !ins_baseline_folder_file(folder, "report.json", path, sizeof path)) s = ins_fail(INS_ERR_INVALID, "--out path is too long");
@@ -465,6 +467,9 @@ static ins_status write_report(const ins_baseline_folder *folder, method *ms, in
         for (int i = 0; i < nm; i++) {
             MD("- **%s** (`%s`): %s", ms[i].name, ms[i].path, kind_names[ms[i].kind]);
             if (ms[i].kind == METHOD_INS) MD("; canonical mesh of %zu vertices extracted once in %.3f s", ms[i].cv, ms[i].extract_seconds);
+            if (ms[i].empty_frames)
+                MD("; **no surface found in %d of %d frames** (trained too little?): its jitter and "
+                   "correspondence error cover only the other frames", ms[i].empty_frames, ms[i].frames);
             MD(".\n");
         }
         MD("\nMeasures:\n\n"
@@ -767,8 +772,15 @@ int cmd_compare(int argc, char **argv)
             me->seconds += secs;
             me->vertices += (double)fm.V;
             me->frames++;
-            if (cc.n_follow && (s = measure_frame(me, &cc, &fm, gt_follow))) rc = cli_status_error("compare", s);
-            if (!rc && col >= 0) {
+            /* A per-frame extraction that finds no surface (a model trained too little) is
+             * counted and reported, not fatal: the other methods are still compared. */
+            int empty = fm.F == 0;
+            if (empty) {
+                me->empty_frames++;
+                if (progress) fprintf(stderr, "\n  %s: no surface in frame %d\n", me->name, frame);
+            }
+            if (!empty && cc.n_follow && (s = measure_frame(me, &cc, &fm, gt_follow))) rc = cli_status_error("compare", s);
+            if (!rc && !empty && col >= 0) {
                 float *colors = malloc(sizeof(float) * 3 * fm.V);
                 if (!colors) s = ins_fail(INS_ERR_NOMEM, "out of memory");
                 else {
