@@ -109,4 +109,13 @@ bad_extract --texture-size 7 --out "$tmp/e.glb"
 bad_extract --decimate 5 --out "$tmp/e.glb"
 bad_extract --out "$tmp/e.stl"
 [ ! -e "$tmp/e.glb" ] && [ ! -e "$tmp/e.texture.png" ] || { echo "a failed extract left files"; exit 1; }
+# ins demo: refuses an output directory that holds anything, and unknown options
+"$ins" demo --help | grep -q quick
+for args in "--out $tmp" "--fast"; do
+  set +e
+  msg=$("$ins" demo $args 2>&1 >/dev/null); rc=$?
+  set -e
+  [ "$rc" = 2 ] && [ "$(printf '%s\n' "$msg" | wc -l)" = 1 ] || { echo "demo $args: exit $rc: $msg"; exit 1; }
+  echo "ok: $msg"
+done
 echo "train cli: ok"
