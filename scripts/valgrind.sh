@@ -12,8 +12,9 @@ cd "$(dirname "$0")/.."
 build=${1:-build}
 # 10x-50x slower under valgrind: the gradient checks in double, the big training and
 # marching-cubes sweeps, the suites that train or mesh whole characters, and the 60 hard-pose
-# training steps of test_faults_numeric (438 s under valgrind, 4 s without).
-skip=${2:-'^(test_layer_grads|test_query_grads|test_training|test_mesher_random|test_mesher_shapes|test_synth|test_atlas|test_atlas_bake|test_texprop|test_sample_frame|test_faults_numeric)$'}
+# training steps of test_faults_numeric (438 s under valgrind, 4 s without), and test_pin
+# (more than 12 minutes under valgrind).
+skip=${2:-'^(test_layer_grads|test_query_grads|test_training|test_mesher_random|test_mesher_shapes|test_synth|test_atlas|test_atlas_bake|test_texprop|test_sample_frame|test_faults_numeric|test_pin)$'}
 command -v valgrind >/dev/null || { echo "valgrind.sh: valgrind is not installed (apt-get install valgrind)" >&2; exit 2; }
 [[ -f $build/CTestTestfile.cmake ]] || { echo "valgrind.sh: $build is not a configured build tree" >&2; exit 2; }
 
