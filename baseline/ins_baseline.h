@@ -19,6 +19,7 @@
 #include <stdint.h>
 
 #include "ins.h"
+#include "ins_mesher.h"
 #include "ins_io.h"
 
 #ifdef __cplusplus
@@ -34,6 +35,16 @@ void ins_baseline_posed_box(const ins_model *m, const ins_pose *pose, const floa
 /* The canonical box a model's surface is searched in when nothing better is known: the rest
  * skeleton's box grown by half its diagonal plus 0.2 units (as ins extract does). */
 void ins_baseline_skeleton_box(const ins_model *m, float lo[3], float hi[3]);
+
+/* The canonical mesh, once (SPEC 7; canonical.c): marching cubes at level 0 of the
+ * occupancy logit over the box [lo, hi] with `res` cells along its longest side, coarse to
+ * fine, 4 bisection steps per vertex on the network; samples on the box's faces count as
+ * outside, so the mesh is closed. *out is overwritten (free with ins_mc_mesh_free);
+ * stats and dims (the grid's sample counts per axis) may be NULL. An empty surface is not
+ * an error. Errors: INS_ERR_INVALID (bad box or res, the occupancy pass's own errors),
+ * INS_ERR_NOMEM, INS_ERR_NUMERIC (the mesher failed). */
+ins_status ins_baseline_extract_canonical(ins_mc_mesh *out, ins_mc_stats *stats, int dims[3],
+                                          const ins_model *m, const float lo[3], const float hi[3], int res);
 
 /* All zero: defaults. */
 typedef struct ins_baseline_options {

@@ -109,52 +109,12 @@ static ins_status dataset_pose(ins_pose *pose, const ins_model *m, const ins_dat
 
 /* ---- INS: the canonical mesh, once ------------------------------------------------------ */
 
-typedef struct {
-    const ins_model *m;
-    float lo[3], hi[3];
-    int failed;
-} occ_ctx;
-
-static int occupancy_field(void *p, const float *points, int n, float *values)
-{
-    occ_ctx *c = p;
-    if (n <= 0) return 0;
-    ins_real *xc = malloc(sizeof(ins_real) * 3 * (size_t)n), *logit = malloc(sizeof(ins_real) * (size_t)n);
-    if (!xc || !logit) {
-        free(xc), free(logit);
-        return 1;
-    }
-    int fail = 0;
-    for (int i = 0; i < 3 * n; i++) xc[i] = points[i];
-    if (ins_occupancy(c->m, NULL, xc, n, logit)) fail = c->failed = 1;
-    for (int i = 0; !fail && i < n; i++) {
-        const float *q = points + 3 * i;
-        int face = 0;
-        for (int a = 0; a < 3; a++) face |= q[a] <= c->lo[a] || q[a] >= c->hi[a];
-        values[i] = face ? -20.0f : (float)logit[i];
-    }
-    free(xc), free(logit);
-    return fail;
-}
-
 static ins_status extract_canonical(method *me, const compare_ctx *cc, int res)
 {
-    float side = fmaxf(cc->chi[0] - cc->clo[0], fmaxf(cc->chi[1] - cc->clo[1], cc->chi[2] - cc->clo[2]));
-    float h = side / (float)res;
-    ins_mc_grid g;
-    occ_ctx oc = {.m = me->m};
-    for (int a = 0; a < 3; a++) {
-        g.dims[a] = (int)ceilf((cc->chi[a] - cc->clo[a]) / h) + 1;
-        g.origin[a] = cc->clo[a];
-        g.spacing[a] = h;
-        oc.lo[a] = g.origin[a];
-        oc.hi[a] = g.origin[a] + h * (float)(g.dims[a] - 1);
-    }
-    ins_mc_options mo = {.refine_steps = 4};
     ins_mc_mesh mesh = {0};
     double t0 = now_seconds();
-    ins_mc_status ms = ins_mc_mesh_field(&mesh, occupancy_field, &oc, &g, &mo, NULL);
-    if (ms) return oc.failed ? INS_ERR_INVALID : ins_fail(INS_ERR_NUMERIC, "%s: marching cubes: %s", me->path, ins_mc_last_error());
+    ins_status s = ins_baseline_extract_canonical(&mesh, NULL, NULL, me->m, cc->clo, cc->chi, res);
+    if (s) return s;
     if (mesh.n_triangles == 0) {
         ins_mc_mesh_free(&mesh);
         return ins_fail(INS_ERR_INVALID, "%s: the model has no surface in the dataset's box (train longer?)", me->path);

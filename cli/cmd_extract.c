@@ -16,12 +16,10 @@
 #include <unistd.h>
 
 #include "extract_texture.h"
+#include "ins_baseline.h"
 #include "ins_io.h"
 #include "ins_mesher.h"
 #include "ins_train.h"
-
-/* Bisection steps along each vertex's edge on the network: sub-voxel vertex positions. */
-#define REFINE_STEPS 4
 
 static const char *help =
     "usage: ins extract --model MODEL.safetensors --res R [--decimate VERTS]\n"
@@ -49,44 +47,6 @@ static const char *help =
     "A textured mesh is cut along its UV charts' seams (one UV per vertex); \"watertight\" and\n"
     "\"components\" describe the surface before the cut.\n";
 
-typedef struct {
-    const ins_model *m;
-    ins_real *buf;
-    int cap;
-    int failed;
-    float lo[3], hi[3]; /* the grid's box: its faces count as outside, so the mesh closes */
-} field_ctx;
-
-/* A logit well below the level, for the samples on the box's faces. */
-#define OUTSIDE_LOGIT (-20.0f)
-
-static int eval_occupancy(void *p, const float *points, int n, float *values)
-{
-    field_ctx *c = p;
-    if (n > c->cap) {
-        free(c->buf);
-        c->buf = malloc(sizeof(ins_real) * n);
-        c->cap = c->buf ? n : 0;
-        if (!c->buf) return 1;
-    }
-    ins_real *xc = malloc(sizeof(ins_real) * 3 * n);
-    if (!xc) return 1;
-    for (int i = 0; i < 3 * n; i++) xc[i] = points[i];
-    ins_status s = ins_occupancy(c->m, NULL, xc, n, c->buf);
-    free(xc);
-    if (s) {
-        c->failed = 1;
-        return 1;
-    }
-    for (int i = 0; i < n; i++) {
-        const float *p3 = points + 3 * i;
-        int face = 0;
-        for (int a = 0; a < 3; a++) face |= p3[a] <= c->lo[a] || p3[a] >= c->hi[a];
-        values[i] = face ? OUTSIDE_LOGIT : (float)c->buf[i];
-    }
-    return 0;
-}
-
 static int parse_bbox(const char *s, float *lo, float *hi)
 {
     double v[6];
@@ -97,21 +57,6 @@ static int parse_bbox(const char *s, float *lo, float *hi)
         lo[a] = (float)v[a], hi[a] = (float)v[a + 3];
     }
     return 1;
-}
-
-/* The rest skeleton's box grown by half its diagonal plus 0.2 units: room for the flesh
- * around the joints of a body in metres. */
-static void skeleton_box(const ins_model *m, float *lo, float *hi)
-{
-    const float *j = ins_model_rest_joints(m);
-    int J = ins_model_config(m)->n_bones;
-    for (int a = 0; a < 3; a++) lo[a] = hi[a] = j[a];
-    for (int b = 1; b < J; b++)
-        for (int a = 0; a < 3; a++) lo[a] = fminf(lo[a], j[3 * b + a]), hi[a] = fmaxf(hi[a], j[3 * b + a]);
-    double d = 0;
-    for (int a = 0; a < 3; a++) d += (hi[a] - lo[a]) * (hi[a] - lo[a]);
-    float grow = (float)(0.5 * sqrt(d) + 0.2);
-    for (int a = 0; a < 3; a++) lo[a] -= grow, hi[a] += grow;
 }
 
 static ins_status dataset_box(const char *dir, float *lo, float *hi)
@@ -275,29 +220,16 @@ int cmd_extract(int argc, char **argv)
         ins_model_free(m);
         return cli_status_error("extract", s);
     }
-    if (!bbox && !data) skeleton_box(m, lo, hi);
-    float side = fmaxf(hi[0] - lo[0], fmaxf(hi[1] - lo[1], hi[2] - lo[2])), h = side / (float)res;
-    ins_mc_grid g;
-    for (int a = 0; a < 3; a++) {
-        g.dims[a] = (int)ceilf((hi[a] - lo[a]) / h) + 1;
-        g.origin[a] = lo[a];
-        g.spacing[a] = h;
-    }
-    field_ctx ctx = {m, NULL, 0, 0, {0}, {0}};
-    for (int a = 0; a < 3; a++) {
-        ctx.lo[a] = g.origin[a];
-        ctx.hi[a] = g.origin[a] + g.spacing[a] * (float)(g.dims[a] - 1);
-    }
-    ins_mc_options mo = {.refine_steps = REFINE_STEPS};
+    if (!bbox && !data) ins_baseline_skeleton_box(m, lo, hi);
     ins_mc_stats st = {0};
     ins_mc_mesh mesh = {0};
+    int dims[3] = {0};
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    if (progress) fprintf(stderr, "  extracting %dx%dx%d...\n", g.dims[0], g.dims[1], g.dims[2]);
-    ins_mc_status ms = ins_mc_mesh_field(&mesh, eval_occupancy, &ctx, &g, &mo, &st);
+    if (progress) fprintf(stderr, "  extracting at %ld cells along the longest side...\n", res);
     int rc = 0;
-    if (ms) rc = ctx.failed ? cli_status_error("extract", INS_ERR_INVALID)
-                            : (fprintf(stderr, "ins extract: %s\n", ins_mc_last_error()), CLI_EXIT_INTERNAL);
+    if ((s = ins_baseline_extract_canonical(&mesh, &st, dims, m, lo, hi, (int)res)))
+        rc = s == INS_ERR_INVALID ? cli_status_error("extract", s) : (fprintf(stderr, "ins extract: %s\n", ins_last_error()), CLI_EXIT_INTERNAL);
     if (!rc && mesh.n_triangles == 0)
         rc = cli_usage_error("extract", "the model has no surface inside the box: train longer, or give --bbox or --data");
     /* The mesher's arrays move into an io mesh (both malloc'd) for clean-up and writing. */
@@ -312,7 +244,7 @@ int cmd_extract(int argc, char **argv)
         json_t *o = json_pack("{sIsIsIsbsfsI}", "vertices", (json_int_t)r.vertices, "faces", (json_int_t)r.faces,
                               "components", (json_int_t)r.components, "watertight", r.watertight, "seconds", secs,
                               "field_evaluations", (json_int_t)evals);
-        json_object_set_new(o, "grid_points", json_integer((json_int_t)g.dims[0] * g.dims[1] * g.dims[2]));
+        json_object_set_new(o, "grid_points", json_integer((json_int_t)dims[0] * dims[1] * dims[2]));
         if (r.textured) {
             json_object_set_new(o, "texture_png", json_string(r.png));
             json_object_set_new(o, "texture_exr", json_string(r.exr));
@@ -335,7 +267,6 @@ int cmd_extract(int argc, char **argv)
     free(r.png);
     free(r.exr);
     ins_io_mesh_free(&om);
-    free(ctx.buf);
     ins_model_free(m);
     return rc;
 }
