@@ -85,10 +85,11 @@ ins_sample_status ins_sample_file_hash(const char *path, uint64_t *hash, uint64_
 }
 
 ins_sample_status ins_sample_cache_path(char *dst, size_t dst_size, const char *dataset_dir,
-                                        size_t frame)
+                                        uint64_t seed, size_t frame)
 {
     INS_SAMPLE_ASSERT(dst && dataset_dir);
-    int len = snprintf(dst, dst_size, "%s/cache/%06zu.samples", dataset_dir, frame);
+    int len = snprintf(dst, dst_size, "%s/cache/%06zu-s%llu.samples", dataset_dir, frame,
+                       (unsigned long long)seed);
     if (len < 0 || (size_t)len >= dst_size) {
         if (dst_size) dst[0] = '\0';
         return ins_sample_fail(INS_SAMPLE_STATUS_INVALID,

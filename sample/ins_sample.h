@@ -249,10 +249,11 @@ double ins_sample_iou(const uint8_t *labels, const float *probs, const uint8_t *
  * NULL. IO_ERROR when the file cannot be read. */
 ins_sample_status ins_sample_file_hash(const char *path, uint64_t *hash, uint64_t *size);
 
-/* Writes "DATASET_DIR/cache/%06zu.samples" to dst (dst_size bytes with the NUL); INVALID
- * when it does not fit. */
+/* Writes "DATASET_DIR/cache/%06zu-s%llu.samples" (frame, seed) to dst (dst_size bytes with
+ * the NUL); INVALID when it does not fit. One file per seed, so training's samples and
+ * evaluation's fresh ones (another seed) do not replace each other. */
 ins_sample_status ins_sample_cache_path(char *dst, size_t dst_size, const char *dataset_dir,
-                                        size_t frame);
+                                        uint64_t seed, size_t frame);
 
 /* Reads the cache file at `path` into `out` (overwritten; zeroed on failure) if it was made
  * from a mesh file with this hash and size and with these options (after defaults). Returns

@@ -45,7 +45,7 @@ static ins_status load(ins_frame_samples *fs, int frame)
     if (e->loaded) return INS_OK;
     char mesh_path[4096], cache_path[4096];
     ins_dataset_frame_path(fs->d, frame, mesh_path, sizeof mesh_path);
-    if (ins_sample_cache_path(cache_path, sizeof cache_path, ins_dataset_dir(fs->d), (size_t)frame))
+    if (ins_sample_cache_path(cache_path, sizeof cache_path, ins_dataset_dir(fs->d), fs->opts.seed, (size_t)frame))
         return ins_fail(INS_ERR_INVALID, "dataset path too long: %s", ins_dataset_dir(fs->d));
     ins_io_mesh mesh = {0};
     if (ins_io_mesh_read(mesh_path, &mesh))

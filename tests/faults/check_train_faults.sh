@@ -42,7 +42,7 @@ for delay in $kills; do
   wait $pid 2>/dev/null || true
   if [ -e "$out" ]; then
     # what a kill leaves must load (CRC, shapes, finite values): extract reads it whole.
-    # (Not eval: its samples would replace training's in the dataset's cache/.)
+    # (Training reads only its own seed's cache files; eval keeps its own.)
     cp "$out" "$tmp/probe.safetensors"
     "$ins" extract --model "$tmp/probe.safetensors" --res 16 --out "$tmp/probe.ply" >/dev/null 2>"$tmp/err" ||
       { echo "faults: the checkpoint left by a kill after ${delay}s does not load: $(cat "$tmp/err")"; exit 1; }

@@ -115,9 +115,9 @@ START_TEST(cache_frame_makes_reuses_and_remakes)
     char *dir = ins_test_temp_dir_make();
     char *mesh_path = ins_test_path_join(dir, "000003.ply");
     char cache_path[4096];
-    ck_assert_int_eq(ins_sample_cache_path(cache_path, sizeof cache_path, dir, 3),
+    ck_assert_int_eq(ins_sample_cache_path(cache_path, sizeof cache_path, dir, 1, 3),
                      INS_SAMPLE_STATUS_OK);
-    ck_assert_ptr_nonnull(strstr(cache_path, "/cache/000003.samples"));
+    ck_assert_ptr_nonnull(strstr(cache_path, "/cache/000003-s1.samples"));
 
     test_mesh m = test_mesh_icosphere(2, 1.0f);
     write_mesh_file(mesh_path, &m);
@@ -215,11 +215,11 @@ START_TEST(file_hash_and_paths)
     ck_assert_int_eq(ins_sample_file_hash(missing, &ha, NULL), INS_SAMPLE_STATUS_IO_ERROR);
 
     char small_buf[16];
-    ck_assert_int_eq(ins_sample_cache_path(small_buf, sizeof small_buf, "/some/dataset", 12),
+    ck_assert_int_eq(ins_sample_cache_path(small_buf, sizeof small_buf, "/some/dataset", 1, 12),
                      INS_SAMPLE_STATUS_INVALID);
     char buf[64];
-    ck_assert_int_eq(ins_sample_cache_path(buf, sizeof buf, "data", 12), INS_SAMPLE_STATUS_OK);
-    ck_assert_str_eq(buf, "data/cache/000012.samples");
+    ck_assert_int_eq(ins_sample_cache_path(buf, sizeof buf, "data", 2, 12), INS_SAMPLE_STATUS_OK);
+    ck_assert_str_eq(buf, "data/cache/000012-s2.samples");
 
     /* Writing where the directory is missing fails and names the path. */
     test_mesh m = test_mesh_icosphere(1, 1.0f);
