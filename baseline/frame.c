@@ -46,6 +46,19 @@ void ins_baseline_posed_box(const ins_model *m, const ins_pose *pose, const floa
         lo[a] -= margin, hi[a] += margin;
 }
 
+void ins_baseline_rest_box(const float *points, int n, float lo[3], float hi[3])
+{
+    assert(points && n >= 1 && lo && hi);
+    for (int a = 0; a < 3; a++) lo[a] = hi[a] = points[a];
+    for (int i = 1; i < n; i++)
+        for (int a = 0; a < 3; a++)
+            lo[a] = fminf(lo[a], points[3 * i + a]), hi[a] = fmaxf(hi[a], points[3 * i + a]);
+    for (int a = 0; a < 3; a++) {
+        float g = 0.05f * (hi[a] - lo[a]) + 1e-3f;
+        lo[a] -= g, hi[a] += g;
+    }
+}
+
 void ins_baseline_skeleton_box(const ins_model *m, float lo[3], float hi[3])
 {
     assert(m && lo && hi);

@@ -36,6 +36,10 @@ void ins_baseline_posed_box(const ins_model *m, const ins_pose *pose, const floa
  * skeleton's box grown by half its diagonal plus 0.2 units (as ins extract does). */
 void ins_baseline_skeleton_box(const ins_model *m, float lo[3], float hi[3]);
 
+/* The canonical box of a rest mesh: the box of points [n, 3] (n >= 1) grown by 5% of its
+ * size plus 1e-3 on every side (ins extract --data, ins snarf-extract, ins compare). */
+void ins_baseline_rest_box(const float *points, int n, float lo[3], float hi[3]);
+
 /* The canonical mesh, once (SPEC 7; canonical.c): marching cubes at level 0 of the
  * occupancy logit over the box [lo, hi] with `res` cells along its longest side, coarse to
  * fine, 4 bisection steps per vertex on the network; samples on the box's faces count as

@@ -22,6 +22,8 @@ int cmd_render(int argc, char **argv);
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Map a library status to an exit code, printing its message. */
 int cli_status_error(const char *cmd, ins_status s);
+/* 1 when path ends in ext (".glb"), ignoring case, and has more before it. */
+int cli_has_ext(const char *path, const char *ext);
 /* Parse a whole decimal integer in [lo, hi]; 0 on failure. */
 int cli_parse_int(const char *s, long lo, long hi, long *out);
 

@@ -567,13 +567,7 @@ int cmd_compare(int argc, char **argv)
     int nrest = 0;
     if (!rc && (s = ins_dataset_rest_skin(cc.d, &rest, &rw, &nrest))) rc = cli_status_error("compare", s);
     if (!rc) {
-        for (int a = 0; a < 3; a++) cc.clo[a] = cc.chi[a] = rest[a];
-        for (int i = 1; i < nrest; i++)
-            for (int a = 0; a < 3; a++) cc.clo[a] = fminf(cc.clo[a], rest[3 * i + a]), cc.chi[a] = fmaxf(cc.chi[a], rest[3 * i + a]);
-        for (int a = 0; a < 3; a++) {
-            float g = 0.05f * (cc.chi[a] - cc.clo[a]) + 1e-3f;
-            cc.clo[a] -= g, cc.chi[a] += g;
-        }
+        ins_baseline_rest_box(rest, nrest, cc.clo, cc.chi);
         if ((s = ins_baseline_texture_from_dataset(&cc.tex, data))) rc = cli_status_error("compare", s);
     }
     ins_io_mesh rest_mesh = {0}, gt = {0};

@@ -84,11 +84,6 @@ static void show_progress(void *p, int done, int total)
     st->shown = 1;
 }
 
-static int has_ext(const char *path, const char *ext)
-{
-    size_t n = strlen(path), e = strlen(ext);
-    return n > e && strcasecmp(path + n - e, ext) == 0;
-}
 
 /* The canonical mesh: a .glb (with UVs and PNG texture) or an untextured .ply/.obj. */
 typedef struct {
@@ -101,7 +96,7 @@ static int load_mesh(canonical_mesh *cm, const char *path)
 {
     memset(cm, 0, sizeof *cm);
     ins_io_status is;
-    if (has_ext(path, ".glb") || has_ext(path, ".gltf")) {
+    if (cli_has_ext(path, ".glb") || cli_has_ext(path, ".gltf")) {
         if ((is = ins_io_glb_mesh_read(path, &cm->glb))) goto fail;
         ins_io_glb_mesh_data *g = &cm->glb;
         cm->c = (ins_texprop_canonical){g->mesh.positions, g->mesh.uvs, g->mesh.faces, g->mesh.num_vertices,
@@ -115,7 +110,7 @@ static int load_mesh(canonical_mesh *cm, const char *path)
         }
         return 0;
     }
-    if (!has_ext(path, ".ply") && !has_ext(path, ".obj"))
+    if (!cli_has_ext(path, ".ply") && !cli_has_ext(path, ".obj"))
         return cli_usage_error("export", "--mesh must end in .glb, .gltf, .ply or .obj: %s", path);
     if ((is = ins_io_mesh_read(path, &cm->plain))) goto fail;
     cm->c = (ins_texprop_canonical){cm->plain.positions, NULL, cm->plain.faces, cm->plain.num_vertices,
@@ -196,7 +191,7 @@ int cmd_export(int argc, char **argv)
     if ((s = ins_texprop_format_parse(format, &fmt))) return cli_status_error("export", s);
     if (draco && fmt != INS_TEXPROP_FORMAT_GLB_SEQ) return cli_usage_error("export", "--draco is for --format glb-seq only");
     if (viewer && fmt != INS_TEXPROP_FORMAT_ANIM_GLB) return cli_usage_error("export", "--viewer is for --format anim-glb only");
-    if (fmt == INS_TEXPROP_FORMAT_ANIM_GLB && !has_ext(out, ".glb"))
+    if (fmt == INS_TEXPROP_FORMAT_ANIM_GLB && !cli_has_ext(out, ".glb"))
         return cli_usage_error("export", "--format anim-glb writes one file: --out must end in .glb");
     const char *three = viewer ? ins_texprop_viewer_three_dir() : NULL;
     if (viewer && (!three || access(three, R_OK) != 0))

@@ -69,23 +69,12 @@ static ins_status dataset_box(const char *dir, float *lo, float *hi)
     s = ins_dataset_rest_skin(d, &p, &w, &n);
     ins_dataset_free(d);
     if (s) return s;
-    for (int a = 0; a < 3; a++) lo[a] = hi[a] = p[a];
-    for (int i = 1; i < n; i++)
-        for (int a = 0; a < 3; a++) lo[a] = fminf(lo[a], p[3 * i + a]), hi[a] = fmaxf(hi[a], p[3 * i + a]);
-    for (int a = 0; a < 3; a++) {
-        float g = 0.05f * (hi[a] - lo[a]) + 1e-3f;
-        lo[a] -= g, hi[a] += g;
-    }
+    ins_baseline_rest_box(p, n, lo, hi);
     free(p);
     free(w);
     return INS_OK;
 }
 
-static int has_ext(const char *path, const char *ext)
-{
-    size_t n = strlen(path), e = strlen(ext);
-    return n > e && strcasecmp(path + n - e, ext) == 0;
-}
 
 /* What was written, for the JSON and the terminal line. */
 typedef struct {
@@ -137,7 +126,7 @@ static int write_mesh(extract_result *r, ins_io_mesh *mesh, const char *out, int
         if (!st) st = extract_texture_write_images(&t, out, &r->png, &r->exr);
         if (st) rc = cli_status_error("extract", st);
     }
-    if (!rc && has_ext(out, ".glb")) {
+    if (!rc && cli_has_ext(out, ".glb")) {
         ins_io_buffer png = {0};
         if (r->textured && ins_io_png_encode(&png, &t.image)) {
             rc = (fprintf(stderr, "ins extract: %s\n", ins_io_last_error()), CLI_EXIT_INTERNAL);
@@ -209,7 +198,7 @@ int cmd_extract(int argc, char **argv)
     }
     if (optind < argc) return cli_usage_error("extract", "unexpected argument '%s'", argv[optind]);
     if (!model || !out || !res) return cli_usage_error("extract", "--model, --res and --out are required");
-    if (!has_ext(out, ".glb") && !has_ext(out, ".ply") && !has_ext(out, ".obj"))
+    if (!cli_has_ext(out, ".glb") && !cli_has_ext(out, ".ply") && !cli_has_ext(out, ".obj"))
         return cli_usage_error("extract", "--out must end in .glb, .ply or .obj");
     float lo[3], hi[3];
     if (bbox && !parse_bbox(bbox, lo, hi)) return cli_usage_error("extract", "--bbox must be six numbers X0,Y0,Z0,X1,Y1,Z1 with X1>X0, Y1>Y0, Z1>Z0");

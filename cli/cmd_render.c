@@ -46,11 +46,6 @@ static int parse_views(const char *list, int *idx)
     return n;
 }
 
-static int has_ext(const char *path, const char *ext)
-{
-    size_t n = strlen(path), e = strlen(ext);
-    return n > e && strcasecmp(path + n - e, ext) == 0;
-}
 
 int cmd_render(int argc, char **argv)
 {
@@ -82,11 +77,11 @@ int cmd_render(int argc, char **argv)
     }
     if (optind < argc) return cli_usage_error("render", "unexpected argument '%s'", argv[optind]);
     if (!mesh_path || !out) return cli_usage_error("render", "--mesh and --out are required");
-    if (!has_ext(out, ".png")) return cli_usage_error("render", "--out must end in .png");
+    if (!cli_has_ext(out, ".png")) return cli_usage_error("render", "--out must end in .png");
 
     ins_io_glb_mesh_data g = {0};
     ins_io_image8 tex = {0};
-    ins_io_status is = has_ext(mesh_path, ".glb") || has_ext(mesh_path, ".gltf") ? ins_io_glb_mesh_read(mesh_path, &g)
+    ins_io_status is = cli_has_ext(mesh_path, ".glb") || cli_has_ext(mesh_path, ".gltf") ? ins_io_glb_mesh_read(mesh_path, &g)
                                                                                  : ins_io_mesh_read(mesh_path, &g.mesh);
     if (is) return fprintf(stderr, "ins render: %s\n", ins_io_last_error()), CLI_EXIT_USAGE;
     if (g.texture && g.mesh.uvs && ins_io_png_decode(g.texture, g.texture_size, &tex)) {

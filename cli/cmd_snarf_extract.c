@@ -56,13 +56,7 @@ static ins_status canonical_box(const ins_model *m, const char *data, float *lo,
         ins_baseline_skeleton_box(m, lo, hi);
         return INS_OK;
     }
-    for (int a = 0; a < 3; a++) lo[a] = hi[a] = p[a];
-    for (int i = 1; i < n; i++)
-        for (int a = 0; a < 3; a++) lo[a] = fminf(lo[a], p[3 * i + a]), hi[a] = fmaxf(hi[a], p[3 * i + a]);
-    for (int a = 0; a < 3; a++) {
-        float g = 0.05f * (hi[a] - lo[a]) + 1e-3f;
-        lo[a] -= g, hi[a] += g;
-    }
+    ins_baseline_rest_box(p, n, lo, hi);
     free(p);
     free(w);
     return INS_OK;

@@ -2,17 +2,13 @@
  * labelled checker or a transfer from a textured source in the same (canonical) space. */
 #include "extract_texture.h"
 
+#include "cli.h"
+
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
-
-static int ends_with(const char *s, const char *ext)
-{
-    size_t n = strlen(s), e = strlen(ext);
-    return n > e && strcasecmp(s + n - e, ext) == 0;
-}
 
 int extract_texture_parse(const char *spec, extract_texture_kind *kind, const char **source)
 {
@@ -91,7 +87,7 @@ static ins_status source_open(texture_source *s, const char *spec)
     memset(s, 0, sizeof *s);
     struct stat sb;
     ins_status st;
-    if (ends_with(spec, ".glb")) st = source_gltf(s, spec);
+    if (cli_has_ext(spec, ".glb")) st = source_gltf(s, spec);
     else if (stat(spec, &sb) == 0 && S_ISDIR(sb.st_mode)) st = source_dataset(s, spec);
     else st = ins_fail(INS_ERR_INVALID, "transfer:%s is neither a .glb file nor a dataset directory", spec);
     if (st) source_free(s);

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 typedef struct {
     const char *name;
@@ -47,6 +48,12 @@ int cli_status_error(const char *cmd, ins_status s)
 {
     fprintf(stderr, "ins %s: %s\n", cmd, ins_last_error());
     return s == INS_ERR_NOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+}
+
+int cli_has_ext(const char *path, const char *ext)
+{
+    size_t n = strlen(path), e = strlen(ext);
+    return n > e && strcasecmp(path + n - e, ext) == 0;
 }
 
 int cli_parse_int(const char *s, long lo, long hi, long *out)
