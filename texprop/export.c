@@ -1,6 +1,6 @@
 /* Every frame of a motion, reposed, streamed to one of four formats; folders built beside
  * the target and renamed into place at the end. */
-#define _DEFAULT_SOURCE /* mkdtemp, DT_* in strict C11 */
+#define _GNU_SOURCE /* mkdtemp, DT_* in strict C11; renameat2 */
 #include "texprop_impl.h"
 
 #include "ins_io.h"
@@ -130,17 +130,29 @@ static void parent_dir(char *out, size_t size, const char *path)
     else *slash = '\0';
 }
 
-/* Moves the finished folder `tmp` to `path`: an earlier export there is moved aside to
- * PATH.old-XXXXXX (rename may replace an empty directory) and removed after. */
+/* Moves the finished folder `tmp` to `path`. An earlier export there is swapped with it in
+ * one step (renameat2 RENAME_EXCHANGE), so a kill at any moment leaves PATH either the old
+ * export or the new one; the old one, now at `tmp`, is removed after. Where the file system
+ * cannot exchange, the old folder is moved aside to PATH.old-XXXXXX first (rename may only
+ * replace an empty directory): a kill between the two renames leaves it there. */
 static ins_status commit_folder(const char *tmp, const char *path)
 {
     ins_status s = check_target(path, 1);
     if (s) return s;
     fsync_dir(tmp);
-    char old[4200];
-    int have_old = 0;
+    char parent[4200];
+    parent_dir(parent, sizeof parent, path);
     struct stat st;
-    if (stat(path, &st) == 0) {
+    int exists = stat(path, &st) == 0;
+    if (exists && renameat2(AT_FDCWD, tmp, AT_FDCWD, path, RENAME_EXCHANGE) == 0) {
+        fsync_dir(parent);
+        remove_export_folder(tmp);
+        return INS_OK;
+    }
+    if (exists && errno != EINVAL && errno != ENOSYS && errno != EOPNOTSUPP)
+        return ins_fail(INS_ERR_IO, "cannot swap %s with the earlier %s: %s", tmp, path, strerror(errno));
+    char old[4200];
+    if (exists) {
         snprintf(old, sizeof old, "%s.old-XXXXXX", path);
         if (!mkdtemp(old)) return ins_fail(INS_ERR_IO, "cannot create a folder beside %s: %s", path, strerror(errno));
         if (rename(path, old) != 0) {
@@ -148,17 +160,14 @@ static ins_status commit_folder(const char *tmp, const char *path)
             rmdir(old);
             return ins_fail(INS_ERR_IO, "cannot move the earlier %s aside: %s", path, strerror(e));
         }
-        have_old = 1;
     }
     if (rename(tmp, path) != 0) {
         int e = errno;
-        if (have_old) rename(old, path);
+        if (exists) rename(old, path);
         return ins_fail(INS_ERR_IO, "cannot rename %s to %s: %s", tmp, path, strerror(e));
     }
-    char parent[4200];
-    parent_dir(parent, sizeof parent, path);
     fsync_dir(parent);
-    if (have_old) remove_export_folder(old);
+    if (exists) remove_export_folder(old);
     return INS_OK;
 }
 

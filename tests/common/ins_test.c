@@ -25,6 +25,14 @@ const char *ins_test_data_path(const char *name)
     return path;
 }
 
+int ins_test_light(void)
+{
+    const char *v = getenv("INS_TEST_LIGHT");
+    return v && v[0] && strcmp(v, "0") != 0;
+}
+
+int ins_test_repeats(int full, int light) { return ins_test_light() ? light : full; }
+
 char *ins_test_path_join(const char *dir, const char *name)
 {
     size_t n = strlen(dir) + strlen(name) + 2;

@@ -30,6 +30,14 @@ int ins_test_count_entries(const char *dir);
  * test on a non-finite entry). */
 double ins_test_rigidity_error(const float *bones, int num_joints);
 
+/* 1 when INS_TEST_LIGHT is set (scripts/valgrind.py sets it): a suite that repeats one check
+ * many times runs fewer repetitions of the same code under valgrind, and a training test
+ * then checks only that its loss falls, not by how much (the full runs check that). */
+int ins_test_light(void);
+
+/* `full`, or `light` under ins_test_light(). */
+int ins_test_repeats(int full, int light);
+
 /* Runs `suite` and returns the process exit status: 0 when every case passed. */
 int ins_test_run_suite(Suite *suite);
 

@@ -6,6 +6,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "ins_test.h"
 #include "testmodel.h"
 
 #define F 2
@@ -38,7 +39,8 @@ START_TEST(hard_poses_stay_finite)
     ins_query_opts o = {.combine = INS_COMBINE_BLEND};
     long no_root = 0, points = 0;
     double first = 0, last = 0;
-    for (int step = 0; step < 60; step++) {
+    const int steps = ins_test_repeats(60, 6);
+    for (int step = 0; step < steps; step++) {
         hard_batch(bones, pts, labels, &r);
         ins_model_zero_grad(m);
         double loss = NAN, gn = NAN;
@@ -55,7 +57,7 @@ START_TEST(hard_poses_stay_finite)
     }
     ck_assert(all_finite(ins_model_params(m), ins_model_num_params(m)));
     ck_assert(all_finite(ins_model_adam_m(m), ins_model_num_params(m)));
-    ck_assert_int_eq(points, 60L * F * N);
+    ck_assert_int_eq(points, (long)steps * F * N);
     ck_assert(no_root >= 0 && no_root <= points);
     fprintf(stderr, "hard poses: loss %.4f -> %.4f, no-root fraction %.4f over %ld points\n", first, last,
             (double)no_root / points, points);

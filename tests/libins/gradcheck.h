@@ -29,10 +29,13 @@ static inline double gradcheck(ins_real *x, size_t n, const size_t *idx, const i
 
 /* As gradcheck, for a loss that is smooth almost everywhere (a root may appear or vanish
  * under a perturbation): an entry whose differences at h and h/2 disagree straddles a jump
- * and is left out; *skipped counts those. */
+ * and is left out; *skipped counts those. The error is relative to at least `floor`: the
+ * differences carry the root finder's residual (about 1e-11 here), so for a sample of
+ * entries whose gradients are all near zero (1e-7, or 1e-20 against an exact 0) a relative
+ * error says nothing. */
 static inline double gradcheck_piecewise(ins_real *x, size_t n, const size_t *idx,
                                          const ins_real *analytic, double (*f)(void *), void *ctx,
-                                         double h, int *skipped)
+                                         double h, double floor, int *skipped)
 {
     double num = 0, na = 0, nf = 0;
     for (size_t k = 0; k < n; k++) {
@@ -57,8 +60,8 @@ static inline double gradcheck_piecewise(ins_real *x, size_t n, const size_t *id
         na += an * an;
         nf += fd[1] * fd[1];
     }
-    double den = sqrt(na > nf ? na : nf);
-    return den > 0 ? sqrt(num) / den : sqrt(num);
+    double den = fmax(sqrt(na > nf ? na : nf), floor);
+    return sqrt(num) / den;
 }
 
 static inline void fill_uniform(ins_real *x, size_t n, double lo, double hi, ins_rng *r)

@@ -2,13 +2,14 @@
 #include <check.h>
 #include <string.h>
 
+#include "ins_test.h"
 #include "testmodel.h"
 
 START_TEST(identity_at_init)
 {
     ins_model *m = test_model(INS_PRESET_SMALL, INS_VARIANT_INS, 1, 0);
     ins_rng r = {2};
-    int n = 5000;
+    int n = ins_test_repeats(5000, 500);
     ins_real *x = malloc(sizeof(ins_real) * 3 * n), *y = malloc(sizeof(ins_real) * 3 * n), z[64];
     test_uniform(x, 3 * n, -2, 2, &r);
     test_uniform(z, 64, -3, 3, &r);
@@ -50,10 +51,10 @@ static void check_inverse(ins_preset p, int n)
     ins_model_free(m);
 }
 
-START_TEST(inverse_small) { check_inverse(INS_PRESET_SMALL, 100000); }
+START_TEST(inverse_small) { check_inverse(INS_PRESET_SMALL, ins_test_repeats(100000, 2000)); }
 END_TEST
 /* fewer points: each is ~0.3M multiply-adds through 18 layers each way */
-START_TEST(inverse_paper) { check_inverse(INS_PRESET_PAPER, 10000); }
+START_TEST(inverse_paper) { check_inverse(INS_PRESET_PAPER, ins_test_repeats(10000, 200)); }
 END_TEST
 
 int main(void)

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "gradcheck.h"
+#include "ins_test.h"
 #include "testmodel.h"
 
 #define N_POINTS 24
@@ -128,11 +129,12 @@ static void check_variant(ins_variant v, ins_combine combine)
     for (int i = 0; i < c.m->n_tensors; i++) {
         const ins_tensor_info *t = &c.m->tensors[i];
         /* a random sample of each tensor's entries keeps the test quick */
-        size_t idx[ENTRIES_PER_TENSOR], n = t->size < ENTRIES_PER_TENSOR ? t->size : ENTRIES_PER_TENSOR;
+        size_t per = (size_t)ins_test_repeats(ENTRIES_PER_TENSOR, 2);
+        size_t idx[ENTRIES_PER_TENSOR], n = t->size < per ? t->size : per;
         for (size_t k = 0; k < n; k++)
             idx[k] = n == t->size ? k : (size_t)(ins_rng_uniform(&rng) * t->size);
         double e = gradcheck_piecewise(c.m->params + t->offset, n, idx, c.m->grads + t->offset,
-                                       loss_only, &c, 1e-5, &skipped);
+                                       loss_only, &c, 1e-5, 1e-4, &skipped);
         ck_assert_msg(e < TOL, "%s: %s gradient error %g", ins_variant_name(v), t->name, e);
         checked++;
         entries += (int)n;

@@ -4,6 +4,7 @@
 #include <omp.h>
 #include <string.h>
 
+#include "ins_test.h"
 #include "testmodel.h"
 
 #define F 2
@@ -119,7 +120,8 @@ START_TEST(loss_falls)
     make_batch(b, 42);
     ins_query_opts o = {.combine = INS_COMBINE_BLEND};
     double first = 0, last = 0;
-    for (int step = 0; step < 100; step++) {
+    const int steps = ins_test_repeats(100, 8);
+    for (int step = 0; step < steps; step++) {
         ins_model_zero_grad(m);
         double loss;
         ck_assert_int_eq(ins_loss_backward(m, F, &b->bones[0][0][0], b->pts, b->labels, N, &o, &loss, NULL), INS_OK);
@@ -127,7 +129,7 @@ START_TEST(loss_falls)
         if (step == 0) first = loss;
         last = loss;
     }
-    ck_assert_msg(last < 0.7 * first, "loss went from %g to %g", first, last);
+    ck_assert_msg(last < (ins_test_light() ? 1 : 0.7) * first, "loss went from %g to %g", first, last);
     free(b);
     ins_model_free(m);
 }
@@ -138,7 +140,7 @@ START_TEST(lbs_fits_skin_weights)
 {
     ins_model *m = test_model(INS_PRESET_SMALL, INS_VARIANT_INS, 51, 0);
     ins_rng r = {52};
-    int n = 2000, J = TEST_BONES;
+    int n = ins_test_repeats(2000, 300), J = TEST_BONES;
     ins_real *p = malloc(sizeof(ins_real) * 3 * n), *w = malloc(sizeof(ins_real) * n * J);
     test_uniform(p, 3 * n, -.4, .8, &r);
     for (int i = 0; i < n; i++)
@@ -149,8 +151,8 @@ START_TEST(lbs_fits_skin_weights)
         }
     double before, after;
     ck_assert_int_eq(ins_lbs_fit(m, p, w, n, 1, 0, &before), INS_OK); /* lr 0: just the loss */
-    ck_assert_int_eq(ins_lbs_fit(m, p, w, n, 300, 3e-3f, &after), INS_OK);
-    ck_assert_msg(after < 0.5 * before, "cross-entropy %g -> %g", before, after);
+    ck_assert_int_eq(ins_lbs_fit(m, p, w, n, ins_test_repeats(300, 10), 3e-3f, &after), INS_OK);
+    ck_assert_msg(after < (ins_test_light() ? 1 : 0.5) * before, "cross-entropy %g -> %g", before, after);
     /* the dominant bone agrees almost everywhere */
     ins_arena ar = {0};
     ins_lbs_acts acts;
@@ -164,7 +166,7 @@ START_TEST(lbs_fits_skin_weights)
         }
         agree += a == b;
     }
-    ck_assert_msg(agree > 0.9 * n, "dominant bone agrees at %d of %d points", agree, n);
+    ck_assert_msg(ins_test_light() || agree > 0.9 * n, "dominant bone agrees at %d of %d points", agree, n);
     ins_real bad = NAN;
     w[7] = bad;
     ck_assert_int_eq(ins_lbs_fit(m, p, w, n, 1, 1e-3f, NULL), INS_ERR_INVALID);
