@@ -89,6 +89,12 @@ if(NOT PNG_FOUND)
 endif()
 ins_add_dependency(png PNG::PNG)
 
+find_package(JPEG QUIET)
+if(NOT JPEG_FOUND)
+  ins_missing("libjpeg" libjpeg-dev)
+endif()
+ins_add_dependency(jpeg JPEG::JPEG)
+
 # --- TinyGLTF: Debian builds it as a shared library (libtinygltf.so, with its own
 # stb_image and JSON inside), so we link that and define TINYGLTF_IMPLEMENTATION
 # nowhere. Trap: Debian's libdraco.so also exports a copy of tinygltf's (and stb's)

@@ -7,6 +7,7 @@ add_library(ins_io STATIC
   read_file.c
   exr_image.c
   png_image.c
+  jpeg_image.c
   mesh_precheck.c
   mesh_openmesh.cpp
   mesh_clean.cpp
@@ -29,6 +30,7 @@ target_link_libraries(ins_io PRIVATE
   ins::openexr
   ins::jansson
   ins::png
+  ins::jpeg
   ins::gltf
   ins::draco
   ${CMAKE_DL_LIBS}

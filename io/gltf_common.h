@@ -19,6 +19,12 @@ ins_io_status check_linkage();
 bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int, int,
                 const unsigned char *, int, void *);
 
+// An image loader that decodes PNG (libpng) and JPEG (libjpeg) through ins_io, with its
+// checks (size limits, damaged data refused), instead of tinygltf's built-in stb_image;
+// images of other types (an extension's KTX2 or WebP) are left undecoded and empty.
+bool decode_image(tinygltf::Image *image, const int index, std::string *err, std::string *warn,
+                  int, int, const unsigned char *bytes, int size, void *);
+
 // The first line of tinygltf's (multi-line) error text.
 std::string first_line(const std::string &text);
 

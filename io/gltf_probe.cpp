@@ -45,6 +45,34 @@ bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int,
     return true;
 }
 
+bool decode_image(tinygltf::Image *image, const int index, std::string *err, std::string *,
+                  int, int, const unsigned char *bytes, int size, void *)
+{
+    const size_t n = size > 0 ? (size_t)size : 0;
+    ins_io_image8 decoded;
+    ins_io_status status;
+    if (n >= 8 && std::memcmp(bytes, "\x89PNG\r\n\x1a\n", 8) == 0) {
+        status = ins_io_png_decode(bytes, n, &decoded);
+    } else if (n >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8 && bytes[2] == 0xff) {
+        status = ins_io_jpeg_decode(bytes, n, &decoded);
+    } else {
+        return true;
+    }
+    if (status != INS_IO_STATUS_OK) {
+        if (err) *err += "image " + std::to_string(index) + ": " + ins_io_last_error();
+        return false;
+    }
+    image->width = decoded.width;
+    image->height = decoded.height;
+    image->component = decoded.num_channels;
+    image->bits = 8;
+    image->pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
+    size_t bytes_out = (size_t)decoded.width * decoded.height * decoded.num_channels;
+    image->image.assign(decoded.pixels, decoded.pixels + bytes_out);
+    ins_io_image8_free(&decoded);
+    return true;
+}
+
 std::string first_line(const std::string &text)
 {
     size_t end = text.find('\n');

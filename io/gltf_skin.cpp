@@ -55,6 +55,7 @@ struct gltf_error {
 
 using ins_gltf::check_linkage;
 using ins_gltf::first_line;
+using ins_gltf::decode_image;
 using ins_gltf::skip_image;
 
 // ------------------------------------------------------------- affine 3x4
@@ -1113,9 +1114,7 @@ struct loader {
         bool binary = got == 4 && std::memcmp(magic, "glTF", 4) == 0;
 
         tinygltf::TinyGLTF gltf;
-        if (opt.skip_texture) {
-            gltf.SetImageLoader(skip_image, nullptr);
-        }
+        gltf.SetImageLoader(opt.skip_texture ? skip_image : decode_image, nullptr);
         std::string err, warn;
         bool ok = binary ? gltf.LoadBinaryFromFile(&model, &err, &warn, path)
                          : gltf.LoadASCIIFromFile(&model, &err, &warn, path);

@@ -222,6 +222,16 @@ ins_io_status ins_io_png_read(const char *path, ins_io_image8 *out);
 /* The same from `size` bytes in memory. */
 ins_io_status ins_io_png_decode(const uint8_t *data, size_t size, ins_io_image8 *out);
 
+/* Decodes a baseline or progressive JPEG from `size` bytes into `out` (overwritten):
+ * 3 channels (grey and YCbCr become RGB). Not a JPEG, truncated, corrupt, over 2^28
+ * pixels: INS_IO_STATUS_BAD_FILE; CMYK: INS_IO_STATUS_BAD_FILE too (libjpeg cannot
+ * convert it to RGB). */
+ins_io_status ins_io_jpeg_decode(const uint8_t *data, size_t size, ins_io_image8 *out);
+
+/* Encodes a grey or RGB `image` as a baseline JPEG at `quality` (1-100) into `out`
+ * (overwritten). Tests and the fuzzers' seed corpus use it: ins itself writes PNG. */
+ins_io_status ins_io_jpeg_encode(ins_io_buffer *out, const ins_io_image8 *image, int quality);
+
 /* ----------------------------------------------------------------- Draco */
 
 typedef enum ins_io_draco_method {

@@ -11,6 +11,7 @@ packages=(
   check libsubunit-dev                 # unit tests (Check's pkg-config needs subunit)
   libopenblas-dev                      # cblas_sgemm / cblas_dgemm
   libjansson-dev zlib1g-dev libpng-dev # JSON output, PNG plots and textures
+  libjpeg-dev                          # JPEG textures of glTF characters
   libtinygltf-dev                      # glTF 2.0 read/write
   libdraco-dev libeigen3-dev           # Draco compression; its headers include Eigen
   libopenexr-dev                       # vertex-animation textures (OpenEXR 3 C API)
@@ -21,7 +22,7 @@ packages=(
   nodejs                               # the Khronos glTF validator (tests)
   clang-14 libclang-rt-14-dev          # libFuzzer harnesses (fuzz/, bench/fuzz.sh)
   libomp-14-dev                        # OpenMP for clang (the fuzz build)
-  valgrind                             # scripts/valgrind.sh (memcheck over the Check suites)
+  valgrind                             # scripts/valgrind.py (memcheck over the whole test suite)
   chromium                             # headless browser for the export viewer's test
 )
 

@@ -94,6 +94,26 @@ def png_bytes(w, h, rgb, claim=None):
             chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
 
 
+def jpeg_bytes(w=8, h=8, claim=None, cut=None):
+    """A grey baseline JPEG, built by hand: one quantisation table, DC and AC Huffman tables of
+    a single 1-bit code each (DC difference 0, end of block), so every 8x8 block is 2 bits
+    of zeros and the image is flat grey. `claim` (W, H): the size its frame header says
+    instead; `cut`: drop the entropy-coded data and EOI (a file that ends early)."""
+    def seg(marker, body):
+        return b"\xff" + bytes([marker]) + struct.pack(">H", len(body) + 2) + body
+    blocks = ((w + 7) // 8) * ((h + 7) // 8)
+    bits = "00" * blocks
+    bits += "1" * (-len(bits) % 8)
+    data = bytes(int(bits[i:i + 8], 2) for i in range(0, len(bits), 8)).replace(b"\xff", b"\xff\x00")
+    fw, fh = claim or (w, h)
+    one_code = bytes([1] + [0] * 15) + b"\x00"  # one code of length 1, for symbol 0
+    head = (b"\xff\xd8" + seg(0xDB, b"\x00" + bytes([1] * 64)) +
+            seg(0xC0, struct.pack(">BHHB", 8, fh, fw, 1) + b"\x01\x11\x00") +
+            seg(0xC4, b"\x00" + one_code) + seg(0xC4, b"\x10" + one_code) +
+            seg(0xDA, b"\x01\x01\x00\x00\x3f\x00"))
+    return head if cut else head + data + b"\xff\xd9"
+
+
 def skinned_gltf(positions=OCTA_V, joint_of=None, texture=None):
     """(json dict, bin bytes) of a skinned character that ins synth --character reads."""
     scale = 0.3
@@ -141,7 +161,8 @@ def skinned_gltf(positions=OCTA_V, joint_of=None, texture=None):
         bin_ += b"\0" * (-len(bin_) % 4)
         views.append({"buffer": 0, "byteOffset": len(bin_), "byteLength": len(texture)})
         bin_ += texture
-        doc["images"] = [{"bufferView": len(views) - 1, "mimeType": "image/png"}]
+        mime = "image/jpeg" if texture[:2] == b"\xff\xd8" else "image/png"
+        doc["images"] = [{"bufferView": len(views) - 1, "mimeType": mime}]
         doc["textures"] = [{"source": 0}]
         doc["materials"] = [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]
         prim["material"] = 0
@@ -462,6 +483,10 @@ def make_cases(work, base):
     huge = png_bytes(1, 1, (1, 2, 3), claim=(1000000, 1000000))
     doc8, bin8 = skinned_gltf(texture=huge)
     glb_case("glb_huge_png", "absurd count", r"character\.glb.*(image|PNG|texture)", glb_bytes(doc8, bin8))
+    doc10, bin10 = skinned_gltf(texture=jpeg_bytes(cut=True))
+    glb_case("glb_truncated_jpeg", "corrupt texture", r"character\.glb.*JPEG.*(end|cannot decode)", glb_bytes(doc10, bin10))
+    doc11, bin11 = skinned_gltf(texture=jpeg_bytes(claim=(65000, 65000)))
+    glb_case("glb_huge_jpeg", "absurd count", r"character\.glb.*JPEG: size 65000 x 65000 is out of range", glb_bytes(doc11, bin11))
     d9 = json.loads(json.dumps(doc))
     d9["nodes"][2]["children"] = [1]  # root -> top -> root
     glb_case("glb_node_cycle", "cycle in a skeleton", r"character\.glb.*(cycle|parent|node)", glb_bytes(d9, bin_))
@@ -469,8 +494,12 @@ def make_cases(work, base):
     # -- controls: the valid files these were made from are accepted (else the cases prove nothing)
     d = case_dir("control_glb")
     open(os.path.join(d, "character.glb"), "wb").write(good)
+    doc_j, bin_j = skinned_gltf(texture=jpeg_bytes(16, 8))
+    open(os.path.join(d, "jpeg_character.glb"), "wb").write(glb_bytes(doc_j, bin_j))
     controls = [["synth", "--character", os.path.join(d, "character.glb"), "--motion", "random", "--frames", "2",
                  "--out", os.path.join(d, "out")],
+                ["synth", "--character", os.path.join(d, "jpeg_character.glb"), "--motion", "random",
+                 "--frames", "2", "--out", os.path.join(d, "jpeg_out")],
                 ["extract", "--model", model, "--res", "16", "--out", os.path.join(d, "mesh.ply")],
                 ["train", "--data", one, "--steps", "1", "--out", os.path.join(d, "model.safetensors"),
                  "--init-lbs-from-skin", "--preset", "tiny"]]
