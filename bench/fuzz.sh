@@ -9,13 +9,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 if (($# < 1)) || ! [[ $1 =~ ^[0-9]+$ ]]; then
-  echo "usage: bench/fuzz.sh SECONDS [bvh|safetensors|dataset|gltf|mesh|png|exr ...]" >&2
+  echo "usage: bench/fuzz.sh SECONDS [bvh|safetensors|dataset|gltf|mesh|png|jpeg|exr ...]" >&2
   exit 2
 fi
 seconds=$1
 shift
 fuzzers=("$@")
-((${#fuzzers[@]})) || fuzzers=(bvh safetensors dataset gltf mesh png exr)
+((${#fuzzers[@]})) || fuzzers=(bvh safetensors dataset gltf mesh png jpeg exr)
 build=build-fuzz
 
 if [[ ! -f $build/CMakeCache.txt ]]; then

@@ -39,6 +39,7 @@ ins_add_fuzzer(fuzz_dataset ins_train)
 ins_add_fuzzer(fuzz_gltf ins_io)
 ins_add_fuzzer(fuzz_mesh ins_io)
 ins_add_fuzzer(fuzz_png ins_io)
+ins_add_fuzzer(fuzz_jpeg ins_io)
 ins_add_fuzzer(fuzz_exr ins_io)
 
 # The seed corpus generator (an ordinary program).
@@ -47,4 +48,4 @@ target_link_libraries(make_corpus PRIVATE ins_fuzz_common ins ins_io m)
 set_target_properties(make_corpus PROPERTIES LINKER_LANGUAGE CXX
                                              RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 add_custom_target(ins_fuzzers DEPENDS fuzz_bvh fuzz_safetensors fuzz_dataset fuzz_gltf fuzz_mesh
-                                      fuzz_png fuzz_exr make_corpus)
+                                      fuzz_png fuzz_jpeg fuzz_exr make_corpus)

@@ -1,6 +1,6 @@
 /* Seed corpora for the fuzzers, made by the project's own writers (so the seeds are the
  * files ins really reads): make_corpus OUT_DIR writes OUT_DIR/<fuzzer>/<seed> for bvh,
- * safetensors, dataset, gltf, mesh, png and exr. Nothing here is committed; bench/fuzz.sh
+ * safetensors, dataset, gltf, mesh, png, jpeg and exr. Nothing here is committed; bench/fuzz.sh
  * runs it into build-fuzz/corpus. */
 #include <math.h>
 #include <stdio.h>
@@ -136,6 +136,19 @@ static void image_seeds(const char *tmpdir)
         write_bytes("png", name, b.data, b.size, NULL, 0);
         ins_io_buffer_free(&b);
     }
+    /* JPEG: grey and RGB, 12 x 10 (partial 8 x 8 blocks), two qualities */
+    uint8_t jpx[12 * 10 * 3];
+    for (int i = 0; i < 360; i++) jpx[i] = (uint8_t)(i * 7 + (i / 36) * 20);
+    for (int c = 1; c <= 3; c += 2)
+        for (int q = 50; q <= 95; q += 45) {
+            ins_io_image8 im = {jpx, 12, 10, c};
+            ins_io_buffer b;
+            if (ins_io_jpeg_encode(&b, &im, q)) die("jpeg", ins_io_last_error());
+            char name[32];
+            snprintf(name, sizeof name, "c%d_q%d.jpg", c, q);
+            write_bytes("jpeg", name, b.data, b.size, NULL, 0);
+            ins_io_buffer_free(&b);
+        }
     float fpx[3 * 4 * 5];
     for (int i = 0; i < 60; i++) fpx[i] = sinf((float)i);
     ins_io_image im = {fpx, 5, 4, 3};
