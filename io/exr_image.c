@@ -296,6 +296,20 @@ ins_io_status ins_io_exr_read(const char *path, const char *const *channel_names
             status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: OpenEXR image of %lld x %lld pixels "
                                  "is larger than the %d this reader accepts (corrupt?)", path,
                                  (long long)w, (long long)h, INS_IO_EXR_MAX_PIXELS);
+        } else if (w > 0 && h > 0) {
+            /* Nor may a few chunks claim a window gigabytes wide (fuzz_exr again: 354 bytes
+             * asking for 3 GB). Stored pixels take at least 2 bytes per channel (half):
+             * uncompressed they must fit in the file; compressed, within a ratio of 2^16,
+             * beyond what zlib (about 1000:1) reaches and generous for DWA on flat images. */
+            exr_compression_t comp = EXR_COMPRESSION_NONE;
+            exr_get_compression(ctx, 0, &comp);
+            double stored = (double)w * h * num_channels * 2;
+            double room = (double)st.st_size * (comp == EXR_COMPRESSION_NONE ? 1 : 65536);
+            if (stored > room) {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: OpenEXR image of %lld x %lld "
+                                     "pixels cannot be stored in %lld bytes (truncated or corrupt)",
+                                     path, (long long)w, (long long)h, (long long)st.st_size);
+            }
         }
     }
     if (status == INS_IO_STATUS_OK) {

@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/types.h>
 
 enum { MAX_HEADER_LINES = 100000 };
 
@@ -140,7 +141,22 @@ static ins_io_status check_ply(const char *path, FILE *f)
     long long element_line = 0;
     ply_layout layout = {0};
     for (int n = 0; status == INS_IO_STATUS_OK && !done && n < MAX_HEADER_LINES; n++) {
-        if (getline(&line, &cap, f) < 0) {
+        ssize_t len = getline(&line, &cap, f);
+        if (len < 0) {
+            break;
+        }
+        /* A NUL would end the C string early ("end_header\0..." reads as end_header here),
+         * while OpenMesh reads the whole token and, never finding end_header, loops on
+         * EOF growing a string to gigabytes (fuzz_mesh). Refuse it, and a last header line
+         * without its newline, which OpenMesh mishandles the same way. */
+        if (memchr(line, '\0', (size_t)len)) {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: PLY header line %d holds a NUL byte",
+                                 path, n + 1);
+            break;
+        }
+        if (line[len - 1] != '\n') {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: PLY header ends without a newline (line %d)",
+                                 path, n + 1);
             break;
         }
         char *w[6];

@@ -27,6 +27,19 @@ START_TEST(exr_huge_window)
 }
 END_TEST
 
+/* Found by fuzz_exr (a 120 s run): 353 bytes whose data window is millions of pixels wide
+ * over few rows, within the pixel limit and the chunk-table check; the reader called calloc
+ * for gigabytes before finding the chunks empty. */
+START_TEST(exr_wide_window)
+{
+    static const char *const rgba[] = {"R", "G", "B", "A"};
+    ins_io_image im;
+    ck_assert_int_eq(ins_io_exr_read(input("exr_wide_window_rgba.exr"), rgba, 4, &im), INS_IO_STATUS_BAD_FILE);
+    ck_assert_ptr_null(im.pixels);
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "cannot be stored in"));
+}
+END_TEST
+
 /* Not a fuzzer's find (libpng checks the header's CRC, which mutations rarely keep): a valid
  * 1 x 1 PNG whose header claims 10^6 x 10^6 pixels (make_bad_inputs.png_bytes). The decoder
  * asked calloc for 3 TB. */
@@ -36,6 +49,18 @@ START_TEST(png_huge_claim)
     ck_assert_int_eq(ins_io_png_read(input("png_huge_claim.png"), &im), INS_IO_STATUS_BAD_FILE);
     ck_assert_ptr_null(im.pixels);
     ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "1000000 x 1000000"));
+}
+END_TEST
+
+/* Found by fuzz_mesh in two minutes: a 253-byte ASCII PLY whose "end_header" is followed by
+ * NUL bytes, not a newline. The precheck read the line as a C string (so as end_header);
+ * OpenMesh read the whole token, never found end_header, and looped at the end of the file
+ * growing a string past 2 GB. */
+START_TEST(ply_nul_after_end_header)
+{
+    ins_io_mesh m;
+    ck_assert_int_eq(ins_io_mesh_read(input("ply_nul_after_end_header.ply"), &m), INS_IO_STATUS_BAD_FILE);
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "NUL byte"));
 }
 END_TEST
 
@@ -51,7 +76,9 @@ int main(void)
     Suite *s = suite_create("fuzz_regressions");
     TCase *tc = tcase_create("readers");
     tcase_add_test(tc, exr_huge_window);
+    tcase_add_test(tc, exr_wide_window);
     tcase_add_test(tc, png_huge_claim);
+    tcase_add_test(tc, ply_nul_after_end_header);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
