@@ -45,4 +45,5 @@ endif()
 target_link_libraries(ins_io PRIVATE OpenMeshTools)
 # OpenMesh's VectorT has an empty default constructor by design; gcc 12 then warns
 # inside OpenMesh's own templates, which we cannot change.
-set_source_files_properties(mesh_openmesh.cpp mesh_clean.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+set_source_files_properties(mesh_openmesh.cpp mesh_clean.cpp PROPERTIES
+  COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)

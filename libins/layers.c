@@ -8,7 +8,7 @@
 #ifdef INS_DOUBLE
 #define GEMM cblas_dgemm
 #define VECTOR_KERNEL
-#else
+#elif defined(__GNUC__) && !defined(__clang__)
 #define GEMM cblas_sgemm
 /* Elementwise kernels are most of the time outside the products: let the compiler call
  * glibc's vector math (libmvec) in them, with an AVX2 clone picked at load time. */
@@ -17,6 +17,11 @@ float logf(float) __attribute__((simd("notinbranch")));
 float sinf(float) __attribute__((simd("notinbranch")));
 float cosf(float) __attribute__((simd("notinbranch")));
 #define VECTOR_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+/* clang (the fuzzers' build): no libmvec declarations, and its target_clones resolvers do
+ * not link into the command line's static libraries; plain scalar kernels. */
+#define GEMM cblas_sgemm
+#define VECTOR_KERNEL
 #endif
 
 /* log(1 + t) for t >= 0 to a few ulp, through log (much faster than log1p): the rounding
