@@ -145,13 +145,21 @@ static ins_io_status check_ply(const char *path, FILE *f)
         if (len < 0) {
             break;
         }
-        /* A NUL would end the C string early ("end_header\0..." reads as end_header here),
-         * while OpenMesh reads the whole token and, never finding end_header, loops on
-         * EOF growing a string to gigabytes (fuzz_mesh). Refuse it, and a last header line
-         * without its newline, which OpenMesh mishandles the same way. */
-        if (memchr(line, '\0', (size_t)len)) {
-            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: PLY header line %d holds a NUL byte",
-                                 path, n + 1);
+        /* A header is plain text. OpenMesh's header parser, given anything it does not
+         * expect, never finds end_header and loops at the end of the file growing a string
+         * to gigabytes (fuzz_mesh, twice): a NUL, which ends the C string early here
+         * ("end_header\0..." reads as end_header), and bytes its stream reader splits on
+         * and ours does not (a vertical tab inside an element name). Refuse every byte but
+         * printable ASCII, tab and CR, and a last header line without its newline. */
+        for (ssize_t i = 0; i < len - 1; i++) {
+            unsigned char c = (unsigned char)line[i];
+            if ((c < 0x20 || c > 0x7e) && c != '\t' && c != '\r') {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: PLY header line %d holds a "
+                                     "non-text byte 0x%02x", path, n + 1, c);
+                break;
+            }
+        }
+        if (status != INS_IO_STATUS_OK) {
             break;
         }
         if (line[len - 1] != '\n') {

@@ -30,6 +30,16 @@ END_TEST
 /* Found by fuzz_exr (a 120 s run): 353 bytes whose data window is millions of pixels wide
  * over few rows, within the pixel limit and the chunk-table check; the reader called calloc
  * for gigabytes before finding the chunks empty. */
+/* Found by fuzz_mesh after the fix above: "element \xff\xff\xff\x0bface 8". OpenMesh split
+ * the name at the vertical tab, took "face" for the count and looped the same way. */
+START_TEST(ply_vertical_tab_in_element)
+{
+    ins_io_mesh m;
+    ck_assert_int_eq(ins_io_mesh_read(input("ply_vertical_tab_in_element.ply"), &m), INS_IO_STATUS_BAD_FILE);
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "non-text byte 0xff"));
+}
+END_TEST
+
 START_TEST(exr_wide_window)
 {
     static const char *const rgba[] = {"R", "G", "B", "A"};
@@ -60,7 +70,7 @@ START_TEST(ply_nul_after_end_header)
 {
     ins_io_mesh m;
     ck_assert_int_eq(ins_io_mesh_read(input("ply_nul_after_end_header.ply"), &m), INS_IO_STATUS_BAD_FILE);
-    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "NUL byte"));
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "non-text byte 0x00"));
 }
 END_TEST
 
@@ -79,6 +89,7 @@ int main(void)
     tcase_add_test(tc, exr_wide_window);
     tcase_add_test(tc, png_huge_claim);
     tcase_add_test(tc, ply_nul_after_end_header);
+    tcase_add_test(tc, ply_vertical_tab_in_element);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
