@@ -313,8 +313,24 @@ static ins_io_status check_obj(const char *path, FILE *f)
     size_t cap = 0;
     long long nv = 0, nt = 0, nn = 0, lineno = 0;
     ins_io_status status = INS_IO_STATUS_OK;
-    while (status == INS_IO_STATUS_OK && getline(&line, &cap, f) >= 0) {
+    ssize_t len;
+    while (status == INS_IO_STATUS_OK && (len = getline(&line, &cap, f)) >= 0) {
         lineno++;
+        /* Control bytes: a NUL ends the C string here but not OpenMesh's line, which then
+         * read "/2" past one as vertex 0 - 1 and set a texture coordinate out of bounds
+         * (fuzz_mesh); other control bytes split words differently for the two parsers.
+         * Bytes of 0x80 and up stay allowed (UTF-8 in comments and material names). */
+        for (ssize_t i = 0; i < len; i++) {
+            unsigned char c = (unsigned char)line[i];
+            if ((c < 0x20 && c != '\t' && c != '\r' && c != '\n') || c == 0x7f) {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: OBJ line %lld holds a control "
+                                     "byte 0x%02x", path, lineno, c);
+                break;
+            }
+        }
+        if (status != INS_IO_STATUS_OK) {
+            break;
+        }
         char *w[32];
         int k = split_words(line, w, 32);
         if (k == 0 || w[0][0] == '#') {

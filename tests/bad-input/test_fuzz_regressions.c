@@ -40,6 +40,18 @@ START_TEST(ply_vertical_tab_in_element)
 }
 END_TEST
 
+/* Found by fuzz_mesh (a 300 s run, 43 s in): an OBJ face line "f 3/2 1/5 6/3\r\0...\0/2 6/3".
+ * The precheck saw the line end at the NUL; OpenMesh's OBJ reader read on, took "/2" for a
+ * corner of vertex 0 (index -1) and set its texture coordinate out of bounds (an assertion
+ * in OpenMesh's property array, a heap write without one). */
+START_TEST(obj_nul_in_face_line)
+{
+    ins_io_mesh m;
+    ck_assert_int_eq(ins_io_mesh_read(input("obj_nul_in_face_line.obj"), &m), INS_IO_STATUS_BAD_FILE);
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "control byte 0x00"));
+}
+END_TEST
+
 START_TEST(exr_wide_window)
 {
     static const char *const rgba[] = {"R", "G", "B", "A"};
@@ -90,6 +102,7 @@ int main(void)
     tcase_add_test(tc, png_huge_claim);
     tcase_add_test(tc, ply_nul_after_end_header);
     tcase_add_test(tc, ply_vertical_tab_in_element);
+    tcase_add_test(tc, obj_nul_in_face_line);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
