@@ -30,28 +30,6 @@ END_TEST
 /* Found by fuzz_exr (a 120 s run): 353 bytes whose data window is millions of pixels wide
  * over few rows, within the pixel limit and the chunk-table check; the reader called calloc
  * for gigabytes before finding the chunks empty. */
-/* Found by fuzz_mesh after the fix above: "element \xff\xff\xff\x0bface 8". OpenMesh split
- * the name at the vertical tab, took "face" for the count and looped the same way. */
-START_TEST(ply_vertical_tab_in_element)
-{
-    ins_io_mesh m;
-    ck_assert_int_eq(ins_io_mesh_read(input("ply_vertical_tab_in_element.ply"), &m), INS_IO_STATUS_BAD_FILE);
-    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "non-text byte 0xff"));
-}
-END_TEST
-
-/* Found by fuzz_mesh (a 300 s run, 43 s in): an OBJ face line "f 3/2 1/5 6/3\r\0...\0/2 6/3".
- * The precheck saw the line end at the NUL; OpenMesh's OBJ reader read on, took "/2" for a
- * corner of vertex 0 (index -1) and set its texture coordinate out of bounds (an assertion
- * in OpenMesh's property array, a heap write without one). */
-START_TEST(obj_nul_in_face_line)
-{
-    ins_io_mesh m;
-    ck_assert_int_eq(ins_io_mesh_read(input("obj_nul_in_face_line.obj"), &m), INS_IO_STATUS_BAD_FILE);
-    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "control byte 0x00"));
-}
-END_TEST
-
 START_TEST(exr_wide_window)
 {
     static const char *const rgba[] = {"R", "G", "B", "A"};
@@ -74,15 +52,29 @@ START_TEST(png_huge_claim)
 }
 END_TEST
 
-/* Found by fuzz_mesh in two minutes: a 253-byte ASCII PLY whose "end_header" is followed by
- * NUL bytes, not a newline. The precheck read the line as a C string (so as end_header);
- * OpenMesh read the whole token, never found end_header, and looped at the end of the file
- * growing a string past 2 GB. */
-START_TEST(ply_nul_after_end_header)
+/* Found by fuzz_mesh; each passed the precheck and broke OpenMesh's reader. */
+static const struct {
+    const char *file, *message;
+} mesh_inputs[] = {
+    /* 253 bytes: "end_header" followed by NULs, not a newline. The precheck read the line as
+     * a C string (so as end_header); OpenMesh read the whole token, never found the end of
+     * the header, and looped at the end of the file growing a string past 2 GB. */
+    {"ply_nul_after_end_header.ply", "non-text byte 0x00"},
+    /* "element \xff\xff\xff\x0bface 8": OpenMesh split the name at the vertical tab, took
+     * "face" for the count and looped the same way. */
+    {"ply_vertical_tab_in_element.ply", "non-text byte 0xff"},
+    /* A face line "f 3/2 1/5 6/3\r\0...\0/2 6/3": the precheck saw the line end at the NUL;
+     * OpenMesh read on, took "/2" for a corner of vertex 0 (index -1) and set its texture
+     * coordinate out of bounds (an assertion in OpenMesh, a heap write without one). */
+    {"obj_nul_in_face_line.obj", "control byte 0x00"},
+};
+
+START_TEST(mesh_header_and_line_bytes)
 {
     ins_io_mesh m;
-    ck_assert_int_eq(ins_io_mesh_read(input("ply_nul_after_end_header.ply"), &m), INS_IO_STATUS_BAD_FILE);
-    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "non-text byte 0x00"));
+    const char *file = mesh_inputs[_i].file;
+    ck_assert_msg(ins_io_mesh_read(input(file), &m) == INS_IO_STATUS_BAD_FILE, "%s was accepted", file);
+    ck_assert_msg(strstr(ins_io_last_error(), mesh_inputs[_i].message), "%s: %s", file, ins_io_last_error());
 }
 END_TEST
 
@@ -100,9 +92,7 @@ int main(void)
     tcase_add_test(tc, exr_huge_window);
     tcase_add_test(tc, exr_wide_window);
     tcase_add_test(tc, png_huge_claim);
-    tcase_add_test(tc, ply_nul_after_end_header);
-    tcase_add_test(tc, ply_vertical_tab_in_element);
-    tcase_add_test(tc, obj_nul_in_face_line);
+    tcase_add_loop_test(tc, mesh_header_and_line_bytes, 0, sizeof mesh_inputs / sizeof mesh_inputs[0]);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
