@@ -119,6 +119,47 @@ static double walk_binary(FILE *f, const ply_layout *layout, int big_endian, dou
     return at;
 }
 
+/* An ASCII body, one record a line as the PLY format has it: every scalar a number, every
+ * list count an integer that the rest of the line holds, nothing left over, no control
+ * bytes. OpenMesh reads list counts as given and pushes that many indices: a count of 10^60
+ * grew a vector to gigabytes (fuzz_mesh). Returns the 1-based body line that fails, or 0. */
+static long long walk_ascii(FILE *f, const ply_layout *layout)
+{
+    enum { MAX_WORDS = 260 }; /* a uchar count of 255 plus a few scalars */
+    char *line = NULL, *w[MAX_WORDS];
+    size_t cap = 0;
+    long long lineno = 0, bad = 0;
+    for (int e = 0; e < layout->num_elements && !bad; e++) {
+        for (long long r = 0; r < layout->count[e] && !bad; r++) {
+            ssize_t len = getline(&line, &cap, f);
+            lineno++;
+            bad = lineno;
+            if (len <= 0) break;
+            for (ssize_t i = 0; i < len; i++) {
+                unsigned char c = (unsigned char)line[i];
+                if (c < 0x20 && c != '\t' && c != '\r' && c != '\n') goto done;
+            }
+            int k = split_words(line, w, MAX_WORDS), at = 0;
+            for (int p = 0; p < layout->num_props[e]; p++) {
+                char *end;
+                if (at >= k) goto done;
+                if (layout->props[e][p].item_size == 0) {
+                    double v = strtod(w[at++], &end);
+                    if (*end != '\0' || !isfinite(v)) goto done;
+                    continue;
+                }
+                long n = strtol(w[at++], &end, 10);
+                if (*end != '\0' || n < 0 || n > k - at) goto done;
+                at += (int)n;
+            }
+            if (at == k) bad = 0;
+        }
+    }
+done:
+    free(line);
+    return bad;
+}
+
 static int is_count(const char *s)
 {
     char *end;
@@ -246,6 +287,15 @@ static ins_io_status check_ply(const char *path, FILE *f)
                                      "%s: binary PLY body is truncated: the header's elements "
                                      "need more than the %.0f bytes after it",
                                      path, have);
+            }
+        }
+        if (need <= have && !binary && !layout.too_complex && fseek(f, body_start, SEEK_SET) == 0) {
+            long long bad = walk_ascii(f, &layout);
+            if (bad) {
+                status = ins_io_fail(INS_IO_STATUS_BAD_FILE,
+                                     "%s: ASCII PLY body line %lld does not match the header "
+                                     "(a list count beyond its line, a value that is not a "
+                                     "number, or a missing or extra value)", path, bad);
             }
         }
         if (need > have) {

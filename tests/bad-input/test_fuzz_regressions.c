@@ -67,6 +67,9 @@ static const struct {
      * OpenMesh read on, took "/2" for a corner of vertex 0 (index -1) and set its texture
      * coordinate out of bounds (an assertion in OpenMesh, a heap write without one). */
     {"obj_nul_in_face_line.obj", "control byte 0x00"},
+    /* An ASCII face line "666...63 0 2 1" (a 66-digit list count): OpenMesh pushed that many
+     * vertex indices, to 2 GB. The precheck only bounded an ASCII body's size. */
+    {"ply_ascii_huge_list_count.ply", "body line 5 does not match"},
 };
 
 START_TEST(mesh_header_and_line_bytes)
