@@ -19,6 +19,9 @@ ins_io_status check_linkage();
 bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int, int,
                 const unsigned char *, int, void *);
 
+// "image/png" or "image/jpeg" from an encoded image's first bytes, or nullptr.
+const char *sniff_image_mime(const unsigned char *bytes, size_t size);
+
 // An image loader that decodes PNG (libpng) and JPEG (libjpeg) through ins_io, with its
 // checks (size limits, damaged data refused), instead of tinygltf's built-in stb_image;
 // images of other types (an extension's KTX2 or WebP) are left undecoded and empty.

@@ -45,19 +45,24 @@ bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int,
     return true;
 }
 
+const char *sniff_image_mime(const unsigned char *bytes, size_t size)
+{
+    if (size >= 8 && std::memcmp(bytes, "\x89PNG\r\n\x1a\n", 8) == 0) return "image/png";
+    if (size >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8 && bytes[2] == 0xff) return "image/jpeg";
+    return nullptr;
+}
+
 bool decode_image(tinygltf::Image *image, const int index, std::string *err, std::string *,
                   int, int, const unsigned char *bytes, int size, void *)
 {
     const size_t n = size > 0 ? (size_t)size : 0;
-    ins_io_image8 decoded;
-    ins_io_status status;
-    if (n >= 8 && std::memcmp(bytes, "\x89PNG\r\n\x1a\n", 8) == 0) {
-        status = ins_io_png_decode(bytes, n, &decoded);
-    } else if (n >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8 && bytes[2] == 0xff) {
-        status = ins_io_jpeg_decode(bytes, n, &decoded);
-    } else {
+    const char *mime = sniff_image_mime(bytes, n);
+    if (!mime) {
         return true;
     }
+    ins_io_image8 decoded;
+    ins_io_status status = std::strcmp(mime, "image/png") == 0 ? ins_io_png_decode(bytes, n, &decoded)
+                                                               : ins_io_jpeg_decode(bytes, n, &decoded);
     if (status != INS_IO_STATUS_OK) {
         if (err) *err += "image " + std::to_string(index) + ": " + ins_io_last_error();
         return false;

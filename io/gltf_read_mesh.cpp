@@ -339,9 +339,8 @@ struct reader {
         const tinygltf::Image &image = model.images[(size_t)source];
         const std::vector<unsigned char> &b = image.image;
         if (b.empty()) return;
-        const char *mime = b.size() >= 8 && !std::memcmp(b.data(), "\x89PNG\r\n\x1a\n", 8) ? "image/png"
-                           : b.size() >= 3 && b[0] == 0xff && b[1] == 0xd8 && b[2] == 0xff ? "image/jpeg"
-                           : image.mimeType.c_str();
+        const char *mime = ins_gltf::sniff_image_mime(b.data(), b.size());
+        if (!mime) mime = image.mimeType.c_str();
         std::snprintf(out->texture_mime, sizeof out->texture_mime, "%s", mime);
         out->texture = static_cast<uint8_t *>(std::malloc(b.size()));
         if (!out->texture) throw std::bad_alloc();
