@@ -28,6 +28,20 @@ static int split_words(char *line, char **words, int max)
     return n;
 }
 
+/* The first byte of line[0..len) that is a control byte (below 0x20 but tab, CR and LF; DEL),
+ * or, with ascii_only, also 0x80 and up; -1 when there is none. OpenMesh's parsers read
+ * lines and words differently from ours around such bytes (fuzz_mesh found three ways). */
+static int control_byte(const char *line, ssize_t len, int ascii_only)
+{
+    for (ssize_t i = 0; i < len; i++) {
+        unsigned char c = (unsigned char)line[i];
+        if ((c < 0x20 && c != '\t' && c != '\r' && c != '\n') || c == 0x7f || (ascii_only && c > 0x7f)) {
+            return c;
+        }
+    }
+    return -1;
+}
+
 static int is_ply_type(const char *t)
 {
     static const char *const types[] = {"char",   "uchar",  "short",   "ushort",  "int",
@@ -135,10 +149,7 @@ static long long walk_ascii(FILE *f, const ply_layout *layout)
             lineno++;
             bad = lineno;
             if (len <= 0) break;
-            for (ssize_t i = 0; i < len; i++) {
-                unsigned char c = (unsigned char)line[i];
-                if (c < 0x20 && c != '\t' && c != '\r' && c != '\n') goto done;
-            }
+            if (control_byte(line, len, 0) >= 0) goto done;
             int k = split_words(line, w, MAX_WORDS), at = 0;
             for (int p = 0; p < layout->num_props[e]; p++) {
                 char *end;
@@ -192,15 +203,10 @@ static ins_io_status check_ply(const char *path, FILE *f)
          * ("end_header\0..." reads as end_header), and bytes its stream reader splits on
          * and ours does not (a vertical tab inside an element name). Refuse every byte but
          * printable ASCII, tab and CR, and a last header line without its newline. */
-        for (ssize_t i = 0; i < len - 1; i++) {
-            unsigned char c = (unsigned char)line[i];
-            if ((c < 0x20 || c > 0x7e) && c != '\t' && c != '\r') {
-                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: PLY header line %d holds a "
-                                     "non-text byte 0x%02x", path, n + 1, c);
-                break;
-            }
-        }
-        if (status != INS_IO_STATUS_OK) {
+        int c = control_byte(line, len, 1);
+        if (c >= 0) {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: PLY header line %d holds a "
+                                 "non-text byte 0x%02x", path, n + 1, c);
             break;
         }
         if (line[len - 1] != '\n') {
@@ -370,15 +376,10 @@ static ins_io_status check_obj(const char *path, FILE *f)
          * read "/2" past one as vertex 0 - 1 and set a texture coordinate out of bounds
          * (fuzz_mesh); other control bytes split words differently for the two parsers.
          * Bytes of 0x80 and up stay allowed (UTF-8 in comments and material names). */
-        for (ssize_t i = 0; i < len; i++) {
-            unsigned char c = (unsigned char)line[i];
-            if ((c < 0x20 && c != '\t' && c != '\r' && c != '\n') || c == 0x7f) {
-                status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: OBJ line %lld holds a control "
-                                     "byte 0x%02x", path, lineno, c);
-                break;
-            }
-        }
-        if (status != INS_IO_STATUS_OK) {
+        int c = control_byte(line, len, 0);
+        if (c >= 0) {
+            status = ins_io_fail(INS_IO_STATUS_BAD_FILE, "%s: OBJ line %lld holds a control "
+                                 "byte 0x%02x", path, lineno, c);
             break;
         }
         char *w[32];
