@@ -22,9 +22,15 @@ bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int,
 // "image/png" or "image/jpeg" from an encoded image's first bytes, or nullptr.
 const char *sniff_image_mime(const unsigned char *bytes, size_t size);
 
+// For an image loader given the model being loaded as its user data: true when the image's
+// bytes lie inside their buffer (or come from a URI). tinygltf hands a loader
+// `byteLength` bytes from `byteOffset` without checking them against the buffer's size.
+bool image_view_fits(const tinygltf::Image *image, const void *model, int index, std::string *err);
+
 // An image loader that decodes PNG (libpng) and JPEG (libjpeg) through ins_io, with its
 // checks (size limits, damaged data refused), instead of tinygltf's built-in stb_image;
-// images of other types (an extension's KTX2 or WebP) are left undecoded and empty.
+// images of other types (an extension's KTX2 or WebP) are left undecoded and empty. Its
+// user data is the tinygltf::Model being loaded (image_view_fits).
 bool decode_image(tinygltf::Image *image, const int index, std::string *err, std::string *warn,
                   int, int, const unsigned char *bytes, int size, void *);
 

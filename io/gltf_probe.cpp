@@ -45,6 +45,22 @@ bool skip_image(tinygltf::Image *, const int, std::string *, std::string *, int,
     return true;
 }
 
+bool image_view_fits(const tinygltf::Image *image, const void *user_data, int index, std::string *err)
+{
+    const tinygltf::Model *model = static_cast<const tinygltf::Model *>(user_data);
+    if (!model || image->bufferView < 0) return true;
+    const tinygltf::BufferView &view = model->bufferViews[(size_t)image->bufferView];
+    const tinygltf::Buffer &buffer = model->buffers[(size_t)view.buffer];
+    if (view.byteOffset <= buffer.data.size() && view.byteLength <= buffer.data.size() - view.byteOffset)
+        return true;
+    if (err) {
+        *err += "image " + std::to_string(index) + ": its bufferView (" + std::to_string(view.byteLength) +
+                " bytes at " + std::to_string(view.byteOffset) + ") runs past its buffer's " +
+                std::to_string(buffer.data.size()) + " bytes";
+    }
+    return false;
+}
+
 const char *sniff_image_mime(const unsigned char *bytes, size_t size)
 {
     if (size >= 8 && std::memcmp(bytes, "\x89PNG\r\n\x1a\n", 8) == 0) return "image/png";
@@ -53,8 +69,9 @@ const char *sniff_image_mime(const unsigned char *bytes, size_t size)
 }
 
 bool decode_image(tinygltf::Image *image, const int index, std::string *err, std::string *,
-                  int, int, const unsigned char *bytes, int size, void *)
+                  int, int, const unsigned char *bytes, int size, void *model)
 {
+    if (!image_view_fits(image, model, index, err)) return false;
     const size_t n = size > 0 ? (size_t)size : 0;
     const char *mime = sniff_image_mime(bytes, n);
     if (!mime) {

@@ -38,9 +38,10 @@ struct read_error {
 }
 
 // Keeps every image's bytes as stored (PNG, JPEG, ...), undecoded.
-bool keep_image_bytes(tinygltf::Image *image, const int, std::string *, std::string *, int, int,
-                      const unsigned char *bytes, int size, void *)
+bool keep_image_bytes(tinygltf::Image *image, const int index, std::string *err, std::string *, int,
+                      int, const unsigned char *bytes, int size, void *model)
 {
+    if (!ins_gltf::image_view_fits(image, model, index, err)) return false;
     if (size > 0) image->image.assign(bytes, bytes + size);
     image->as_is = true;
     return true;
@@ -360,7 +361,7 @@ struct reader {
         if (got == 0) fail(INS_IO_STATUS_BAD_FILE, "%s: empty file, not glTF", path);
         bool binary = got == 4 && std::memcmp(magic, "glTF", 4) == 0;
         tinygltf::TinyGLTF gltf;
-        gltf.SetImageLoader(keep_image_bytes, nullptr);
+        gltf.SetImageLoader(keep_image_bytes, &model);
         std::string err, warn;
         bool ok = binary ? gltf.LoadBinaryFromFile(&model, &err, &warn, path)
                          : gltf.LoadASCIIFromFile(&model, &err, &warn, path);

@@ -1114,7 +1114,7 @@ struct loader {
         bool binary = got == 4 && std::memcmp(magic, "glTF", 4) == 0;
 
         tinygltf::TinyGLTF gltf;
-        gltf.SetImageLoader(opt.skip_texture ? skip_image : decode_image, nullptr);
+        gltf.SetImageLoader(opt.skip_texture ? skip_image : decode_image, &model);
         std::string err, warn;
         bool ok = binary ? gltf.LoadBinaryFromFile(&model, &err, &warn, path)
                          : gltf.LoadASCIIFromFile(&model, &err, &warn, path);

@@ -40,6 +40,21 @@ START_TEST(exr_wide_window)
 }
 END_TEST
 
+/* Found by fuzz_gltf (a 30 s run): an image whose bufferView runs past its buffer. tinygltf
+ * hands the image loader byteLength bytes from byteOffset unchecked, and both readers read
+ * them past the end of the buffer (a heap read out of bounds). */
+START_TEST(glb_image_view_past_buffer)
+{
+    const char *path = input("glb_image_view_past_buffer.glb");
+    ins_io_gltf_character c;
+    ck_assert_int_eq(ins_io_gltf_character_read(path, &(ins_io_gltf_options){0}, &c), INS_IO_STATUS_BAD_FILE);
+    ck_assert_msg(strstr(ins_io_last_error(), "runs past its buffer"), "%s", ins_io_last_error());
+    ins_io_glb_mesh_data g;
+    ck_assert_int_eq(ins_io_glb_mesh_read(path, &g), INS_IO_STATUS_BAD_FILE);
+    ck_assert_msg(strstr(ins_io_last_error(), "runs past its buffer"), "%s", ins_io_last_error());
+}
+END_TEST
+
 /* Not a fuzzer's find (libpng checks the header's CRC, which mutations rarely keep): a valid
  * 1 x 1 PNG whose header claims 10^6 x 10^6 pixels (make_bad_inputs.png_bytes). The decoder
  * asked calloc for 3 TB. */
@@ -95,6 +110,7 @@ int main(void)
     tcase_add_test(tc, exr_huge_window);
     tcase_add_test(tc, exr_wide_window);
     tcase_add_test(tc, png_huge_claim);
+    tcase_add_test(tc, glb_image_view_past_buffer);
     tcase_add_loop_test(tc, mesh_header_and_line_bytes, 0, sizeof mesh_inputs / sizeof mesh_inputs[0]);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
