@@ -196,6 +196,11 @@ ins_status ins_occupancy(const ins_model *m, const ins_pose *pose, const ins_rea
 ins_status ins_repose(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
                       ins_real *xd);
 
+/* The learned skinning weights w(q) [n, J] at canonical points xc [n, 3], with
+ * q = H_c^-1(x_c; z(pose)) (SPEC 1); pose NULL means the rest pose. Rows sum to 1. */
+ins_status ins_skin_weights(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
+                            ins_real *w);
+
 /* ---- training ------------------------------------------------------------------------- */
 
 /* Mean binary cross-entropy of the query pass over F frames of n points each, and its

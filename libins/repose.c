@@ -2,6 +2,8 @@
  * Closed form, no root finding, so every canonical vertex keeps its identity in every frame. */
 #include "ins_impl.h"
 
+#include <string.h>
+
 
 typedef struct {
     const ins_model *m;
@@ -32,5 +34,45 @@ ins_status ins_repose(const ins_model *m, const ins_pose *pose, const ins_real *
             return ins_fail(INS_ERR_INVALID, "canonical point %ld is not finite", i / 3);
     repose_job j = {m, pose, xc, xd};
     ins_for_each_tile(n, repose_tile, &j);
+    return INS_OK;
+}
+
+typedef struct {
+    const ins_model *m;
+    const ins_pose *pose;
+    const ins_real *xc;
+    ins_real *w;
+} weights_job;
+
+static void weights_tile(void *p, ins_arena *ar, long tile, long start, int len)
+{
+    (void)tile;
+    const weights_job *j = p;
+    const ins_real *P = j->m->params;
+    int J = j->m->cfg.n_bones;
+    ins_real *q = ins_arena_alloc(ar, (size_t)len * 3);
+    ins_pin_inverse(q, ar, P, &j->m->pin_c, j->pose->z, j->xc + start * 3, len);
+    ins_lbs_acts acts;
+    const ins_real *w = ins_lbs_weights(&acts, ar, P, &j->m->lbs, q, len);
+    memcpy(j->w + (size_t)start * J, w, sizeof(ins_real) * (size_t)len * J);
+}
+
+ins_status ins_skin_weights(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
+                            ins_real *w)
+{
+    for (long i = 0; i < 3L * n; i++)
+        if (!isfinite(xc[i]))
+            return ins_fail(INS_ERR_INVALID, "canonical point %ld is not finite", i / 3);
+    ins_pose rest = {0};
+    if (!pose) {
+        ins_real bones[INS_MAX_BONES * 12] = {0};
+        for (int b = 0; b < m->cfg.n_bones; b++) bones[12 * b] = bones[12 * b + 5] = bones[12 * b + 10] = 1;
+        ins_status s = ins_pose_prepare(&rest, m, bones);
+        if (s) return s;
+        pose = &rest;
+    }
+    weights_job j = {m, pose, xc, w};
+    ins_for_each_tile(n, weights_tile, &j);
+    if (pose == &rest) ins_pose_free(&rest);
     return INS_OK;
 }
