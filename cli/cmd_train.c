@@ -3,6 +3,8 @@
 #include "cli.h"
 
 #include <getopt.h>
+#include <math.h>
+#include <stdlib.h>
 #include <jansson.h>
 #include <stdio.h>
 #include <string.h>
@@ -24,9 +26,21 @@ static const char *help =
     "                        bits as a run that never stopped\n"
     "  --checkpoint-every N  steps between checkpoints (default 100)\n"
     "  --init-lbs-from-skin  start the LBS network from the dataset's rest skin weights\n"
-    "                        (rest/skin.safetensors) instead of random weights\n"
+    "                        (rest/skin.safetensors): a prior real scans do not have; off by\n"
+    "                        default\n"
+    "  --bootstrap-steps N   steps with SNARF's skeleton bootstrap losses (default: the\n"
+    "                        preset's, tiny 50, small 200, paper 1000); 0 turns it off\n"
+    "  --time-limit SEC      stop after SEC seconds of training (wall clock), checkpointed;\n"
+    "                        --resume with a larger --time-limit or --steps continues it\n"
+    "  --eval-data DIR       a dataset of unseen poses: its mean per-frame IoU goes to\n"
+    "                        MODEL.eval.csv (step, training seconds, iou_bbox, iou_surface)\n"
+    "                        for `ins curves`; evaluation time is not counted as training\n"
+    "  --eval-every N        steps between evaluations (default 100)\n"
+    "  --eval-points N       points per evaluated frame (default 20000)\n"
     "  --progress            progress bar on standard error even when it is not a terminal\n"
     "  --json                one JSON object on standard output\n"
+    "Training needs only the dataset's meshes and bone transforms; coordinates are\n"
+    "normalised from the body's size, so any units train alike.\n"
     "Writes MODEL.safetensors, MODEL.csv (the loss log) and MODEL.png (the loss curve).\n";
 
 /* Training samples are the same for every run, so each frame's cache is made once. */
@@ -73,6 +87,25 @@ static int check_resumable(const ins_model *m, const ins_dataset *d, const char 
     return 0;
 }
 
+/* The learning curve's measure: SPEC 5's IoUs on unseen frames, per frame then averaged. */
+typedef struct {
+    const ins_dataset *data;
+    int *frames, n_frames;
+    long points;
+} eval_ctx;
+
+static ins_status eval_model(void *p, const ins_model *m, double *iou_bbox, double *iou_surface)
+{
+    eval_ctx *e = p;
+    cli_iou iou = {0};
+    cli_model_inside_ctx mctx = {m, e->data};
+    ins_status s = cli_eval_iou(&iou, e->data, e->frames, e->n_frames, (size_t)e->points, 0,
+                                cli_model_inside, &mctx);
+    *iou_bbox = iou.iou_bbox;
+    *iou_surface = iou.iou_surface;
+    return s;
+}
+
 int cmd_train(int argc, char **argv)
 {
     static const struct option opts[] = {{"data", required_argument, 0, 'd'},
@@ -87,10 +120,17 @@ int cmd_train(int argc, char **argv)
                                          {"progress", no_argument, 0, 'P'},
                                          {"init-lbs-from-skin", no_argument, 0, 'L'},
                                          {"json", no_argument, 0, 'j'},
+                                         {"bootstrap-steps", required_argument, 0, 'B'},
+                                         {"time-limit", required_argument, 0, 'T'},
+                                         {"eval-data", required_argument, 0, 'E'},
+                                         {"eval-every", required_argument, 0, 'e'},
+                                         {"eval-points", required_argument, 0, 'n'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
-    long steps = -1, seed = 1, every = 100;
+    const char *eval_data = NULL;
+    long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000;
+    double time_limit = 0;
     int resume = 0, progress = isatty(2), json = 0, init_lbs = 0, c;
     optind = 1;
     opterr = 0;
@@ -113,6 +153,23 @@ int cmd_train(int argc, char **argv)
             break;
         case 'c':
             if (!cli_parse_int(optarg, 1, 100000000, &every)) return cli_usage_error("train", "--checkpoint-every must be a positive integer");
+            break;
+        case 'B':
+            if (!cli_parse_int(optarg, 0, 100000000, &boot)) return cli_usage_error("train", "--bootstrap-steps must be a non-negative integer");
+            break;
+        case 'T': {
+            char *end;
+            time_limit = strtod(optarg, &end);
+            if (end == optarg || *end || !(time_limit > 0) || !isfinite(time_limit))
+                return cli_usage_error("train", "--time-limit must be a positive number of seconds");
+            break;
+        }
+        case 'E': eval_data = optarg; break;
+        case 'e':
+            if (!cli_parse_int(optarg, 1, 100000000, &eval_every)) return cli_usage_error("train", "--eval-every must be a positive integer");
+            break;
+        case 'n':
+            if (!cli_parse_int(optarg, 100, 100000000, &eval_points)) return cli_usage_error("train", "--eval-points must be an integer of at least 100");
             break;
         case 'h': fputs(help, stdout); return CLI_EXIT_OK;
         default: return cli_usage_error("train", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
@@ -142,10 +199,28 @@ int cmd_train(int argc, char **argv)
         if (!rc) p = ins_model_config(m)->preset;
     } else if (!rc) {
         ins_config cfg;
-        if ((s = ins_config_preset(&cfg, p, v, ins_dataset_num_bones(d))) ||
-            (s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))))
+        if ((s = ins_config_preset(&cfg, p, v, ins_dataset_num_bones(d)))) rc = cli_status_error("train", s);
+        if (!rc && boot >= 0) cfg.bootstrap_steps = (int)boot;
+        if (!rc && ((s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))) ||
+                    (s = ins_dataset_normalize_model(m, d))))
             rc = cli_status_error("train", s);
-        else if (init_lbs) rc = init_lbs_from_skin(m, d, progress);
+        else if (!rc && init_lbs) rc = init_lbs_from_skin(m, d, progress);
+    } else if (!rc && boot >= 0) {
+        rc = cli_usage_error("train", "--bootstrap-steps is fixed when a model is created; %s does not exist yet", out);
+    }
+    ins_dataset *ed = NULL;
+    eval_ctx ec = {0};
+    if (!rc && eval_data) {
+        if ((s = ins_dataset_open(&ed, eval_data))) rc = cli_status_error("train", s);
+        else if (ins_dataset_num_bones(ed) != ins_dataset_num_bones(d))
+            rc = cli_usage_error("train", "--eval-data has %d joints, the training data %d", ins_dataset_num_bones(ed),
+                                 ins_dataset_num_bones(d));
+        ec.data = ed;
+        ec.n_frames = ed ? ins_dataset_num_frames(ed) : 0;
+        ec.frames = malloc(sizeof(int) * (ec.n_frames + 1));
+        for (int f = 0; ec.frames && f < ec.n_frames; f++) ec.frames[f] = f;
+        ec.points = eval_points;
+        if (!rc && !ec.frames) rc = cli_status_error("train", ins_fail(INS_ERR_NOMEM, "out of memory"));
     }
     if (!rc && (s = ins_frame_samples_open(&fs, d, TRAIN_SAMPLE_SEED, 0, progress))) rc = cli_status_error("train", s);
     ins_train_report rep = {0};
@@ -156,16 +231,23 @@ int cmd_train(int argc, char **argv)
                             .frames = fl,
                             .n_frames = nf,
                             .checkpoint_every = (int)every,
-                            .progress = progress};
+                            .progress = progress,
+                            .time_limit = time_limit,
+                            .eval = ed ? eval_model : NULL,
+                            .eval_ctx = &ec,
+                            .eval_every = (int)eval_every};
         if (ins_model_step(m) > o.steps)
             rc = cli_usage_error("train", "%s is already at step %ld, past --steps %ld", out, ins_model_step(m), o.steps);
         else if ((s = ins_train_run(m, d, ins_frame_samples_get, fs, &o, &rep)))
             rc = cli_status_error("train", s);
     }
     if (!rc && json) {
-        json_t *o = json_pack("{sssIsIsfsfsf}", "model", out, "step", (json_int_t)ins_model_step(m), "steps_run",
-                              (json_int_t)rep.steps_done, "loss", rep.last_loss, "seconds", rep.seconds,
-                              "no_root_fraction", rep.no_root_fraction);
+        /* no step run (a checkpoint already at --steps): no loss to report */
+        json_t *o = json_pack("{sssIsIsosfsfsfsI}", "model", out, "step", (json_int_t)ins_model_step(m), "steps_run",
+                              (json_int_t)rep.steps_done, "loss",
+                              isfinite(rep.last_loss) ? json_real(rep.last_loss) : json_null(), "seconds",
+                              rep.seconds, "train_seconds", rep.train_seconds, "no_root_fraction",
+                              rep.no_root_fraction, "ranks", (json_int_t)1);
         char *t = json_dumps(o, JSON_PRESERVE_ORDER);
         puts(t);
         free(t);
@@ -176,6 +258,8 @@ int cmd_train(int argc, char **argv)
     ins_frame_samples_free(fs);
     ins_model_free(m);
     free(fl);
+    free(ec.frames);
+    ins_dataset_free(ed);
     ins_dataset_free(d);
     return rc;
 }

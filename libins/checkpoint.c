@@ -7,7 +7,7 @@
 #include <string.h>
 #include <zlib.h>
 
-#define FORMAT_NAME "ins-checkpoint-1"
+#define FORMAT_NAME "ins-checkpoint-2"
 
 #ifdef INS_DOUBLE
 #define REAL_DTYPE "F64"
@@ -30,7 +30,8 @@ static const config_field fields[] = {
     FI(lbs_layers),  FI(occ_hidden),    FI(occ_layers),    FI(occ_siren),    FI(occ_pose_cond),
     FF(embed_omega), FF(occ_omega),     FF(lbs_softmax_scale), FF(lr_pin),   FF(lr_rest),
     FF(warmup_factor), FI(warmup_steps), FF(clip_norm),    FI(batch_frames), FI(points_per_batch),
-    FI(train_init_bones),
+    FI(train_init_bones), FI(occ_cond_layer), FI(occ_skip_layer), FI(occ_weight_norm),
+    FI(occ_geometric), FI(lbs_weight_norm), FI(bootstrap_steps), FF(surface_fraction),
 };
 
 static char *config_to_json(const ins_config *c)
@@ -104,13 +105,14 @@ static int list_entries(entry *e, ins_model *m, char (*names)[80])
     e[k++] = (entry){{"skeleton.rest_joints", "F32", 2, {J, 3}, m->rest_joints, sizeof(float) * 3 * J},
                      m->rest_joints};
     e[k++] = (entry){{"skeleton.parents", "I32", 1, {J}, m->parents, sizeof(int) * J}, m->parents};
+    e[k++] = (entry){{"skeleton.normalization", "F32", 1, {4}, m->norm, sizeof m->norm}, m->norm};
     return k;
 }
 
 ins_status ins_checkpoint_save(const ins_model *mc, const char *path)
 {
     ins_model *m = (ins_model *)mc; /* entries point into it; nothing is written to it */
-    int cap = 3 * m->n_tensors + 2;
+    int cap = 3 * m->n_tensors + 3;
     entry *e = calloc(cap, sizeof *e);
     char(*names)[80] = calloc(cap, sizeof *names);
     ins_st_entry *st = calloc(cap, sizeof *st);
@@ -153,6 +155,9 @@ static ins_status parse(ins_model **out, const ins_st_file *f, const char *path)
 {
     const char *fmt = ins_st_meta(f, "format"), *cfgs = ins_st_meta(f, "config");
     const char *steps = ins_st_meta(f, "step"), *crcs = ins_st_meta(f, "crc32");
+    if (fmt && strncmp(fmt, "ins-checkpoint-", 15) == 0 && strcmp(fmt, FORMAT_NAME) != 0)
+        return ins_fail(INS_ERR_MISMATCH, "%s was written by another version of ins (%s, this one reads %s): train it again",
+                        path, fmt, FORMAT_NAME);
     if (!fmt || strcmp(fmt, FORMAT_NAME) != 0 || !cfgs || !steps || !crcs)
         return ins_fail(INS_ERR_FORMAT, "%s is a safetensors file but not an ins checkpoint", path);
     ins_config cfg;
@@ -161,7 +166,7 @@ static ins_status parse(ins_model **out, const ins_st_file *f, const char *path)
     ins_model *m;
     if ((s = ins_model_create(&m, &cfg, 0, NULL, NULL)))
         return ins_fail(INS_ERR_FORMAT, "%s: checkpoint config is unusable: %s", path, ins_last_error());
-    int cap = 3 * m->n_tensors + 2;
+    int cap = 3 * m->n_tensors + 3;
     entry *e = calloc(cap, sizeof *e);
     char(*names)[80] = calloc(cap, sizeof *names);
     if (!e || !names) s = ins_fail(INS_ERR_NOMEM, "out of memory");
@@ -200,6 +205,8 @@ static ins_status parse(ins_model **out, const ins_st_file *f, const char *path)
             s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint rest joint %d is not finite (NaN or Inf)", path, j / 3);
     if (!s && ins_skeleton_check(m->parents, m->cfg.n_bones))
         s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint skeleton is broken: %s", path, ins_last_error());
+    if (!s && ins_model_set_normalization(m, m->norm, m->norm[3]))
+        s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint normalisation is broken: %s", path, ins_last_error());
     free(e);
     free(names);
     if (s) {

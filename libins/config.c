@@ -61,6 +61,8 @@ ins_status ins_config_preset(ins_config *c, ins_preset p, ins_variant v, int n_b
     c->lr_rest = 1e-3f;
     c->warmup_factor = 0.2f;
     c->clip_norm = 4;
+    c->lbs_weight_norm = 1;
+    c->surface_fraction = 8.0f / 9; /* SNARF: 2000 near-surface + 250 box points a frame */
     switch (p) {
     case INS_PRESET_PAPER:
         c->pose_dim = 120;
@@ -70,6 +72,7 @@ ins_status ins_config_preset(ins_config *c, ins_preset p, ins_variant v, int n_b
         c->occ_hidden = 256, c->occ_layers = 8;
         c->warmup_steps = 2400, c->batch_frames = 8, c->points_per_batch = 60000;
         c->train_init_bones = 9;
+        c->bootstrap_steps = 1000;
         break;
     case INS_PRESET_SMALL:
         c->pose_dim = 32;
@@ -79,6 +82,7 @@ ins_status ins_config_preset(ins_config *c, ins_preset p, ins_variant v, int n_b
         c->occ_hidden = 128, c->occ_layers = 4;
         c->warmup_steps = 200, c->batch_frames = 4, c->points_per_batch = 8192;
         c->train_init_bones = 6;
+        c->bootstrap_steps = 200;
         break;
     default: /* tiny */
         c->pose_dim = 8;
@@ -88,11 +92,14 @@ ins_status ins_config_preset(ins_config *c, ins_preset p, ins_variant v, int n_b
         c->occ_hidden = 32, c->occ_layers = 2;
         c->warmup_steps = 20, c->batch_frames = 2, c->points_per_batch = 2048;
         c->train_init_bones = 4;
+        c->bootstrap_steps = 50;
         break;
     }
     switch (v) {
     case INS_VARIANT_SNARF:
         c->pin_layers = 0, c->occ_pose_cond = 1, c->occ_siren = 0;
+        /* SNARF's pose condition: the fixed pose feature through one linear map to 8 */
+        c->pose_dim = 8, c->bone_layers = 0;
         break;
     case INS_VARIANT_SNARF_NC:
         c->pin_layers = 0, c->occ_siren = 0;
@@ -101,6 +108,14 @@ ins_status ins_config_preset(ins_config *c, ins_preset p, ins_variant v, int n_b
     case INS_VARIANT_NO_LBSNET: c->lbs_hidden = 0, c->lbs_layers = 0; break;
     case INS_VARIANT_NO_PINS: c->pin_layers = 0; break;
     default: break;
+    }
+    if (!c->occ_siren) { /* SNARF's occupancy network, scaled to the preset's depth */
+        c->occ_skip_layer = c->occ_cond_layer = c->occ_layers / 2;
+        c->occ_weight_norm = c->occ_geometric = 1;
+    }
+    if (v == INS_VARIANT_SNARF || v == INS_VARIANT_SNARF_NC) {
+        /* SNARF's optimiser (config/config.yaml): Adam 1e-3, no warm-up, clip 0.1 */
+        c->warmup_factor = 1, c->clip_norm = 0.1f;
     }
     if (c->train_init_bones > n_bones) c->train_init_bones = n_bones;
     return INS_OK;

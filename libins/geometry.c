@@ -34,3 +34,25 @@ void ins_rigid_apply(ins_real *out, const ins_real *b, const ins_real *p)
     for (int i = 0; i < 3; i++)
         out[i] = b[i * 4] * x + b[i * 4 + 1] * y + b[i * 4 + 2] * z + b[i * 4 + 3];
 }
+
+void ins_affine_apply_n(ins_real *out, const ins_real *A, const ins_real *in, int n)
+{
+    for (int r = 0; r < n; r++) ins_rigid_apply(out + 3 * r, A, in + 3 * r);
+}
+
+/* Model coordinates are the user's moved to the root's rest position and scaled to a body
+ * of the size the networks are initialised for (docs/DESIGN.md, "Coordinates"). */
+ins_real *ins_canonical_to_model(ins_arena *ar, const ins_model *m, const ins_real *x, int n)
+{
+    ins_real *y = ins_arena_alloc(ar, (size_t)n * 3 + 3);
+    for (int r = 0; r < n; r++)
+        for (int i = 0; i < 3; i++) y[3 * r + i] = m->norm[3] * (x[3 * r + i] - m->norm[i]);
+    return y;
+}
+
+void ins_canonical_to_user(ins_real *x, const ins_model *m, int n)
+{
+    ins_real k = 1 / (ins_real)m->norm[3];
+    for (int r = 0; r < n; r++)
+        for (int i = 0; i < 3; i++) x[3 * r + i] = x[3 * r + i] * k + m->norm[i];
+}

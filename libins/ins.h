@@ -73,6 +73,11 @@ typedef struct {
     int occ_layers;       /* hidden layers of the occupancy network */
     int occ_siren;        /* 1: sine activations, 0: Softplus(beta=100) */
     int occ_pose_cond;    /* 1: occupancy also takes z (SNARF) */
+    int occ_cond_layer;   /* the layer z enters (SNARF: mid-depth) */
+    int occ_skip_layer;   /* > 0: the input is concatenated again there (SNARF) */
+    int occ_weight_norm;  /* weight normalisation of the occupancy (SNARF) */
+    int occ_geometric;    /* SNARF's geometric initialisation: a ball around the root */
+    int lbs_weight_norm;  /* weight normalisation of the LBS network (SNARF) */
     float embed_omega;    /* sine frequency of the PIN space embedding */
     float occ_omega;      /* SIREN frequency omega_0 of the occupancy network */
     float lbs_softmax_scale;
@@ -84,6 +89,8 @@ typedef struct {
     int batch_frames;
     int points_per_batch;
     int train_init_bones; /* root-finding inits in training (<= J); all bones at test time */
+    int bootstrap_steps;  /* steps with SNARF's skeleton bootstrap losses (0: none) */
+    float surface_fraction; /* share of near-surface points in a batch (rest: the box) */
 } ins_config;
 
 const char *ins_preset_name(ins_preset p);
@@ -131,6 +138,12 @@ ins_real *ins_model_grads(ins_model *m);        /* [num_params], accumulated by 
 int ins_model_num_tensors(const ins_model *m);
 const ins_tensor_info *ins_model_tensor(const ins_model *m, int i);
 const float *ins_model_rest_joints(const ins_model *m); /* [J,3] */
+/* Model coordinates: x_model = scale (x - center) for canonical points (and, in the root's
+ * frame, for deformed ones). ins_model_create sets center to the root joint's rest position
+ * and scale 1; the trainer sets scale from the dataset's body height (docs/DESIGN.md), so
+ * a dataset in centimetres trains as the same one in metres. Stored in checkpoints. */
+ins_status ins_model_set_normalization(ins_model *m, const float *center, float scale);
+void ins_model_normalization(const ins_model *m, float *center, float *scale);
 const int *ins_model_parents(const ins_model *m);       /* [J] */
 void ins_model_zero_grad(ins_model *m);
 /* Fill every weight (including the zero-initialised last layers of the PINs) with random
@@ -139,14 +152,25 @@ void ins_model_randomize(ins_model *m, uint64_t seed, ins_real scale);
 
 /* ---- poses -------------------------------------------------------------------------- */
 
-/* A pose prepared for a model: bone transforms, their inverses and the pose code z. */
+/* A pose prepared for a model: bone transforms, their inverses and the pose code z.
+ * Inside, every pass works in model coordinates: the user's, normalised (ins_model_
+ * normalization) and taken into the root bone's frame, so where the character stands and
+ * faces changes neither the pose code nor what the PINs do (docs/DESIGN.md). */
 typedef struct {
     int n_bones;
-    ins_real bones[INS_MAX_BONES][12];     /* [R | t] row-major 3x4 */
+    ins_real bones[INS_MAX_BONES][12];     /* [R | t] row-major 3x4, as given */
     ins_real bones_inv[INS_MAX_BONES][12];
+    ins_real model_bones[INS_MAX_BONES][12];     /* in model coordinates; the root's is I */
+    ins_real model_bones_inv[INS_MAX_BONES][12];
+    ins_real to_model[12], to_world[12];  /* affine maps between deformed space and model's */
     ins_real *z;                           /* [pose_dim] pose code, owned */
     void *enc;                             /* bone-encoder activations for backward, owned */
 } ins_pose;
+
+/* The pose feature every variant's pose code comes from: each bone's rotation relative to
+ * its parent's, as the first two columns of that rotation minus the identity's (continuous,
+ * zero at the rest pose, blind to the root's motion), [6 J] (the root's six are 0). */
+void ins_pose_feature(ins_real *feat, const ins_real *bones, const int *parents, int J);
 
 /* bones: [J, 3, 4]. Fails with INS_ERR_INVALID on NaN/Inf or a non-rigid rotation. */
 ins_status ins_pose_prepare(ins_pose *pose, const ins_model *m, const ins_real *bones);
@@ -159,7 +183,7 @@ typedef enum { INS_COMBINE_MAX = 0, INS_COMBINE_BLEND } ins_combine;
 typedef struct {          /* all zero: defaults */
     const int *init_bones;  /* [n_init] bone indices for initial guesses; NULL: all bones */
     int n_init;
-    ins_combine combine;    /* MAX at evaluation, BLEND (softmax weight 5) in training */
+    ins_combine combine;    /* MAX at evaluation, BLEND (SNARF's softmax of 5 p) in training */
     ins_real tol;           /* Broyden residual threshold; 0: 1e-5 */
     int max_iter;           /* 0: 50 */
 } ins_query_opts;
@@ -178,6 +202,8 @@ typedef struct {
     long candidates;        /* candidates tried */
     long valid;             /* candidates whose root converged */
     long iterations;        /* Broyden iterations summed over all candidates */
+    long capped;            /* training: candidates whose implicit gradient was capped (a
+                               nearly singular skinning Jacobian) */
 } ins_query_stats;
 
 /* The logit given to points with no valid root: clearly outside. */
@@ -210,6 +236,20 @@ ins_status ins_skin_weights(const ins_model *m, const ins_pose *pose, const ins_
 ins_status ins_loss_backward(ins_model *m, int n_frames, const ins_real *bones,
                              const ins_real *points, const ins_real *labels, int n,
                              const ins_query_opts *opts, double *loss, ins_query_stats *stats);
+
+/* SNARF's bootstrap (SPEC 4; official code lib/snarf_model.py, lib/model/sample.py), which
+ * needs only the rest skeleton; its gradient accumulated (+=) into ins_model_grads:
+ * - bone occupancy, weight 1: for each of the F frames, 5 points along every bone (parent
+ *   joint to child joint at 0, 1/4 .. 1, each jittered by N(0, 0.1) and clamped), BCE of
+ *   the canonical occupancy (conditioned on that frame's pose where it is) against inside;
+ * - joint skinning weights, weight 10: every joint one-hot on its own bone and every child
+ *   joint one-hot on its parent's, MSE of the LBS network's weights (none for no-lbsnet).
+ * bones: [F, J, 3, 4]; seed: the jitter. *loss_occ, *loss_weights: the two unweighted losses
+ * (either may be NULL). Deterministic. */
+#define INS_BOOTSTRAP_OCC_WEIGHT 1.0
+#define INS_BOOTSTRAP_SKIN_WEIGHT 10.0
+ins_status ins_bootstrap_backward(ins_model *m, int n_frames, const ins_real *bones, uint64_t seed,
+                                  double *loss_occ, double *loss_weights);
 
 /* Adam with two learning-rate groups (PINs / rest), linear warm-up and L2 clipping of the
  * whole gradient, all from the config. Advances the step counter. Returns the gradient norm

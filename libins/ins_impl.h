@@ -95,20 +95,26 @@ typedef enum { INS_ACT_NONE = 0, INS_ACT_SOFTPLUS, INS_ACT_SINE } ins_act;
 typedef struct {
     int in, out;
     size_t w, b;  /* offsets of weight [out, in] and bias [out] in the parameter buffer */
+    int wn;       /* weight normalisation: w holds v, g the row gains [out]; W = g v / |v| */
+    size_t g;
 } ins_linear;
 
 typedef struct {
     int n_layers;
     ins_linear lin[INS_MAX_MLP_LAYERS];
-    int cond_dim;     /* last cond_dim inputs of layer 0 are a per-call vector (pose code) */
+    int cond_dim;     /* the last cond_dim inputs of layer cond_layer are a per-call vector */
+    int cond_layer;
+    int skip_layer;   /* > 0: this layer's input is [previous output, MLP input] / sqrt 2 */
     ins_act act;      /* after every layer but the last */
     ins_act last_act; /* after the last layer */
     ins_real beta;    /* Softplus sharpness */
     ins_real omega;   /* sine frequency */
 } ins_mlp;
 
-/* Activations saved by the forward: per layer, pre-activation and output. */
+/* Saved by the forward, per layer: its row input, effective weight, pre-activation, output. */
 typedef struct {
+    const ins_real *in[INS_MAX_MLP_LAYERS];
+    const ins_real *w[INS_MAX_MLP_LAYERS];
     ins_real *pre[INS_MAX_MLP_LAYERS];
     ins_real *post[INS_MAX_MLP_LAYERS];
 } ins_mlp_acts;
@@ -222,6 +228,9 @@ struct ins_model {
     ins_real *slot_grads; /* [INS_GRAD_SLOTS, n_params], allocated on first backward */
     float rest_joints[INS_MAX_BONES * 3];
     int parents[INS_MAX_BONES];
+    /* model coordinates (canonical): x_model = norm[3] * (x - norm[0..2]) */
+    float norm[4]; /* centre x, y, z and scale */
+    float model_joints[INS_MAX_BONES * 3]; /* rest joints in model coordinates */
 };
 
 int ins_model_uses_pose_code(const ins_model *m);
@@ -230,6 +239,12 @@ ins_status ins_skeleton_check(const int *parents, int J);
 /* Bone encoder backward (pose.c): parameter grads from dz [pose_dim] of a prepared pose. */
 void ins_bone_encoder_backward(ins_real *G, const ins_real *dz, const ins_pose *pose,
                                const ins_model *m);
+
+/* Between the user's coordinates and the model's (geometry.c): canonical points [n,3]. */
+ins_real *ins_canonical_to_model(ins_arena *ar, const ins_model *m, const ins_real *x, int n);
+void ins_canonical_to_user(ins_real *x, const ins_model *m, int n);
+/* out[n,3] = A in (any 3x4 affine A; out may equal in). */
+void ins_affine_apply_n(ins_real *out, const ins_real *A, const ins_real *in, int n);
 
 /* Small 3x3 / rigid helpers (geometry.c). */
 int ins_mat3_inverse(ins_real *inv, const ins_real *a); /* 0 if singular */
@@ -240,5 +255,6 @@ void ins_rigid_apply(ins_real *out, const ins_real *b, const ins_real *p);
 typedef struct { uint64_t s; } ins_rng;
 uint64_t ins_rng_next(ins_rng *r);
 double ins_rng_uniform(ins_rng *r); /* [0,1) */
+double ins_rng_normal(ins_rng *r);  /* standard normal */
 
 #endif

@@ -24,7 +24,20 @@ static ins_real seg_dist2(const ins_real *p, const float *a, const float *b)
     return d2;
 }
 
-/* Bone b moves its joint and the segments to its children rigidly. */
+/* Where q projects onto the segment a-b, unclamped (1 at b). */
+static ins_real seg_param(const ins_real *p, const float *a, const float *b)
+{
+    ins_real t = 0, len2 = 0;
+    for (int i = 0; i < 3; i++) {
+        t += (b[i] - a[i]) * (p[i] - a[i]);
+        len2 += (b[i] - a[i]) * (b[i] - a[i]);
+    }
+    return len2 > 0 ? t / len2 : 0;
+}
+
+/* Bone b moves its joint and the segments to its children rigidly. Past a child's joint a
+ * segment's nearest point is that joint, which the child bone owns: the segment does not
+ * count there, so the two are not an exact tie decided by rounding. */
 static int nearest_bone(const ins_lbs *l, const ins_real *q)
 {
     int best = 0;
@@ -33,7 +46,7 @@ static int nearest_bone(const ins_lbs *l, const ins_real *q)
         const float *jb = l->rest_joints + 3 * b;
         ins_real d = seg_dist2(q, jb, jb);
         for (int c = 0; c < l->n_bones; c++)
-            if (l->parents[c] == b) {
+            if (l->parents[c] == b && seg_param(q, jb, l->rest_joints + 3 * c) < 1) {
                 ins_real dc = seg_dist2(q, jb, l->rest_joints + 3 * c);
                 d = dc < d ? dc : d;
             }

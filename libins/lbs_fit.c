@@ -36,7 +36,8 @@ ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *wei
         for (int b = 0; b < J; b++) sum += weights[(size_t)r * J + b];
         for (int b = 0; b < J; b++) target[(size_t)r * J + b] = sum > 0 ? weights[(size_t)r * J + b] / sum : (ins_real)1 / J;
     }
-    ins_arena ar = {0};
+    ins_arena ar = {0}, keep = {0};
+    points = ins_canonical_to_model(&keep, m, points, n);
     double ce = 0;
     for (int t = 1; t <= steps; t++) {
         ins_arena_reset(&ar);
@@ -65,6 +66,7 @@ ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *wei
         }
     }
     ins_arena_free(&ar);
+    ins_arena_free(&keep);
     free(G), free(M1), free(M2), free(target);
     if (loss) *loss = ce;
     return isfinite(ce) ? INS_OK : ins_fail(INS_ERR_NUMERIC, "fitting the skin weights diverged");

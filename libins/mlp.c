@@ -1,6 +1,10 @@
-/* A multilayer perceptron over rows, with the pose code as an optional per-call input of
- * the first layer. Because the pose code is the same for every row of a call, its part of
- * the first layer is folded into the bias once per call instead of once per row. */
+/* A multilayer perceptron over rows, with three options SNARF's networks need:
+ * - a per-call vector (the pose code) entering one layer as its last inputs; it is the same
+ *   for every row of a call, so its part of that layer is folded into the bias once per call
+ *   instead of once per row;
+ * - a skip connection: one layer's input is [previous output, the MLP's input] / sqrt 2;
+ * - weight normalisation: a layer's weight is W = g v / |v| per output row, with v and g
+ *   the parameters (PyTorch's weight_norm, dim 0). W is formed once per call. */
 #include "ins_impl.h"
 
 #include <string.h>
@@ -22,19 +26,52 @@ static void act_forward(ins_real *out, const ins_real *pre, const ins_mlp *m, in
     else if (a == INS_ACT_SINE) ins_sine_forward(out, pre, m->omega, n);
 }
 
-/* bias + W[:, ix:] cond: the first layer's bias for this call. */
-static const ins_real *first_bias(ins_arena *ar, const ins_real *P, const ins_mlp *m,
-                                  const ins_real *cond)
+/* Inputs of layer i that come per row (the rest are the per-call vector). */
+static int row_inputs(const ins_mlp *m, int i)
 {
-    const ins_linear *L = &m->lin[0];
-    if (m->cond_dim == 0) return P + L->b;
-    int ix = L->in - m->cond_dim;
+    return m->lin[i].in - (i == m->cond_layer ? m->cond_dim : 0);
+}
+
+/* The MLP's own input width (without the per-call vector). */
+static int mlp_inputs(const ins_mlp *m)
+{
+    return row_inputs(m, 0);
+}
+
+/* 1/sqrt 2 on everything entering the skip layer (as SNARF's network), 1 elsewhere. */
+static ins_real input_scale(const ins_mlp *m, int i)
+{
+    return m->skip_layer > 0 && i == m->skip_layer ? (ins_real)0.70710678118654752440 : 1;
+}
+
+static const ins_real *layer_weights(ins_arena *ar, const ins_real *P, const ins_linear *L)
+{
+    if (!L->wn) return P + L->w;
+    ins_real *w = ins_arena_alloc(ar, (size_t)L->out * L->in);
+    for (int o = 0; o < L->out; o++) {
+        const ins_real *v = P + L->w + (size_t)o * L->in;
+        double s = 0;
+        for (int j = 0; j < L->in; j++) s += (double)v[j] * v[j];
+        ins_real k = s > 0 ? (ins_real)(P[L->g + o] / sqrt(s)) : 0;
+        for (int j = 0; j < L->in; j++) w[(size_t)o * L->in + j] = k * v[j];
+    }
+    return w;
+}
+
+/* bias + scale W[:, ix:] cond: layer i's bias for this call. */
+static const ins_real *layer_bias(ins_arena *ar, const ins_real *P, const ins_mlp *m, int i,
+                                  const ins_real *W, const ins_real *cond)
+{
+    const ins_linear *L = &m->lin[i];
+    if (m->cond_dim == 0 || i != m->cond_layer) return P + L->b;
+    int ix = row_inputs(m, i);
+    ins_real sc = input_scale(m, i);
     ins_real *b = ins_arena_alloc(ar, L->out);
     for (int o = 0; o < L->out; o++) {
-        const ins_real *w = P + L->w + (size_t)o * L->in + ix;
-        ins_real s = P[L->b + o];
+        const ins_real *w = W + (size_t)o * L->in + ix;
+        ins_real s = 0;
         for (int j = 0; j < m->cond_dim; j++) s += w[j] * cond[j];
-        b[o] = s;
+        b[o] = P[L->b + o] + sc * s;
     }
     return b;
 }
@@ -44,18 +81,30 @@ const ins_real *ins_mlp_forward(ins_mlp_acts *acts, ins_arena *ar, const ins_rea
                                 int n)
 {
     const ins_real *x = in;
+    int d_in = mlp_inputs(m);
     for (int i = 0; i < m->n_layers; i++) {
         const ins_linear *L = &m->lin[i];
-        int ix = i == 0 ? L->in - m->cond_dim : L->in;
-        const ins_real *bias = i == 0 ? first_bias(ar, P, m, cond) : P + L->b;
+        int ix = row_inputs(m, i);
+        const ins_real *W = layer_weights(ar, P, L);
+        if (m->skip_layer > 0 && i == m->skip_layer) {
+            ins_real *cat = ins_arena_alloc(ar, (size_t)n * ix), sc = input_scale(m, i);
+            int np = ix - d_in;
+            for (int r = 0; r < n; r++) {
+                for (int j = 0; j < np; j++) cat[(size_t)r * ix + j] = sc * x[(size_t)r * np + j];
+                for (int j = 0; j < d_in; j++) cat[(size_t)r * ix + np + j] = sc * in[(size_t)r * d_in + j];
+            }
+            x = cat;
+        }
         ins_real *pre = ins_arena_alloc(ar, (size_t)n * L->out);
-        ins_linear_forward(pre, x, P + L->w, L->in, bias, n, ix, L->out);
+        ins_linear_forward(pre, x, W, L->in, layer_bias(ar, P, m, i, W, cond), n, ix, L->out);
         ins_act a = layer_act(m, i);
         ins_real *post = pre;
         if (a != INS_ACT_NONE) {
             post = ins_arena_alloc(ar, (size_t)n * L->out);
             act_forward(post, pre, m, a, (size_t)n * L->out);
         }
+        acts->in[i] = x;
+        acts->w[i] = W;
         acts->pre[i] = pre;
         acts->post[i] = post;
         x = post;
@@ -63,11 +112,29 @@ const ins_real *ins_mlp_forward(ins_mlp_acts *acts, ins_arena *ar, const ins_rea
     return x;
 }
 
+/* dW (the effective weight's gradient) into the gradients of v and g. */
+static void weight_norm_backward(ins_real *G, const ins_real *P, const ins_linear *L,
+                                 const ins_real *dW)
+{
+    for (int o = 0; o < L->out; o++) {
+        const ins_real *v = P + L->w + (size_t)o * L->in, *d = dW + (size_t)o * L->in;
+        double s = 0, dot = 0;
+        for (int j = 0; j < L->in; j++) s += (double)v[j] * v[j], dot += (double)d[j] * v[j];
+        if (s <= 0) continue;
+        double nv = sqrt(s), g = P[L->g + o], u = dot / nv; /* dL/dg = dW . v/|v| */
+        G[L->g + o] += (ins_real)u;
+        for (int j = 0; j < L->in; j++)
+            G[L->w + (size_t)o * L->in + j] += (ins_real)(g / nv * (d[j] - u * v[j] / nv));
+    }
+}
+
 void ins_mlp_backward(ins_real *din, ins_real *G, ins_real *dcond, const ins_real *dout,
                       const ins_mlp_acts *acts, ins_arena *ar, const ins_real *P,
                       const ins_mlp *m, const ins_real *in, const ins_real *cond, int n)
 {
+    (void)in; /* the forward saved every layer's input, the first included */
     const ins_real *dpost = dout;
+    int d_in = mlp_inputs(m);
     for (int i = m->n_layers - 1; i >= 0; i--) {
         const ins_linear *L = &m->lin[i];
         size_t len = (size_t)n * L->out;
@@ -79,25 +146,36 @@ void ins_mlp_backward(ins_real *din, ins_real *G, ins_real *dcond, const ins_rea
             else ins_sine_backward(d, dpost, acts->pre[i], m->omega, len);
             dpre = d;
         }
-        int ix = i == 0 ? L->in - m->cond_dim : L->in;
-        const ins_real *x = i == 0 ? in : acts->post[i - 1];
-        ins_real *dx = NULL;
-        if (i > 0) dx = ins_arena_zalloc(ar, (size_t)n * ix);
-        else dx = din;
-        ins_linear_backward(dx, G ? G + L->w : NULL, G ? G + L->b : NULL, dpre, x, P + L->w,
-                            L->in, n, ix, L->out);
-        if (i == 0 && m->cond_dim > 0 && (G || dcond)) {
-            /* the pose code's columns see the column sums of dpre */
-            ins_real *colsum = ins_arena_zalloc(ar, L->out);
+        int ix = row_inputs(m, i), skip = m->skip_layer > 0 && i == m->skip_layer;
+        const ins_real *W = acts->w[i];
+        ins_real *dW = NULL;
+        if (G) dW = L->wn ? ins_arena_zalloc(ar, (size_t)L->out * L->in) : G + L->w;
+        ins_real *dx = i == 0 && !skip ? din : ins_arena_zalloc(ar, (size_t)n * ix);
+        ins_linear_backward(dx, dW, G ? G + L->b : NULL, dpre, acts->in[i], W, L->in, n, ix, L->out);
+        if (i == m->cond_layer && m->cond_dim > 0 && (G || dcond)) {
+            /* the per-call vector's columns see the column sums of dpre */
+            ins_real *colsum = ins_arena_zalloc(ar, L->out), sc = input_scale(m, i);
             for (int r = 0; r < n; r++)
                 for (int o = 0; o < L->out; o++) colsum[o] += dpre[(size_t)r * L->out + o];
             for (int o = 0; o < L->out; o++) {
-                const ins_real *w = P + L->w + (size_t)o * L->in + ix;
+                const ins_real *w = W + (size_t)o * L->in + ix;
                 for (int j = 0; j < m->cond_dim; j++) {
-                    if (G) G[L->w + (size_t)o * L->in + ix + j] += colsum[o] * cond[j];
-                    if (dcond) dcond[j] += w[j] * colsum[o];
+                    if (dW) dW[(size_t)o * L->in + ix + j] += sc * colsum[o] * cond[j];
+                    if (dcond) dcond[j] += sc * w[j] * colsum[o];
                 }
             }
+        }
+        if (G && L->wn) weight_norm_backward(G, P, L, dW);
+        if (skip) { /* split the concatenated input's gradient */
+            ins_real sc = input_scale(m, i);
+            int np = ix - d_in;
+            ins_real *dprev = ins_arena_alloc(ar, (size_t)n * np);
+            for (int r = 0; r < n; r++) {
+                for (int j = 0; j < np; j++) dprev[(size_t)r * np + j] = sc * dx[(size_t)r * ix + j];
+                if (din)
+                    for (int j = 0; j < d_in; j++) din[(size_t)r * d_in + j] += sc * dx[(size_t)r * ix + np + j];
+            }
+            dx = dprev;
         }
         dpost = dx;
     }

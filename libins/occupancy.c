@@ -15,7 +15,8 @@ static void occupancy_tile(void *p, ins_arena *ar, long tile, long start, int le
     (void)tile;
     const occupancy_job *j = p;
     ins_mlp_acts acts;
-    const ins_real *s = ins_mlp_forward(&acts, ar, j->m->params, &j->m->occ, j->xc + 3 * start, j->z, len);
+    const ins_real *xm = ins_canonical_to_model(ar, j->m, j->xc + 3 * start, len);
+    const ins_real *s = ins_mlp_forward(&acts, ar, j->m->params, &j->m->occ, xm, j->z, len);
     memcpy(j->logit + start, s, sizeof(ins_real) * len);
 }
 

@@ -1,21 +1,70 @@
-/* A pose for one frame: the bone transforms checked and inverted, and the pose code z from
- * the bone encoder (a per-bone MLP with shared weights, concatenated, then a linear map). */
+/* A pose for one frame: the bone transforms checked and inverted, taken into model
+ * coordinates, and the pose code z from the bone encoder: the pose feature (each bone's
+ * rotation relative to its parent), through a per-bone MLP with shared weights (INS) or
+ * not (SNARF), concatenated, then a linear map. */
 #include "ins_impl.h"
 
 #include <string.h>
 
 typedef struct {
     ins_arena ar;
-    ins_real *feat_in;  /* [J, 9] encoder input */
+    ins_real *feat_in;  /* [J, 6] encoder input: the pose feature */
     ins_mlp_acts bone, out;
 } encoder_state;
 
-/* A bone's transform as the encoder sees it: the first two rotation columns, then t. */
-static void bone_features(ins_real *f, const ins_real *b)
+void ins_pose_feature(ins_real *feat, const ins_real *bones, const int *parents, int J)
 {
-    f[0] = b[0], f[1] = b[4], f[2] = b[8];
-    f[3] = b[1], f[4] = b[5], f[5] = b[9];
-    f[6] = b[3], f[7] = b[7], f[8] = b[11];
+    for (int b = 0; b < J; b++) {
+        ins_real *f = feat + 6 * b;
+        int p = parents[b];
+        if (p < 0) {
+            for (int i = 0; i < 6; i++) f[i] = 0;
+            continue;
+        }
+        const ins_real *Rp = bones + 12 * p, *Rb = bones + 12 * b;
+        for (int c = 0; c < 2; c++) /* column c of Rp^T Rb, minus the identity's */
+            for (int i = 0; i < 3; i++) {
+                ins_real s = 0;
+                for (int k = 0; k < 3; k++) s += Rp[k * 4 + i] * Rb[k * 4 + c];
+                f[3 * c + i] = s - (i == c);
+            }
+    }
+}
+
+/* to_model = S B_0^-1 and the bones S B_0^-1 B_b S^-1, with S(x) = k (x - c). */
+static void model_frame(ins_pose *pose, const ins_model *m)
+{
+    int J = m->cfg.n_bones;
+    const ins_real *B0 = pose->bones[0];
+    ins_real k = m->norm[3], c[3] = {m->norm[0], m->norm[1], m->norm[2]};
+    ins_real inv0[12];
+    ins_rigid_inverse(inv0, B0);
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            pose->to_model[i * 4 + j] = k * inv0[i * 4 + j];
+            pose->to_world[i * 4 + j] = B0[i * 4 + j] / k;
+        }
+        pose->to_model[i * 4 + 3] = k * (inv0[i * 4 + 3] - c[i]);
+        pose->to_world[i * 4 + 3] = B0[i * 4] * c[0] + B0[i * 4 + 1] * c[1] + B0[i * 4 + 2] * c[2] + B0[i * 4 + 3];
+    }
+    for (int b = 0; b < J; b++) {
+        ins_real M[12], *out = pose->model_bones[b];
+        const ins_real *Bb = pose->bones[b];
+        for (int i = 0; i < 3; i++) { /* M = B_0^-1 B_b */
+            for (int j = 0; j < 4; j++) {
+                ins_real s = 0;
+                for (int q = 0; q < 3; q++) s += inv0[i * 4 + q] * Bb[q * 4 + j];
+                M[i * 4 + j] = s;
+            }
+            M[i * 4 + 3] += inv0[i * 4 + 3];
+        }
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 3; j++) out[i * 4 + j] = M[i * 4 + j];
+            ins_real rc = M[i * 4] * c[0] + M[i * 4 + 1] * c[1] + M[i * 4 + 2] * c[2];
+            out[i * 4 + 3] = k * (rc + M[i * 4 + 3] - c[i]);
+        }
+        ins_rigid_inverse(pose->model_bones_inv[b], out);
+    }
 }
 
 /* Rigid within float noise: R^T R = I and det R = +1. */
@@ -47,6 +96,7 @@ ins_status ins_pose_prepare(ins_pose *pose, const ins_model *m, const ins_real *
         memcpy(pose->bones[b], bones + 12 * b, sizeof(ins_real) * 12);
         ins_rigid_inverse(pose->bones_inv[b], pose->bones[b]);
     }
+    model_frame(pose, m);
     int P = m->cfg.pose_dim;
     pose->z = calloc(P > 0 ? P : 1, sizeof(ins_real));
     encoder_state *st = calloc(1, sizeof *st);
@@ -57,10 +107,11 @@ ins_status ins_pose_prepare(ins_pose *pose, const ins_model *m, const ins_real *
     }
     pose->enc = st;
     if (!ins_model_uses_pose_code(m)) return INS_OK;
-    st->feat_in = ins_arena_alloc(&st->ar, (size_t)J * 9);
-    for (int b = 0; b < J; b++) bone_features(st->feat_in + 9 * b, pose->bones[b]);
-    const ins_real *feat = ins_mlp_forward(&st->bone, &st->ar, m->params, &m->bone_mlp,
-                                           st->feat_in, NULL, J);
+    st->feat_in = ins_arena_alloc(&st->ar, (size_t)J * 6);
+    ins_pose_feature(st->feat_in, bones, m->parents, J);
+    const ins_real *feat = st->feat_in;
+    if (m->cfg.bone_layers > 0)
+        feat = ins_mlp_forward(&st->bone, &st->ar, m->params, &m->bone_mlp, st->feat_in, NULL, J);
     const ins_real *z = ins_mlp_forward(&st->out, &st->ar, m->params, &m->bone_out, feat, NULL, 1);
     memcpy(pose->z, z, sizeof(ins_real) * P);
     return INS_OK;
@@ -73,11 +124,15 @@ void ins_bone_encoder_backward(ins_real *G, const ins_real *dz, const ins_pose *
     encoder_state *st = pose->enc;
     int J = m->cfg.n_bones;
     ins_arena_mark mk = ins_arena_save(&st->ar);
-    const ins_real *feat = st->bone.post[m->bone_mlp.n_layers - 1];
-    ins_real *dfeat = ins_arena_zalloc(&st->ar, (size_t)J * m->cfg.bone_feat);
-    ins_mlp_backward(dfeat, G, NULL, dz, &st->out, &st->ar, m->params, &m->bone_out, feat, NULL, 1);
-    ins_mlp_backward(NULL, G, NULL, dfeat, &st->bone, &st->ar, m->params, &m->bone_mlp,
-                     st->feat_in, NULL, J);
+    if (m->cfg.bone_layers == 0) { /* the feature goes straight into the linear map */
+        ins_mlp_backward(NULL, G, NULL, dz, &st->out, &st->ar, m->params, &m->bone_out, st->feat_in, NULL, 1);
+    } else {
+        const ins_real *feat = st->bone.post[m->bone_mlp.n_layers - 1];
+        ins_real *dfeat = ins_arena_zalloc(&st->ar, (size_t)J * m->cfg.bone_feat);
+        ins_mlp_backward(dfeat, G, NULL, dz, &st->out, &st->ar, m->params, &m->bone_out, feat, NULL, 1);
+        ins_mlp_backward(NULL, G, NULL, dfeat, &st->bone, &st->ar, m->params, &m->bone_mlp,
+                         st->feat_in, NULL, J);
+    }
     ins_arena_restore(&st->ar, mk);
 }
 

@@ -8,6 +8,11 @@
 #include <string.h>
 
 #define BLEND_WEIGHT 5 /* softmax weight of the training-time candidate blend (SNARF's) */
+#define BLEND_EPS 1.1920929e-7 /* PyTorch's clamp of a probability (float epsilon) */
+/* The implicit gradient u = J^-T g of a candidate grows as 1/sigma_min(J) near a fold of
+ * the skinning field; it is capped at this multiple of |g| (what a rigid J gives), so one
+ * candidate at a fold cannot dominate a step (docs/DESIGN.md, "Gradients"). */
+#define IMPLICIT_GAIN_CAP 10
 
 typedef struct {
     const ins_model *m;
@@ -35,17 +40,24 @@ static double bce(double logit, double label)
     return fmax(logit, 0) - logit * label + log1p(exp(-fabs(logit)));
 }
 
-/* Solve J^T u = g for a 3x3 J; u = 0 where J is singular (then no gradient flows). */
-static void solve_transposed(ins_real *u, const ins_real *J, const ins_real *g)
+/* Solve J^T u = g for a 3x3 J; u = 0 where J is singular (then no gradient flows), and |u|
+ * capped at IMPLICIT_GAIN_CAP |g|. Returns 1 when it capped. */
+static int solve_transposed(ins_real *u, const ins_real *J, const ins_real *g)
 {
     ins_real Jt[9], inv[9];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) Jt[i * 3 + j] = J[j * 3 + i];
     if (!ins_mat3_inverse(inv, Jt)) {
         u[0] = u[1] = u[2] = 0;
-        return;
+        return 1;
     }
     for (int i = 0; i < 3; i++) u[i] = inv[i * 3] * g[0] + inv[i * 3 + 1] * g[1] + inv[i * 3 + 2] * g[2];
+    double nu = sqrt((double)u[0] * u[0] + (double)u[1] * u[1] + (double)u[2] * u[2]);
+    double ng = sqrt((double)g[0] * g[0] + (double)g[1] * g[1] + (double)g[2] * g[2]);
+    if (!(nu > IMPLICIT_GAIN_CAP * ng)) return 0;
+    ins_real k = (ins_real)(IMPLICIT_GAIN_CAP * ng / nu);
+    for (int i = 0; i < 3; i++) u[i] *= k;
+    return 1;
 }
 
 static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, ins_query_out *out,
@@ -54,12 +66,15 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
     const ins_model *m = job->m;
     const ins_real *P = m->params;
     const ins_real *z = job->pose->z;
-    const ins_real(*bones)[12] = (const ins_real(*)[12])job->pose->bones;
-    const ins_real(*bones_inv)[12] = (const ins_real(*)[12])job->pose->bones_inv;
+    const ins_real(*bones)[12] = (const ins_real(*)[12])job->pose->model_bones;
+    const ins_real(*bones_inv)[12] = (const ins_real(*)[12])job->pose->model_bones_inv;
     int K = job->K, train = job->G != NULL;
 
-    /* 1. x' = H_d(x_d) */
+    /* 1. x' = H_d(x_d), in model coordinates */
     ins_pin_acts acts_d, acts_c;
+    ins_real *xm = ins_arena_alloc(ar, (size_t)n * 3);
+    ins_affine_apply_n(xm, job->pose->to_model, xd, n);
+    xd = xm;
     ins_real *xp = ins_arena_alloc(ar, (size_t)n * 3);
     ins_pin_forward(xp, train ? &acts_d : NULL, ar, P, &m->pin_d, z, xd, n);
 
@@ -100,31 +115,44 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
             logit[r] = s[best];
             blend_w[best] = 1;
         } else {
-            ins_real mx = s[i0], sum = 0, l = 0;
-            for (int i = i0 + 1; i < i1; i++) mx = s[i] > mx ? s[i] : mx;
+            /* SNARF's blend (lib/model/helpers.py, masked_softmax): probabilities p_k =
+               sigmoid(s_k) weighted by softmax(5 p), p = sum a_k p_k, back to a logit.
+               d logit / d s_k = a_k (1 + 5 (p_k - p)) p_k (1 - p_k) / (p (1 - p)), and 0
+               where p is clamped. */
+            double mx = 0, sum = 0, p = 0;
             for (int i = i0; i < i1; i++) {
-                blend_w[i] = r_exp(BLEND_WEIGHT * (s[i] - mx));
-                sum += blend_w[i];
+                double pk = 1 / (1 + exp(-(double)s[i]));
+                blend_w[i] = (ins_real)pk;
+                mx = pk > mx ? pk : mx;
             }
+            double a[INS_MAX_BONES];
+            for (int i = i0; i < i1; i++) sum += a[i - i0] = exp(BLEND_WEIGHT * (blend_w[i] - mx));
+            for (int i = i0; i < i1; i++) p += a[i - i0] / sum * blend_w[i];
+            int clamped = p < BLEND_EPS || p > 1 - BLEND_EPS;
+            p = p < BLEND_EPS ? BLEND_EPS : (p > 1 - BLEND_EPS ? 1 - BLEND_EPS : p);
+            logit[r] = (ins_real)log(p / (1 - p));
             for (int i = i0; i < i1; i++) {
-                blend_w[i] /= sum;
-                l += blend_w[i] * s[i];
+                double pk = blend_w[i], ak = a[i - i0] / sum;
+                blend_w[i] = clamped ? 0 : (ins_real)(ak * (1 + BLEND_WEIGHT * (pk - p)) * pk * (1 - pk) / (p * (1 - p)));
             }
-            logit[r] = l;
-            /* d l / d s_i = a_i (1 + w (s_i - l)) */
-            for (int i = i0; i < i1; i++) blend_w[i] *= 1 + BLEND_WEIGHT * (s[i] - l);
         }
         i0 = i1;
     }
 
     if (out->logit) memcpy(out->logit, logit, sizeof(ins_real) * n);
     if (out->cand_valid) memcpy(out->cand_valid, valid, (size_t)n * K);
-    if (out->cand_q) memcpy(out->cand_q, q, sizeof(ins_real) * 3 * n * K);
+    if (out->cand_q) {
+        memcpy(out->cand_q, q, sizeof(ins_real) * 3 * n * K);
+        ins_canonical_to_user(out->cand_q, m, n * K);
+    }
     if (out->cand_xc || out->cand_logit) {
         if (out->cand_xc) memset(out->cand_xc, 0, sizeof(ins_real) * 3 * n * K);
         for (int c = 0; out->cand_logit && c < n * K; c++) out->cand_logit[c] = INS_NO_ROOT_LOGIT;
         for (int i = 0; i < nv; i++) {
-            if (out->cand_xc) memcpy(out->cand_xc + 3 * vidx[i], xc + 3 * i, sizeof(ins_real) * 3);
+            if (out->cand_xc) {
+                memcpy(out->cand_xc + 3 * vidx[i], xc + 3 * i, sizeof(ins_real) * 3);
+                ins_canonical_to_user(out->cand_xc + 3 * vidx[i], m, 1);
+            }
             if (out->cand_logit) out->cand_logit[vidx[i]] = s[i];
         }
     }
@@ -159,7 +187,7 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
     ins_real *u = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
     ins_real *dxp = ins_arena_zalloc(ar, (size_t)n * 3);
     for (int i = 0; i < nv; i++) {
-        solve_transposed(u + 3 * i, Jac + 9 * i, dq + 3 * i);
+        st->capped += solve_transposed(u + 3 * i, Jac + 9 * i, dq + 3 * i);
         for (int a = 0; a < 3; a++) {
             dxp[3 * (vidx[i] / K) + a] += u[3 * i + a];
             u[3 * i + a] = -u[3 * i + a];
@@ -219,6 +247,7 @@ static void add_stats(ins_query_stats *a, const ins_query_stats *b)
     a->candidates += b->candidates;
     a->valid += b->valid;
     a->iterations += b->iterations;
+    a->capped += b->capped;
 }
 
 static ins_query_out tile_out(const ins_query_out *o, long start, int K)

@@ -14,3 +14,9 @@ double ins_rng_uniform(ins_rng *r)
 {
     return (double)(ins_rng_next(r) >> 11) * (1.0 / 9007199254740992.0);
 }
+
+double ins_rng_normal(ins_rng *r)
+{
+    double u = 1 - ins_rng_uniform(r), v = ins_rng_uniform(r); /* Box-Muller; u in (0,1] */
+    return sqrt(-2 * log(u)) * cos(2 * M_PI * v);
+}

@@ -200,3 +200,32 @@ ins_status ins_dataset_rest_skin(const ins_dataset *d, float **points, float **w
     ins_io_mesh_free(&mesh);
     return s;
 }
+
+ins_status ins_dataset_body_size(const ins_dataset *d, double *size)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/rest/mesh.ply", d->dir);
+    FILE *f = fopen(path, "rb");
+    if (f) fclose(f);
+    else ins_dataset_frame_path(d, 0, path, sizeof path); /* scans: the first frame */
+    ins_io_mesh mesh = {0};
+    if (ins_io_mesh_read(path, &mesh)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < mesh.num_vertices; i++)
+        for (int a = 0; a < 3; a++) {
+            lo[a] = fmin(lo[a], mesh.positions[3 * i + a]);
+            hi[a] = fmax(hi[a], mesh.positions[3 * i + a]);
+        }
+    ins_io_mesh_free(&mesh);
+    *size = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
+    if (!(*size > 0) || !isfinite(*size)) return ins_fail(INS_ERR_FORMAT, "%s has no extent", path);
+    return INS_OK;
+}
+
+ins_status ins_dataset_normalize_model(ins_model *m, const ins_dataset *d)
+{
+    double size;
+    ins_status s = ins_dataset_body_size(d, &size);
+    if (s) return s;
+    return ins_model_set_normalization(m, ins_dataset_rest_joints(d), (float)(INS_BODY_SIZE / size));
+}

@@ -67,7 +67,7 @@ static ins_status load(ins_frame_samples *fs, int frame)
 }
 
 ins_status ins_frame_samples_get(void *ctx, int frame, const float **points,
-                                 const float **labels, int *n)
+                                 const float **labels, int *n, int *n_surface)
 {
     ins_frame_samples *fs = ctx;
     ins_status s = load(fs, frame);
@@ -75,6 +75,7 @@ ins_status ins_frame_samples_get(void *ctx, int frame, const float **points,
     *points = fs->frames[frame].set.points;
     *labels = fs->frames[frame].labels;
     *n = (int)fs->frames[frame].set.num_points;
+    *n_surface = (int)fs->frames[frame].set.num_surface;
     return INS_OK;
 }
 

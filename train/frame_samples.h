@@ -14,7 +14,7 @@ ins_status ins_frame_samples_open(ins_frame_samples **out, const ins_dataset *d,
                                   size_t points, int progress);
 /* An ins_samples_fn: ctx is the ins_frame_samples. */
 ins_status ins_frame_samples_get(void *ctx, int frame, const float **points,
-                                 const float **labels, int *n);
+                                 const float **labels, int *n, int *n_surface);
 /* The whole set of a frame (labels as 0/1 bytes, kinds surface/uniform), loading it. */
 ins_status ins_frame_samples_set(ins_frame_samples *fs, int frame, const float **points,
                                  const unsigned char **labels, const unsigned char **kinds,

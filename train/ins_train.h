@@ -27,15 +27,30 @@ void ins_dataset_frame_path(const ins_dataset *d, int frame, char *buf, size_t s
  * rest/skin.safetensors), malloc'd; an error when the dataset has none. */
 ins_status ins_dataset_rest_skin(const ins_dataset *d, float **points, float **weights, int *n);
 
+/* The body's size in dataset units: the largest side of the rest mesh's bounding box
+ * (rest/mesh.ply), or of the first frame's mesh when there is no rest mesh. */
+ins_status ins_dataset_body_size(const ins_dataset *d, double *size);
+
+/* The model coordinates a dataset trains in (ins_model_set_normalization): centred on the
+ * root's rest position and scaled so the body is INS_BODY_SIZE across, the size SNARF's
+ * networks and initialisation were made for (SMPL in metres). */
+#define INS_BODY_SIZE 1.7
+ins_status ins_dataset_normalize_model(ins_model *m, const ins_dataset *d);
+
 /* "0-7,12,20-30" -> sorted distinct frame indices, each < n_frames. *out is malloc'd. */
 ins_status ins_frames_parse(const char *list, int n_frames, int **out, int *count);
 
 /* ---- training ------------------------------------------------------------------------- */
 
 /* Labelled points of one frame: points [n,3] and labels [n] in {0,1}, valid until the next
- * call for any frame. */
+ * call for any frame; the first *n_surface of them are the near-surface points, the rest
+ * the box's (*n_surface = 0: no such split, every point is drawn alike). */
 typedef ins_status (*ins_samples_fn)(void *ctx, int frame, const float **points,
-                                     const float **labels, int *n);
+                                     const float **labels, int *n, int *n_surface);
+
+/* Measures a model during training for its learning curve: mean IoUs over unseen frames. */
+typedef ins_status (*ins_eval_fn)(void *ctx, const ins_model *m, double *iou_bbox,
+                                  double *iou_surface);
 
 typedef struct {               /* all zero: defaults */
     const char *out;           /* checkpoint path (required) */
@@ -47,17 +62,29 @@ typedef struct {               /* all zero: defaults */
     int progress;              /* progress bar on standard error */
     const char *log_csv;       /* NULL: OUT with .csv; "" for none */
     const char *loss_png;      /* NULL: OUT with .png; "" for none */
+    double time_limit;         /* > 0: stop (with a checkpoint) once training has run this
+                                  many wall-clock seconds in this call */
+    int bootstrap;             /* -1: none; otherwise the model's bootstrap_steps */
+    ins_eval_fn eval;          /* NULL: no learning curve */
+    void *eval_ctx;
+    int eval_every;            /* steps between evaluations (and at the first and last step) */
+    const char *eval_csv;      /* NULL: OUT with .eval.csv */
 } ins_train_opts;
 
 typedef struct {
     long steps_done;           /* steps run by this call */
+    double train_seconds;      /* training wall-clock seconds, evaluations excluded, over
+                                  the whole run (resumed runs continue the earlier count) */
     double last_loss;
     double seconds;
     double no_root_fraction;   /* over the last logged step */
 } ins_train_report;
 
-/* The K root-finding inits used in training: farthest-point sampling of the rest joints
- * from the root, so they spread over the body. init [cfg.train_init_bones]. */
+/* The K root-finding inits used in training: the root, then the K - 1 bones of longest
+ * reach (a joint's distance to the centroid of its children's joints: the length of the
+ * segment the bone moves rigidly; 0 for leaves), ties to the lower index. On SMPL's
+ * skeleton with K = 9 this is SNARF's hand-picked set (pelvis, hips, knees, shoulders,
+ * elbows). init [cfg.train_init_bones]. */
 void ins_train_init_bones(const ins_model *m, int *init);
 
 /* Runs Adam steps from ins_model_step(m) to opts->steps, checkpointing atomically every

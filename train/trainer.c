@@ -17,8 +17,13 @@
 
 typedef struct {
     long step;
-    double loss, grad_norm, points_per_s, no_root, seconds;
+    double loss, grad_norm, points_per_s, no_root, seconds, bootstrap;
 } log_row;
+
+typedef struct {
+    long step;
+    double seconds, iou_bbox, iou_surface;
+} eval_row;
 
 typedef struct {
     log_row *rows;
@@ -61,19 +66,31 @@ void ins_train_init_bones(const ins_model *m, int *init)
 {
     const ins_config *c = ins_model_config(m);
     const float *j = ins_model_rest_joints(m);
-    int J = c->n_bones, K = c->train_init_bones;
-    double d[INS_MAX_BONES];
-    for (int b = 0; b < J; b++) d[b] = INFINITY;
-    int pick = 0;
-    for (int k = 0; k < K; k++) {
-        init[k] = pick;
+    const int *par = ins_model_parents(m);
+    int J = c->n_bones, K = c->train_init_bones, root = 0;
+    double reach[INS_MAX_BONES];
+    for (int b = 0; b < J; b++) {
+        double cen[3] = {0, 0, 0};
+        int nc = 0;
+        for (int k = 0; k < J; k++)
+            if (par[k] == b) {
+                for (int a = 0; a < 3; a++) cen[a] += j[3 * k + a];
+                nc++;
+            }
+        double d2 = 0;
+        for (int a = 0; nc && a < 3; a++) d2 += pow(cen[a] / nc - j[3 * b + a], 2);
+        reach[b] = sqrt(d2);
+        if (par[b] < 0) root = b;
+    }
+    int used[INS_MAX_BONES] = {0};
+    init[0] = root;
+    used[root] = 1;
+    for (int k = 1; k < K; k++) {
         int best = -1;
-        for (int b = 0; b < J; b++) {
-            double dx = j[3 * b] - j[3 * pick], dy = j[3 * b + 1] - j[3 * pick + 1], dz = j[3 * b + 2] - j[3 * pick + 2];
-            d[b] = fmin(d[b], dx * dx + dy * dy + dz * dz);
-            if (best < 0 || d[b] > d[best]) best = b;
-        }
-        pick = best;
+        for (int b = 0; b < J; b++)
+            if (!used[b] && (best < 0 || reach[b] > reach[best])) best = b;
+        init[k] = best;
+        used[best] = 1;
     }
 }
 
@@ -110,9 +127,9 @@ static void log_load(train_log *l, const char *path, long upto)
     if (!f) return;
     char line[512];
     while (fgets(line, sizeof line, f)) {
-        log_row r;
-        if (sscanf(line, "%ld,%lf,%lf,%lf,%lf,%lf", &r.step, &r.loss, &r.grad_norm, &r.points_per_s,
-                   &r.no_root, &r.seconds) == 6 && r.step <= upto)
+        log_row r = {0};
+        if (sscanf(line, "%ld,%lf,%lf,%lf,%lf,%lf,%lf", &r.step, &r.loss, &r.grad_norm, &r.points_per_s,
+                   &r.no_root, &r.seconds, &r.bootstrap) >= 6 && r.step <= upto)
             log_push(l, r);
     }
     fclose(f);
@@ -122,13 +139,63 @@ static ins_status log_write(const train_log *l, const char *path)
 {
     ins_io_atomic_file f;
     if (ins_io_atomic_open(&f, path)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
-    fprintf(f.stream, "step,loss,grad_norm,points_per_s,no_root_fraction,seconds\n");
+    fprintf(f.stream, "step,loss,grad_norm,points_per_s,no_root_fraction,seconds,bootstrap_loss\n");
     for (int i = 0; i < l->n; i++)
-        fprintf(f.stream, "%ld,%.9g,%.9g,%.6g,%.6g,%.6g\n", l->rows[i].step, l->rows[i].loss,
-                l->rows[i].grad_norm, l->rows[i].points_per_s, l->rows[i].no_root, l->rows[i].seconds);
+        fprintf(f.stream, "%ld,%.9g,%.9g,%.6g,%.6g,%.6g,%.6g\n", l->rows[i].step, l->rows[i].loss,
+                l->rows[i].grad_norm, l->rows[i].points_per_s, l->rows[i].no_root, l->rows[i].seconds,
+                l->rows[i].bootstrap);
     if (ferror(f.stream)) {
         ins_io_atomic_abort(&f);
         return ins_fail(INS_ERR_IO, "cannot write the training log %s", path);
+    }
+    if (ins_io_atomic_commit(&f)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+    return INS_OK;
+}
+
+typedef struct {
+    eval_row *rows;
+    int n, cap;
+} eval_log;
+
+static int eval_push(eval_log *l, eval_row r)
+{
+    if (l->n == l->cap) {
+        int cap = l->cap ? 2 * l->cap : 64;
+        eval_row *p = realloc(l->rows, sizeof *p * cap);
+        if (!p) return 0;
+        l->rows = p;
+        l->cap = cap;
+    }
+    l->rows[l->n++] = r;
+    return 1;
+}
+
+static void eval_load(eval_log *l, const char *path, long upto)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) return;
+    char line[512];
+    while (fgets(line, sizeof line, f)) {
+        eval_row r;
+        if (sscanf(line, "%ld,%lf,%lf,%lf", &r.step, &r.seconds, &r.iou_bbox, &r.iou_surface) == 4 &&
+            r.step <= upto)
+            eval_push(l, r);
+    }
+    fclose(f);
+}
+
+/* The learning curve's data (ins curves reads it by its header's names). */
+static ins_status eval_write(const eval_log *l, const char *path)
+{
+    ins_io_atomic_file f;
+    if (ins_io_atomic_open(&f, path)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+    fprintf(f.stream, "step,seconds,iou_bbox,iou_surface\n");
+    for (int i = 0; i < l->n; i++)
+        fprintf(f.stream, "%ld,%.6g,%.6g,%.6g\n", l->rows[i].step, l->rows[i].seconds,
+                l->rows[i].iou_bbox, l->rows[i].iou_surface);
+    if (ferror(f.stream)) {
+        ins_io_atomic_abort(&f);
+        return ins_fail(INS_ERR_IO, "cannot write the learning-curve log %s", path);
     }
     if (ins_io_atomic_commit(&f)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
     return INS_OK;
@@ -182,6 +249,22 @@ static ins_status save_all(const ins_model *m, const train_log *l, const char *o
     return s;
 }
 
+/* Points of one frame for a batch: surface_fraction of them near the surface, the rest
+ * from the box (SNARF: 2000 + 250 a frame), each drawn with replacement. */
+static void draw_points(ins_real *pts, ins_real *lab, int per, const float *P, const float *L,
+                        int n, int n_surface, double surface_fraction, stream *r)
+{
+    int split = n_surface > 0 && n_surface < n;
+    int ns = split ? (int)lround(per * surface_fraction) : per;
+    for (int i = 0; i < per; i++) {
+        int k = !split ? (int)below(r, (uint64_t)n)
+                : i < ns ? (int)below(r, (uint64_t)n_surface)
+                         : n_surface + (int)below(r, (uint64_t)(n - n_surface));
+        for (int a = 0; a < 3; a++) pts[3 * i + a] = P[3 * k + a];
+        lab[i] = L[k];
+    }
+}
+
 ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samples, void *ctx,
                          const ins_train_opts *o, ins_train_report *report)
 {
@@ -197,9 +280,13 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
     ins_real *bones = malloc(sizeof(ins_real) * B * J * 12);
     ins_real *pts = malloc(sizeof(ins_real) * 3 * (size_t)B * per), *lab = malloc(sizeof(ins_real) * (size_t)B * per);
     char *csv = o->log_csv ? NULL : with_ext(o->out, ".csv"), *png = o->loss_png ? NULL : with_ext(o->out, ".png");
+    char *ecsv = o->eval_csv ? NULL : with_ext(o->out, ".eval.csv");
     const char *csv_path = o->log_csv ? o->log_csv : csv, *png_path = o->loss_png ? o->loss_png : png;
+    const char *eval_path = o->eval_csv ? o->eval_csv : ecsv;
     train_log log = {0};
-    ins_status s = frames && pick && bones && pts && lab && (o->log_csv || csv) && (o->loss_png || png)
+    eval_log elog = {0};
+    ins_status s = frames && pick && bones && pts && lab && (o->log_csv || csv) && (o->loss_png || png) &&
+                           (o->eval_csv || ecsv)
                        ? INS_OK : ins_fail(INS_ERR_NOMEM, "out of memory");
     for (int i = 0; !s && i < n_frames; i++) {
         frames[i] = o->frames ? o->frames[i] : i;
@@ -210,11 +297,18 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
     ins_train_init_bones(m, init);
     ins_query_opts qo = {.init_bones = init, .n_init = c->train_init_bones, .combine = INS_COMBINE_BLEND};
     long first = ins_model_step(m), every = o->checkpoint_every > 0 ? o->checkpoint_every : CHECKPOINT_EVERY;
+    long boot_steps = o->bootstrap < 0 ? 0 : c->bootstrap_steps;
     if (!s && first > 0 && csv_path && *csv_path) log_load(&log, csv_path, first);
+    if (!s && first > 0 && o->eval && eval_path && *eval_path) eval_load(&elog, eval_path, first);
     remove_stale_temps(o->out);
     remove_stale_temps(csv_path);
     remove_stale_temps(png_path);
-    double t0 = now(), loss = NAN, no_root = 0;
+    if (o->eval) remove_stale_temps(eval_path);
+    /* training seconds continue a resumed run's count; evaluations are not counted */
+    double t0 = now(), spent0 = log.n ? log.rows[log.n - 1].seconds : 0, eval_time = 0;
+    double loss = NAN, no_root = 0;
+#define TRAIN_SECONDS() (spent0 + now() - t0 - eval_time)
+    long last_step = first;
     while (!s && ins_model_step(m) < o->steps) {
         long step = ins_model_step(m) + 1;
         double ts = now();
@@ -228,8 +322,8 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
         }
         for (int b = 0; !s && b < B; b++) {
             const float *P, *L;
-            int n;
-            if ((s = samples(ctx, pick[b], &P, &L, &n))) break;
+            int n, n_surface = 0;
+            if ((s = samples(ctx, pick[b], &P, &L, &n, &n_surface))) break;
             if (n < 1) {
                 s = ins_fail(INS_ERR_INVALID, "frame %d has no sample points", pick[b]);
                 break;
@@ -237,36 +331,55 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
             const float *bb = ins_dataset_bones(d, pick[b]);
             for (int i = 0; i < J * 12; i++) bones[b * J * 12 + i] = bb[i];
             stream rp = stream_for(o->seed, step, 2 + (uint64_t)b);
-            for (int i = 0; i < per; i++) {
-                int k = (int)below(&rp, (uint64_t)n);
-                size_t at = (size_t)b * per + i;
-                for (int a = 0; a < 3; a++) pts[3 * at + a] = P[3 * k + a];
-                lab[at] = L[k];
-            }
+            draw_points(pts + 3 * (size_t)b * per, lab + (size_t)b * per, per, P, L, n, n_surface,
+                        c->surface_fraction, &rp);
         }
         if (s) break;
         ins_model_zero_grad(m);
         ins_query_stats st = {0};
-        double gn;
+        double gn, boot_occ = 0, boot_w = 0;
         if ((s = ins_loss_backward(m, B, bones, pts, lab, per, &qo, &loss, &st))) break;
+        if (step <= boot_steps) {
+            stream rb = stream_for(o->seed, step, 0xB0075);
+            if ((s = ins_bootstrap_backward(m, B, bones, next(&rb), &boot_occ, &boot_w))) break;
+        }
         if ((s = ins_adam_step(m, &gn))) {
             s = ins_fail(s, "training stopped at step %ld: %s; the last checkpoint is intact", step, ins_last_error());
             break;
         }
         double dt = now() - ts;
         no_root = st.points ? (double)st.no_root / st.points : 0;
-        log_row row = {step, loss, gn, (double)B * per / dt, no_root, now() - t0};
+        log_row row = {step, loss, gn, (double)B * per / dt, no_root, TRAIN_SECONDS(),
+                       INS_BOOTSTRAP_OCC_WEIGHT * boot_occ + INS_BOOTSTRAP_SKIN_WEIGHT * boot_w};
         if (!log_push(&log, row)) s = ins_fail(INS_ERR_NOMEM, "out of memory");
         if (o->progress) progress(step, o->steps, first, loss, row.points_per_s, t0);
-        if (!s && (step % every == 0 || step == o->steps)) s = save_all(m, &log, o->out, csv_path, png_path);
+        int out_of_time = o->time_limit > 0 && now() - t0 - eval_time >= o->time_limit;
+        int last = step == o->steps || out_of_time;
+        if (!s && o->eval && (step == 1 || step % (o->eval_every > 0 ? o->eval_every : every) == 0 || last)) {
+            double te = now(), ib = 0, is = 0;
+            if (!(s = o->eval(o->eval_ctx, m, &ib, &is))) {
+                eval_row er = {step, row.seconds, ib, is};
+                if (!eval_push(&elog, er)) s = ins_fail(INS_ERR_NOMEM, "out of memory");
+            }
+            eval_time += now() - te;
+        }
+        if (!s && (step % every == 0 || last)) {
+            s = save_all(m, &log, o->out, csv_path, png_path);
+            if (!s && o->eval) s = eval_write(&elog, eval_path);
+        }
+        last_step = step;
+        if (out_of_time) break;
     }
     if (!s && ins_model_step(m) == first) s = save_all(m, &log, o->out, csv_path, png_path); /* nothing to do: still a checkpoint */
     if (report) {
         report->steps_done = ins_model_step(m) - first;
         report->last_loss = loss;
         report->seconds = now() - t0;
+        report->train_seconds = last_step > first ? TRAIN_SECONDS() : spent0;
         report->no_root_fraction = no_root;
     }
-    free(frames), free(pick), free(bones), free(pts), free(lab), free(csv), free(png), free(log.rows);
+#undef TRAIN_SECONDS
+    free(frames), free(pick), free(bones), free(pts), free(lab), free(csv), free(png), free(ecsv);
+    free(log.rows), free(elog.rows);
     return s;
 }

@@ -115,7 +115,7 @@ static double mlp_loss(void *p)
 static void check_mlp(ins_model *m, const ins_mlp *mlp, const char *what)
 {
     ins_rng rng = {7};
-    int n = 6, ix = mlp->lin[0].in - mlp->cond_dim, o = ins_mlp_out(mlp);
+    int n = 6, ix = mlp->lin[0].in - (mlp->cond_layer == 0 ? mlp->cond_dim : 0), o = ins_mlp_out(mlp);
     ins_real *in = malloc(sizeof(ins_real) * n * ix), *r = malloc(sizeof(ins_real) * n * o);
     ins_real cond[256], dcond[256] = {0};
     ins_real *din = calloc((size_t)n * ix, sizeof(ins_real));
@@ -140,6 +140,10 @@ static void check_mlp(ins_model *m, const ins_mlp *mlp, const char *what)
         ck_assert_msg(e < TOL, "%s layer %d weight gradient error %g", what, l, e);
         e = gradcheck(m->params + L->b, L->out, NULL, m->grads + L->b, mlp_loss, &c, H);
         ck_assert_msg(e < TOL, "%s layer %d bias gradient error %g", what, l, e);
+        if (L->wn) {
+            e = gradcheck(m->params + L->g, L->out, NULL, m->grads + L->g, mlp_loss, &c, H);
+            ck_assert_msg(e < TOL, "%s layer %d weight-norm gain gradient error %g", what, l, e);
+        }
     }
     ins_arena_free(&c.ar);
     free(in), free(r), free(din);
@@ -156,7 +160,12 @@ START_TEST(mlp_grads)
     check_mlp(m, &m->bone_mlp, "per-bone encoder MLP");
     ins_model_free(m);
     m = tiny_model(INS_VARIANT_SNARF, 3);
-    check_mlp(m, &m->occ, "pose-conditioned Softplus occupancy");
+    ck_assert(m->occ.skip_layer > 0 && m->occ.cond_layer > 0 && m->occ.lin[0].wn);
+    check_mlp(m, &m->occ, "SNARF occupancy (skip, pose at mid-depth, weight norm)");
+    check_mlp(m, &m->bone_out, "SNARF pose embedding (linear)");
+    ins_model_free(m);
+    m = tiny_model(INS_VARIANT_NO_SIREN, 3);
+    check_mlp(m, &m->occ, "no-siren occupancy (skip, weight norm)");
     ins_model_free(m);
 }
 END_TEST

@@ -50,7 +50,7 @@ static double sigma_min_bound(const ins_real *A)
  * distinct roots, so the combination of candidates is exercised. */
 static void select_points(loss_ctx *c, int f, ins_rng *rng)
 {
-    enum { POOL = 4000 };
+    enum { POOL = 16000 };
     ins_pose pose;
     ck_assert_int_eq(ins_pose_prepare(&pose, c->m, &c->bones[f][0][0]), INS_OK);
     ins_real *xc = malloc(sizeof(ins_real) * POOL * 3), *xd = malloc(sizeof(ins_real) * POOL * 3);

@@ -68,7 +68,9 @@ START_TEST(valid_means_converged)
     for (int s = 0; s < n; s += INS_TILE) {
         int len = n - s < INS_TILE ? n - s : INS_TILE;
         ins_arena_reset(&ar);
-        ins_pin_forward(xp + 3 * s, NULL, &ar, m->params, &m->pin_d, pose.z, x + 3 * s, len);
+        ins_real xm[3 * INS_TILE]; /* the pass works in model coordinates */
+        ins_affine_apply_n(xm, pose.to_model, x + 3 * s, len);
+        ins_pin_forward(xp + 3 * s, NULL, &ar, m->params, &m->pin_d, pose.z, xm, len);
     }
     for (int c = 0; c < n * K; c++) {
         if (!valid[c]) continue;
@@ -77,7 +79,7 @@ START_TEST(valid_means_converged)
         ins_lbs_acts acts;
         const ins_real *w = ins_lbs_weights(&acts, &ar, m->params, &m->lbs, q + 3 * c, 1);
         ins_real y[3];
-        ins_lbs_blend(y, NULL, w, q + 3 * c, (const ins_real(*)[12])pose.bones, 1, K);
+        ins_lbs_blend(y, NULL, w, q + 3 * c, (const ins_real(*)[12])pose.model_bones, 1, K);
         const ins_real *t = xp + 3 * (c / K);
         double res = sqrt((y[0] - t[0]) * (y[0] - t[0]) + (y[1] - t[1]) * (y[1] - t[1]) + (y[2] - t[2]) * (y[2] - t[2]));
         ck_assert_msg(res < 2e-5, "valid candidate %d has residual %g", c, res);

@@ -73,13 +73,15 @@ static inline void test_skeleton_like_lbs(ins_model *m, double kappa)
     static const double dir[5][3] = {{0, 0, 0}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
     static const double offset[5] = {0.15, 0, 0, 0, 0}; /* the middle to bone 0 */
     char name[64];
-    ins_real *W = test_tensor(m, "lbs.0.weight"), *b = test_tensor(m, "lbs.0.bias");
+    const char *wname = c->lbs_weight_norm ? "lbs.%d.weight_v" : "lbs.%d.weight";
+    snprintf(name, sizeof name, wname, 0);
+    ins_real *W = test_tensor(m, name), *b = test_tensor(m, "lbs.0.bias");
     for (int i = 0; i < 3; i++) {
         for (int j = 0; j < 3; j++) W[i * 3 + j] = i == j;
         b[i] = 1;
     }
     for (int l = 1; l < L; l++) {
-        snprintf(name, sizeof name, "lbs.%d.weight", l);
+        snprintf(name, sizeof name, wname, l);
         W = test_tensor(m, name);
         snprintf(name, sizeof name, "lbs.%d.bias", l);
         b = test_tensor(m, name);
@@ -88,7 +90,7 @@ static inline void test_skeleton_like_lbs(ins_model *m, double kappa)
                 if (i < 3 || j < 3) W[i * H + j] = i == j;
         for (int i = 0; i < 3; i++) b[i] = 0;
     }
-    snprintf(name, sizeof name, "lbs.%d.weight", L);
+    snprintf(name, sizeof name, wname, L);
     W = test_tensor(m, name);
     snprintf(name, sizeof name, "lbs.%d.bias", L);
     b = test_tensor(m, name);
@@ -96,6 +98,14 @@ static inline void test_skeleton_like_lbs(ins_model *m, double kappa)
         double sum = 0;
         for (int j = 0; j < 3; j++) W[k * H + j] = (ins_real)(kappa * dir[k][j]), sum += dir[k][j];
         b[k] = (ins_real)(kappa * (offset[k] - sum)); /* cancels the +1 of the channel */
+    }
+    for (int l = 0; l <= L && c->lbs_weight_norm; l++) { /* gains: the weights as set */
+        const ins_linear *lin = &m->lbs.net.lin[l];
+        for (int o = 0; o < lin->out; o++) {
+            double s = 0;
+            for (int j = 0; j < lin->in; j++) s += pow(m->params[lin->w + (size_t)o * lin->in + j], 2);
+            m->params[lin->g + o] = (ins_real)sqrt(s);
+        }
     }
 }
 

@@ -128,7 +128,8 @@ typedef struct {
     float pts[3 * 4096], labels[4096];
 } sphere_samples;
 
-static ins_status sphere_frame(void *ctx, int frame, const float **P, const float **L, int *n)
+static ins_status sphere_frame(void *ctx, int frame, const float **P, const float **L, int *n,
+                               int *n_surface)
 {
     sphere_samples *s = ctx;
     unsigned seed = (unsigned)frame + 1;
@@ -138,7 +139,7 @@ static ins_status sphere_frame(void *ctx, int frame, const float **P, const floa
         double dx = p[0] - 0.1 - 0.02 * frame, dy = p[1] - 0.1, dz = p[2];
         s->labels[i] = dx * dx + dy * dy + dz * dz < 0.25 * 0.25;
     }
-    *P = s->pts, *L = s->labels, *n = 4096;
+    *P = s->pts, *L = s->labels, *n = 4096, *n_surface = 0;
     return INS_OK;
 }
 
