@@ -31,31 +31,10 @@ int cli_parse_int(const char *s, long lo, long hi, long *out);
 int cmd_snarf_extract(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
 
-/* ---- measures shared by ins eval and ins compare (cmd_eval.c) ------------------------- */
+/* ---- frame lists (main.c) ---------------------------------------------------------- */
 struct ins_dataset;
 
-/* inside [n] = 1 where a method puts dataset points [n, 3] of `frame` inside the body;
- * *no_root: how many of them had no valid root (0 for methods without root finding). */
-typedef ins_status (*cli_inside_fn)(void *ctx, int frame, const float *points, size_t n,
-                                    unsigned char *inside, long *no_root);
-/* The query pass of a model at the dataset's pose of the frame (logit > 0). */
-typedef struct {
-    const ins_model *model;
-    const struct ins_dataset *data;
-} cli_model_inside_ctx;
-ins_status cli_model_inside(void *ctx, int frame, const float *points, size_t n,
-                            unsigned char *inside, long *no_root);
-
-typedef struct {
-    double iou_bbox, iou_surface, no_root_fraction;
-} cli_iou;
-/* SPEC 5 IoU of a method over frames fl [nf] on freshly drawn points (points per frame;
- * 0: 200000), as ins eval reports it. */
-ins_status cli_eval_iou(cli_iou *out, const struct ins_dataset *d, const int *fl, int nf,
-                        size_t points, int progress, cli_inside_fn inside, void *ctx);
-/* Mean distance between where the model reposes frame 0's vertices (a subsample of 2000)
- * in frames fl [nf] and where they are (ins eval's corr_error). */
-ins_status cli_eval_corr_error(double *err, const ins_model *m, const struct ins_dataset *d,
-                               const int *fl, int nf);
+/* The frames of `list` ("0-7,12"; NULL: every frame of the dataset) into *fl (malloc'd). */
+ins_status cli_frame_list(const struct ins_dataset *d, const char *list, int **fl, int *nf);
 
 #endif

@@ -7,6 +7,8 @@
 #include <string.h>
 #include <strings.h>
 
+#include "ins_train.h"
+
 typedef struct {
     const char *name;
     int (*run)(int argc, char **argv);
@@ -64,6 +66,17 @@ int cli_parse_int(const char *s, long lo, long hi, long *out)
     if (*end || v < lo || v > hi) return 0;
     *out = v;
     return 1;
+}
+
+ins_status cli_frame_list(const struct ins_dataset *d, const char *list, int **fl, int *nf)
+{
+    int n = ins_dataset_num_frames(d);
+    if (list) return ins_frames_parse(list, n, fl, nf);
+    *fl = malloc(sizeof(int) * (size_t)(n > 0 ? n : 1));
+    if (!*fl) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    for (int f = 0; f < n; f++) (*fl)[f] = f;
+    *nf = n;
+    return INS_OK;
 }
 
 int main(int argc, char **argv)
