@@ -98,10 +98,10 @@ ins_status synth_io_fail(ins_io_status s)
 
 /* ---------------------------------------------------------------- skeleton */
 
-static ins_status skeleton_make(ins_io_skeleton *sk, double root_y)
+ins_status synth_skeleton_make(ins_io_skeleton *sk, int J, const char *const *names, const int *parents,
+                               const double (*offsets)[3])
 {
     memset(sk, 0, sizeof *sk);
-    int J = J_COUNT;
     sk->num_joints = J;
     sk->names = calloc(J, sizeof *sk->names);
     sk->parents = malloc(J * sizeof *sk->parents);
@@ -111,12 +111,11 @@ static ins_status skeleton_make(ins_io_skeleton *sk, double root_y)
     if (!sk->names || !sk->parents || !sk->rest_local || !sk->rest_global || !sk->rest_joints)
         goto nomem;
     for (int j = 0; j < J; j++) {
-        if (!(sk->names[j] = strdup(synth_cmu_names[j]))) goto nomem;
-        sk->parents[j] = cmu_parents[j];
+        if (!(sk->names[j] = strdup(names[j]))) goto nomem;
+        sk->parents[j] = parents[j];
         float *L = sk->rest_local + 12 * j;
         L[0] = L[5] = L[10] = 1;
-        for (int i = 0; i < 3; i++) L[4 * i + 3] = (float)(cmu_offsets[j][i] * CMU_TO_METRES);
-        if (j == J_HIPS) L[7] = (float)root_y;
+        for (int i = 0; i < 3; i++) L[4 * i + 3] = (float)offsets[j][i];
     }
     if (ins_io_skeleton_globals(sk, sk->rest_local, sk->rest_global)) goto nomem;
     for (int j = 0; j < J; j++)
@@ -127,18 +126,18 @@ nomem:
     return ins_fail(INS_ERR_NOMEM, "out of memory");
 }
 
+/* The CMU skeleton in metres, its root at height root_y. */
+static ins_status skeleton_make(ins_io_skeleton *sk, double root_y)
+{
+    double off[J_COUNT][3];
+    for (int j = 0; j < J_COUNT; j++)
+        for (int i = 0; i < 3; i++) off[j][i] = cmu_offsets[j][i] * CMU_TO_METRES;
+    off[J_HIPS][1] = root_y;
+    return synth_skeleton_make(sk, J_COUNT, synth_cmu_names, cmu_parents, (const double (*)[3])off);
+}
+
 /* ---------------------------------------------------------------- body */
 
-typedef enum { PRIM_CONE, PRIM_ELLIPSOID, PRIM_SKIRT } prim_kind;
-
-typedef struct {
-    prim_kind kind;
-    int joint;      /* the joint whose skin weight this part carries */
-    double a[3], b[3]; /* cone: axis ends; ellipsoid: a = centre; skirt: a = waist centre */
-    double ra, rb;  /* cone radii at a and b */
-    double r[3];    /* ellipsoid radii */
-    double top[2], hem[2], y_hem; /* skirt: x/z radii at the waist (y = a[1]) and the hem */
-} prim;
 
 /* The skirt (--cloth skirt), relative to the rest Hips joint: a solid elliptic frustum,
  * vertical axis, from the waist down to just above the knees, its edges rounded. */
@@ -148,25 +147,18 @@ typedef struct {
 #define SKIRT_ROUND 0.015   /* edge rounding */
 static const double skirt_top_r[2] = {0.14, 0.10}, skirt_hem_r[2] = {0.31, 0.18};
 
-#define MAX_PRIMS 40
-
-typedef struct {
-    prim p[MAX_PRIMS];
-    int n;
-    double blend;
-} body;
 
 /* The skirt's x/z radii at height y (clamped to the skirt). */
-static void skirt_radii(const prim *q, double y, double r[2])
+static void skirt_radii(const synth_prim *q, double y, double r[2])
 {
     double s = (q->a[1] - y) / (q->a[1] - q->y_hem);
     s = s < 0 ? 0 : s > 1 ? 1 : s;
     for (int i = 0; i < 2; i++) r[i] = q->top[i] + s * (q->hem[i] - q->top[i]);
 }
 
-static double prim_sdf(const prim *q, const double x[3])
+static double prim_sdf(const synth_prim *q, const double x[3])
 {
-    if (q->kind == PRIM_SKIRT) {
+    if (q->kind == SYNTH_PRIM_SKIRT) {
         /* Elliptic frustum with rounded edges: the ellipse's first-order distance estimate
          * across, the flat waist and hem planes along, combined as for a box. */
         double r[2];
@@ -180,7 +172,7 @@ static double prim_sdf(const prim *q, const double x[3])
         double out = hypot(fmax(across, 0), fmax(along, 0));
         return out + fmin(fmax(across, along), 0) - SKIRT_ROUND;
     }
-    if (q->kind == PRIM_CONE) {
+    if (q->kind == SYNTH_PRIM_CONE) {
         double ba[3], pa[3], bb = 0, pb = 0;
         for (int i = 0; i < 3; i++) {
             ba[i] = q->b[i] - q->a[i];
@@ -216,19 +208,19 @@ static double smin(double a, double b, double k)
     return fmin(a, b) - h * h * k * 0.25;
 }
 
-static double body_sdf(const body *bd, const double x[3])
+static double body_sdf(const synth_body *bd, const double x[3])
 {
     double d = prim_sdf(&bd->p[0], x);
     for (int i = 1; i < bd->n; i++) d = smin(d, prim_sdf(&bd->p[i], x), bd->blend);
     return d;
 }
 
-static void add_cone(body *bd, int joint, const float *a, const float *b, double ra, double rb)
+void synth_body_cone(synth_body *bd, int joint, const float *a, const float *b, double ra, double rb)
 {
-    SYNTH_ASSERT(bd->n < MAX_PRIMS);
-    prim *q = &bd->p[bd->n++];
+    SYNTH_ASSERT(bd->n < SYNTH_MAX_PRIMS);
+    synth_prim *q = &bd->p[bd->n++];
     memset(q, 0, sizeof *q);
-    q->kind = PRIM_CONE;
+    q->kind = SYNTH_PRIM_CONE;
     q->joint = joint;
     for (int i = 0; i < 3; i++) {
         q->a[i] = a[i];
@@ -238,12 +230,12 @@ static void add_cone(body *bd, int joint, const float *a, const float *b, double
     q->rb = rb;
 }
 
-static void add_ellipsoid(body *bd, int joint, const double c[3], double rx, double ry, double rz)
+void synth_body_ellipsoid(synth_body *bd, int joint, const double c[3], double rx, double ry, double rz)
 {
-    SYNTH_ASSERT(bd->n < MAX_PRIMS);
-    prim *q = &bd->p[bd->n++];
+    SYNTH_ASSERT(bd->n < SYNTH_MAX_PRIMS);
+    synth_prim *q = &bd->p[bd->n++];
     memset(q, 0, sizeof *q);
-    q->kind = PRIM_ELLIPSOID;
+    q->kind = SYNTH_PRIM_ELLIPSOID;
     q->joint = joint;
     for (int i = 0; i < 3; i++) q->a[i] = c[i];
     q->r[0] = rx;
@@ -257,12 +249,12 @@ static void lerp3(double out[3], const float *a, const float *b, double s)
     for (int i = 0; i < 3; i++) out[i] = a[i] + s * (b[i] - a[i]);
 }
 
-static void add_skirt(body *bd, const float *hips)
+static void add_skirt(synth_body *bd, const float *hips)
 {
-    SYNTH_ASSERT(bd->n < MAX_PRIMS);
-    prim *q = &bd->p[bd->n++];
+    SYNTH_ASSERT(bd->n < SYNTH_MAX_PRIMS);
+    synth_prim *q = &bd->p[bd->n++];
     memset(q, 0, sizeof *q);
-    q->kind = PRIM_SKIRT;
+    q->kind = SYNTH_PRIM_SKIRT;
     q->joint = J_HIPS;
     q->a[0] = hips[0];
     q->a[1] = hips[1] + SKIRT_TOP;
@@ -276,7 +268,7 @@ static void add_skirt(body *bd, const float *hips)
 
 /* The body parts, from the rest joint positions P [J, 3] and End Sites E [J, 3]; the
  * skirt, when asked for, is the last part. */
-static void body_build(body *bd, const float *P, const float *E, double blend, int skirt)
+static void body_build(synth_body *bd, const float *P, const float *E, double blend, int skirt)
 {
     memset(bd, 0, sizeof *bd);
     bd->blend = blend;
@@ -285,33 +277,33 @@ static void body_build(body *bd, const float *P, const float *E, double blend, i
     double c[3];
     lerp3(c, JP(J_HIPS), JP(J_HIPS), 0);
     c[2] -= 0.01;
-    add_ellipsoid(bd, J_HIPS, c, 0.14, 0.10, 0.10);
+    synth_body_ellipsoid(bd, J_HIPS, c, 0.14, 0.10, 0.10);
     lerp3(c, JP(J_HIPS), JP(J_SPINE), 0.5);
-    add_ellipsoid(bd, J_LOWERBACK, c, 0.135, 0.10, 0.095);
+    synth_body_ellipsoid(bd, J_LOWERBACK, c, 0.135, 0.10, 0.095);
     lerp3(c, JP(J_SPINE), JP(J_SPINE1), 0.5);
-    add_ellipsoid(bd, J_SPINE, c, 0.145, 0.11, 0.10);
+    synth_body_ellipsoid(bd, J_SPINE, c, 0.145, 0.11, 0.10);
     lerp3(c, JP(J_SPINE1), JP(J_SPINE1), 0);
     c[1] += 0.02;
-    add_ellipsoid(bd, J_SPINE1, c, 0.16, 0.12, 0.105);
-    add_cone(bd, J_NECK, JP(J_SPINE1), JP(J_NECK1), 0.05, 0.045);
-    add_cone(bd, J_NECK1, JP(J_NECK1), JP(J_HEAD), 0.045, 0.045);
+    synth_body_ellipsoid(bd, J_SPINE1, c, 0.16, 0.12, 0.105);
+    synth_body_cone(bd, J_NECK, JP(J_SPINE1), JP(J_NECK1), 0.05, 0.045);
+    synth_body_cone(bd, J_NECK1, JP(J_NECK1), JP(J_HEAD), 0.045, 0.045);
     lerp3(c, JP(J_HEAD), JE(J_HEAD), 0.55);
-    add_ellipsoid(bd, J_HEAD, c, 0.08, 0.11, 0.095);
+    synth_body_ellipsoid(bd, J_HEAD, c, 0.08, 0.11, 0.095);
     for (int side = 0; side < 2; side++) {
         int o = side ? J_RHIPJOINT - J_LHIPJOINT : 0;    /* leg joints */
         int a = side ? J_RIGHTSHOULDER - J_LEFTSHOULDER : 0; /* arm joints */
-        add_cone(bd, J_LHIPJOINT + o, JP(J_HIPS), JP(J_LEFTUPLEG + o), 0.09, 0.085);
-        add_cone(bd, J_LEFTUPLEG + o, JP(J_LEFTUPLEG + o), JP(J_LEFTLEG + o), 0.08, 0.05);
-        add_cone(bd, J_LEFTLEG + o, JP(J_LEFTLEG + o), JP(J_LEFTFOOT + o), 0.05, 0.038);
-        add_cone(bd, J_LEFTFOOT + o, JP(J_LEFTFOOT + o), JP(J_LEFTTOEBASE + o), 0.038, 0.033);
-        add_cone(bd, J_LEFTTOEBASE + o, JP(J_LEFTTOEBASE + o), JE(J_LEFTTOEBASE + o), 0.033, 0.026);
+        synth_body_cone(bd, J_LHIPJOINT + o, JP(J_HIPS), JP(J_LEFTUPLEG + o), 0.09, 0.085);
+        synth_body_cone(bd, J_LEFTUPLEG + o, JP(J_LEFTUPLEG + o), JP(J_LEFTLEG + o), 0.08, 0.05);
+        synth_body_cone(bd, J_LEFTLEG + o, JP(J_LEFTLEG + o), JP(J_LEFTFOOT + o), 0.05, 0.038);
+        synth_body_cone(bd, J_LEFTFOOT + o, JP(J_LEFTFOOT + o), JP(J_LEFTTOEBASE + o), 0.038, 0.033);
+        synth_body_cone(bd, J_LEFTTOEBASE + o, JP(J_LEFTTOEBASE + o), JE(J_LEFTTOEBASE + o), 0.033, 0.026);
         float sh[3] = {JP(J_SPINE1)[0], JP(J_SPINE1)[1] + 0.06f, JP(J_SPINE1)[2]};
-        add_cone(bd, J_LEFTSHOULDER + a, sh, JP(J_LEFTARM + a), 0.06, 0.05);
-        add_cone(bd, J_LEFTARM + a, JP(J_LEFTARM + a), JP(J_LEFTFOREARM + a), 0.045, 0.036);
-        add_cone(bd, J_LEFTFOREARM + a, JP(J_LEFTFOREARM + a), JP(J_LEFTHAND + a), 0.035, 0.027);
+        synth_body_cone(bd, J_LEFTSHOULDER + a, sh, JP(J_LEFTARM + a), 0.06, 0.05);
+        synth_body_cone(bd, J_LEFTARM + a, JP(J_LEFTARM + a), JP(J_LEFTFOREARM + a), 0.045, 0.036);
+        synth_body_cone(bd, J_LEFTFOREARM + a, JP(J_LEFTFOREARM + a), JP(J_LEFTHAND + a), 0.035, 0.027);
         lerp3(c, JP(J_LEFTHAND + a), JP(J_LFINGERS + a), 0.6);
-        add_ellipsoid(bd, J_LEFTHAND + a, c, 0.045, 0.02, 0.038);
-        add_cone(bd, J_LFINGERS + a, JP(J_LFINGERS + a), JE(J_LFINGERS + a), 0.021, 0.017);
+        synth_body_ellipsoid(bd, J_LEFTHAND + a, c, 0.045, 0.02, 0.038);
+        synth_body_cone(bd, J_LFINGERS + a, JP(J_LFINGERS + a), JE(J_LFINGERS + a), 0.021, 0.017);
     }
     if (skirt) add_skirt(bd, JP(J_HIPS));
 #undef JP
@@ -319,14 +311,14 @@ static void body_build(body *bd, const float *P, const float *E, double blend, i
 }
 
 /* Lowest point of the body (the soles), over the cone ends. */
-static double body_bottom(const body *bd)
+static double body_bottom(const synth_body *bd)
 {
     double lo = DBL_MAX;
     for (int i = 0; i < bd->n; i++) {
-        const prim *q = &bd->p[i];
-        if (q->kind == PRIM_CONE)
+        const synth_prim *q = &bd->p[i];
+        if (q->kind == SYNTH_PRIM_CONE)
             lo = fmin(lo, fmin(q->a[1] - q->ra, q->b[1] - q->rb));
-        else if (q->kind == PRIM_SKIRT)
+        else if (q->kind == SYNTH_PRIM_SKIRT)
             lo = fmin(lo, q->y_hem);
         else
             lo = fmin(lo, q->a[1] - q->r[1]);
@@ -334,15 +326,15 @@ static double body_bottom(const body *bd)
     return lo;
 }
 
-static void body_bounds(const body *bd, double lo[3], double hi[3])
+static void body_bounds(const synth_body *bd, double lo[3], double hi[3])
 {
     for (int i = 0; i < 3; i++) {
         lo[i] = DBL_MAX;
         hi[i] = -DBL_MAX;
     }
     for (int k = 0; k < bd->n; k++) {
-        const prim *q = &bd->p[k];
-        if (q->kind == PRIM_SKIRT) {
+        const synth_prim *q = &bd->p[k];
+        if (q->kind == SYNTH_PRIM_SKIRT) {
             for (int i = 0; i < 3; i += 2) {
                 lo[i] = fmin(lo[i], q->a[i] - q->hem[i / 2]);
                 hi[i] = fmax(hi[i], q->a[i] + q->hem[i / 2]);
@@ -352,8 +344,8 @@ static void body_bounds(const body *bd, double lo[3], double hi[3])
             continue;
         }
         for (int i = 0; i < 3; i++) {
-            double r = q->kind == PRIM_CONE ? fmax(q->ra, q->rb) : q->r[i];
-            double a = q->a[i], b = q->kind == PRIM_CONE ? q->b[i] : q->a[i];
+            double r = q->kind == SYNTH_PRIM_CONE ? fmax(q->ra, q->rb) : q->r[i];
+            double a = q->a[i], b = q->kind == SYNTH_PRIM_CONE ? q->b[i] : q->a[i];
             lo[i] = fmin(lo[i], fmin(a, b) - r);
             hi[i] = fmax(hi[i], fmax(a, b) + r);
         }
@@ -362,7 +354,7 @@ static void body_bounds(const body *bd, double lo[3], double hi[3])
 
 static int body_eval(void *ctx, const float *points, int n, float *values)
 {
-    const body *bd = ctx;
+    const synth_body *bd = ctx;
     for (int i = 0; i < n; i++) {
         double x[3] = {points[3 * i], points[3 * i + 1], points[3 * i + 2]};
         values[i] = (float)-body_sdf(bd, x); /* inside = positive */
@@ -385,13 +377,14 @@ static void joint_ends(float *E, const ins_io_skeleton *sk)
 
 /* Skin weights: each joint's distance d_j to its parts, w_j = exp(-(d_j - min d) / falloff),
  * the 4 largest kept and normalised. */
-static void skin_weights(uint16_t *joints, float *weights, const body *bd, const float *verts,
-                         size_t V, double falloff)
+static void skin_weights(uint16_t *joints, float *weights, const synth_body *bd, int J,
+                         const float *verts, size_t V, double falloff)
 {
+    SYNTH_ASSERT(J <= INS_MAX_BONES);
     for (size_t v = 0; v < V; v++) {
         double x[3] = {verts[3 * v], verts[3 * v + 1], verts[3 * v + 2]};
-        double d[J_COUNT];
-        for (int j = 0; j < J_COUNT; j++) d[j] = DBL_MAX;
+        double d[INS_MAX_BONES];
+        for (int j = 0; j < J; j++) d[j] = DBL_MAX;
         double dmin = DBL_MAX;
         for (int k = 0; k < bd->n; k++) {
             double s = prim_sdf(&bd->p[k], x);
@@ -405,7 +398,7 @@ static void skin_weights(uint16_t *joints, float *weights, const body *bd, const
             best[k] = 0;
             w[k] = -1;
         }
-        for (int j = 0; j < J_COUNT; j++) {
+        for (int j = 0; j < J; j++) {
             if (d[j] == DBL_MAX) continue;
             double wj = exp(-(d[j] - dmin) / falloff);
             int k = INS_SYNTH_MAX_INFLUENCES;
@@ -432,12 +425,6 @@ static void skin_weights(uint16_t *joints, float *weights, const body *bd, const
 
 /* ---------------------------------------------------------------- skirt */
 
-static double smoothstep01(double t)
-{
-    t = t < 0 ? 0 : t > 1 ? 1 : t;
-    return t * t * (3 - 2 * t);
-}
-
 #define CLOTH_MEMBER 0.03 /* a vertex this much nearer another part than the skirt: c = 0 */
 #define CLOTH_RAMP 0.6    /* c rises from the waist over this fraction of the skirt's length */
 #define CLOTH_FOLLOW 0.6  /* how far the hem's follow point goes toward the thighs' motion */
@@ -446,10 +433,10 @@ static double smoothstep01(double t)
 
 /* The skirt's per-vertex data (README.md "Skirt"): cloth weight, waist anchor, follow
  * amounts toward each thigh, and the thighs' rest capsules for the push-out. */
-static ins_status skirt_setup(ins_synth_skirt *sk, const body *bd, const float *verts, size_t V)
+static ins_status skirt_setup(ins_synth_skirt *sk, const synth_body *bd, const float *verts, size_t V)
 {
-    const prim *q = &bd->p[bd->n - 1];
-    SYNTH_ASSERT(q->kind == PRIM_SKIRT);
+    const synth_prim *q = &bd->p[bd->n - 1];
+    SYNTH_ASSERT(q->kind == SYNTH_PRIM_SKIRT);
     sk->weight = malloc(V * sizeof *sk->weight);
     sk->anchor = malloc(3 * V * sizeof *sk->anchor);
     sk->follow = malloc(3 * V * sizeof *sk->follow);
@@ -458,7 +445,7 @@ static ins_status skirt_setup(ins_synth_skirt *sk, const body *bd, const float *
     sk->thigh[0] = J_LEFTUPLEG;
     sk->thigh[1] = J_RIGHTUPLEG;
     for (int k = 0; k < bd->n; k++) {
-        const prim *t = &bd->p[k];
+        const synth_prim *t = &bd->p[k];
         int side = t->joint == J_LEFTUPLEG ? 0 : t->joint == J_RIGHTUPLEG ? 1 : -1;
         if (side < 0) continue;
         for (int i = 0; i < 3; i++) {
@@ -473,8 +460,8 @@ static ins_status skirt_setup(ins_synth_skirt *sk, const body *bd, const float *
         double x[3] = {verts[3 * v], verts[3 * v + 1], verts[3 * v + 2]};
         double ds = prim_sdf(q, x), dmin = ds;
         for (int k = 0; k < bd->n - 1; k++) dmin = fmin(dmin, prim_sdf(&bd->p[k], x));
-        double member = 1 - smoothstep01((ds - dmin) / CLOTH_MEMBER);
-        double down = smoothstep01((q->a[1] - x[1]) / (CLOTH_RAMP * len));
+        double member = 1 - synth_smoothstep01((ds - dmin) / CLOTH_MEMBER);
+        double down = synth_smoothstep01((q->a[1] - x[1]) / (CLOTH_RAMP * len));
         sk->weight[v] = (float)(member * down);
         /* Anchor: the point straight up on the waist ellipse's scaled copy. */
         double r[2], y = fmin(fmax(x[1], q->y_hem), q->a[1]);
@@ -483,15 +470,15 @@ static ins_status skirt_setup(ins_synth_skirt *sk, const body *bd, const float *
         sk->anchor[3 * v] = (float)(q->a[0] + dx * q->top[0] / r[0]);
         sk->anchor[3 * v + 1] = (float)q->a[1];
         sk->anchor[3 * v + 2] = (float)(q->a[2] + dz * q->top[1] / r[1]);
-        double left = smoothstep01(0.5 + dx / q->hem[0]); /* +X is the character's left */
-        double s = CLOTH_FOLLOW * smoothstep01((q->a[1] - x[1]) / len), g = CLOTH_GRAVITY, f[2];
+        double left = synth_smoothstep01(0.5 + dx / q->hem[0]); /* +X is the character's left */
+        double s = CLOTH_FOLLOW * synth_smoothstep01((q->a[1] - x[1]) / len), g = CLOTH_GRAVITY, f[2];
         f[0] = s * left;
         f[1] = s * (1 - left);
         /* Near a thigh (where the legs leave the hem) the cloth goes with that thigh. */
         for (int k = 0; k < bd->n - 1; k++) {
             int side = bd->p[k].joint == J_LEFTUPLEG ? 0 : bd->p[k].joint == J_RIGHTUPLEG ? 1 : -1;
             if (side < 0) continue;
-            double near = 1 - smoothstep01(prim_sdf(&bd->p[k], x) / CLOTH_NEAR);
+            double near = 1 - synth_smoothstep01(prim_sdf(&bd->p[k], x) / CLOTH_NEAR);
             f[side] += near * (1 - f[side]);
             f[1 - side] *= 1 - near;
             g *= 1 - near;
@@ -517,16 +504,16 @@ static const char *const part_labels[J_COUNT] = {
     [J_RIGHTFOREARM] = "RFOREARM", [J_RIGHTHAND] = "RHAND", [J_RFINGERS] = "RFINGERS",
 };
 
-#define TILE_COLS 7
+#define TILE_COLS 7 /* the procedural character's texture: 7 x 4 tiles */
 #define TILE_ROWS 4
 #define TILE_PX 160
 #define TILE_INSET 0.06 /* margin of each tile left out of its part's projection */
 
 /* (u, v) in [0, 1]^2 of point x on part q: spherical about the centre for ellipsoids,
  * cylindrical about the axis for cones (v along it, caps included) and the skirt. */
-static void part_uv(const prim *q, const double x[3], double uv[2])
+static void part_uv(const synth_prim *q, const double x[3], double uv[2])
 {
-    if (q->kind == PRIM_ELLIPSOID) {
+    if (q->kind == SYNTH_PRIM_ELLIPSOID) {
         double d[3], n = 0;
         for (int i = 0; i < 3; i++) {
             d[i] = (x[i] - q->a[i]) / q->r[i];
@@ -537,7 +524,7 @@ static void part_uv(const prim *q, const double x[3], double uv[2])
         uv[1] = n > 1e-12 ? acos(fmax(-1, fmin(1, d[1] / n))) / M_PI : 0.5;
         return;
     }
-    if (q->kind == PRIM_SKIRT) {
+    if (q->kind == SYNTH_PRIM_SKIRT) {
         uv[0] = atan2(x[0] - q->a[0], x[2] - q->a[2]) / (2 * M_PI) + 0.5;
         uv[1] = (q->a[1] - x[1]) / (q->a[1] - q->y_hem);
         return;
@@ -573,9 +560,10 @@ static void part_uv(const prim *q, const double x[3], double uv[2])
 }
 
 /* Each vertex's UV in the tile of its nearest part; the labelled texture. */
-static ins_status body_uvs(ins_synth_character *c, const body *bd)
+static ins_status body_uvs(ins_synth_character *c, const synth_body *bd, const synth_body_options *o)
 {
-    SYNTH_ASSERT(bd->n <= TILE_COLS * TILE_ROWS);
+    int cols = o->tile_cols, rows = o->tile_rows;
+    SYNTH_ASSERT(bd->n <= cols * rows && bd->n <= SYNTH_MAX_PRIMS);
     size_t V = c->mesh.num_vertices;
     if (!(c->mesh.uvs = malloc(2 * V * sizeof *c->mesh.uvs))) return ins_fail(INS_ERR_NOMEM, "out of memory");
     for (size_t v = 0; v < V; v++) {
@@ -592,14 +580,14 @@ static ins_status body_uvs(ins_synth_character *c, const body *bd)
         part_uv(&bd->p[part], x, uv);
         for (int i = 0; i < 2; i++) {
             double t = fmin(fmax(uv[i], 0), 1);
-            int cell = i == 0 ? part % TILE_COLS : part / TILE_COLS, n = i == 0 ? TILE_COLS : TILE_ROWS;
+            int cell = i == 0 ? part % cols : part / cols, n = i == 0 ? cols : rows;
             c->mesh.uvs[2 * v + i] = (float)((cell + TILE_INSET + (1 - 2 * TILE_INSET) * t) / n);
         }
     }
-    const char *labels[TILE_COLS * TILE_ROWS];
+    const char *labels[SYNTH_MAX_PRIMS];
     for (int k = 0; k < bd->n; k++)
-        labels[k] = bd->p[k].kind == PRIM_SKIRT ? "SKIRT" : part_labels[bd->p[k].joint];
-    return synth_texture_paint(&c->texture, TILE_COLS, TILE_ROWS, TILE_PX, labels, bd->n);
+        labels[k] = bd->p[k].kind == SYNTH_PRIM_SKIRT ? "SKIRT" : o->part_labels[bd->p[k].joint];
+    return synth_texture_paint(&c->texture, cols, rows, TILE_PX, labels, bd->n);
 }
 
 void ins_synth_character_free(ins_synth_character *c)
@@ -626,6 +614,66 @@ void ins_synth_weights_dense(float *out, const ins_synth_character *c)
             out[v * J + c->joints[4 * v + k]] += c->weights[4 * v + k];
 }
 
+ins_status synth_character_from_body(ins_synth_character *out, const synth_body *bd,
+                                     const synth_body_options *o)
+{
+    SYNTH_ASSERT(out && bd && o && out->skeleton.num_joints > 0);
+    double lo[3], hi[3];
+    body_bounds(bd, lo, hi);
+    double h = (hi[1] - lo[1]) / o->cells;
+    ins_mc_grid grid;
+    for (int i = 0; i < 3; i++) {
+        grid.origin[i] = (float)(lo[i] - 2.5 * h);
+        grid.spacing[i] = (float)h;
+        grid.dims[i] = (int)ceil((hi[i] - lo[i]) / h) + 6;
+    }
+    ins_mc_options mo = {0};
+    mo.n_threads = o->n_threads;
+    mo.refine_steps = 4;
+    ins_mc_mesh mesh = {0};
+    ins_mc_status ms = ins_mc_mesh_field(&mesh, body_eval, (void *)bd, &grid, &mo, NULL);
+    if (ms) {
+        ins_synth_character_free(out);
+        return ins_fail(ms == INS_MC_ERR_NOMEM ? INS_ERR_NOMEM : INS_ERR_NUMERIC,
+                        "%s: meshing failed: %s", o->what, ins_mc_last_error());
+    }
+    ins_mc_edge_report rep;
+    int64_t comps = 0;
+    if (ins_mc_check_watertight(&rep, mesh.triangles, mesh.n_triangles, mesh.n_vertices) ||
+        ins_mc_count_components(&comps, mesh.triangles, mesh.n_triangles, mesh.n_vertices) ||
+        !rep.watertight || comps != 1) {
+        ins_mc_mesh_free(&mesh);
+        ins_synth_character_free(out);
+        return ins_fail(INS_ERR_NUMERIC, "%s: the body mesh is not one watertight piece "
+                        "(%lld components); try another --cells", o->what, (long long)comps);
+    }
+    /* Move the mesher's arrays into the io mesh (both malloc'd). */
+    out->mesh.positions = mesh.vertices;
+    out->mesh.faces = mesh.triangles;
+    out->mesh.num_vertices = mesh.n_vertices;
+    out->mesh.num_faces = mesh.n_triangles;
+    size_t V = mesh.n_vertices;
+    out->joints = malloc(V * 4 * sizeof *out->joints);
+    out->weights = malloc(V * 4 * sizeof *out->weights);
+    if (!out->joints || !out->weights) {
+        ins_synth_character_free(out);
+        return ins_fail(INS_ERR_NOMEM, "out of memory");
+    }
+    skin_weights(out->joints, out->weights, bd, out->skeleton.num_joints, out->mesh.positions, V, o->falloff);
+    ins_status s = body_uvs(out, bd, o);
+    if (s) {
+        ins_synth_character_free(out);
+        return s;
+    }
+    float ylo = FLT_MAX, yhi = -FLT_MAX;
+    for (size_t v = 0; v < V; v++) {
+        ylo = fminf(ylo, out->mesh.positions[3 * v + 1]);
+        yhi = fmaxf(yhi, out->mesh.positions[3 * v + 1]);
+    }
+    out->height = yhi - ylo;
+    return INS_OK;
+}
+
 ins_status ins_synth_character_procedural(ins_synth_character *out,
                                           const ins_synth_procedural_options *opt)
 {
@@ -647,7 +695,7 @@ ins_status ins_synth_character_procedural(ins_synth_character *out,
     ins_status s = skeleton_make(&out->skeleton, 0);
     if (s) return s;
     float E[3 * J_COUNT];
-    body bd;
+    synth_body bd;
     joint_ends(E, &out->skeleton);
     body_build(&bd, out->skeleton.rest_joints, E, o.blend, 0);
     double lift = -body_bottom(&bd);
@@ -656,61 +704,14 @@ ins_status ins_synth_character_procedural(ins_synth_character *out,
     joint_ends(E, &out->skeleton);
     body_build(&bd, out->skeleton.rest_joints, E, o.blend, o.cloth == INS_SYNTH_CLOTH_SKIRT);
 
-    double lo[3], hi[3];
-    body_bounds(&bd, lo, hi);
-    double h = (hi[1] - lo[1]) / o.cells;
-    ins_mc_grid grid;
-    for (int i = 0; i < 3; i++) {
-        grid.origin[i] = (float)(lo[i] - 2.5 * h);
-        grid.spacing[i] = (float)h;
-        grid.dims[i] = (int)ceil((hi[i] - lo[i]) / h) + 6;
-    }
-    ins_mc_options mo = {0};
-    mo.n_threads = o.n_threads;
-    mo.refine_steps = 4;
-    ins_mc_mesh mesh = {0};
-    ins_mc_status ms = ins_mc_mesh_field(&mesh, body_eval, &bd, &grid, &mo, NULL);
-    if (ms) {
-        ins_synth_character_free(out);
-        return ins_fail(ms == INS_MC_ERR_NOMEM ? INS_ERR_NOMEM : INS_ERR_NUMERIC,
-                        "procedural character: meshing failed: %s", ins_mc_last_error());
-    }
-    ins_mc_edge_report rep;
-    int64_t comps = 0;
-    if (ins_mc_check_watertight(&rep, mesh.triangles, mesh.n_triangles, mesh.n_vertices) ||
-        ins_mc_count_components(&comps, mesh.triangles, mesh.n_triangles, mesh.n_vertices) ||
-        !rep.watertight || comps != 1) {
-        ins_mc_mesh_free(&mesh);
-        ins_synth_character_free(out);
-        return ins_fail(INS_ERR_NUMERIC, "procedural character: the body mesh is not one watertight piece "
-                        "(%lld components); try another --cells", (long long)comps);
-    }
-    /* Move the mesher's arrays into the io mesh (both malloc'd). */
-    out->mesh.positions = mesh.vertices;
-    out->mesh.faces = mesh.triangles;
-    out->mesh.num_vertices = mesh.n_vertices;
-    out->mesh.num_faces = mesh.n_triangles;
-    size_t V = mesh.n_vertices;
-    out->joints = malloc(V * 4 * sizeof *out->joints);
-    out->weights = malloc(V * 4 * sizeof *out->weights);
-    if (!out->joints || !out->weights) {
-        ins_synth_character_free(out);
-        return ins_fail(INS_ERR_NOMEM, "out of memory");
-    }
-    skin_weights(out->joints, out->weights, &bd, out->mesh.positions, V, o.falloff);
-    if (o.cloth == INS_SYNTH_CLOTH_SKIRT && (s = skirt_setup(&out->skirt, &bd, out->mesh.positions, V))) {
+    synth_body_options bo = {.what = "procedural character", .cells = o.cells, .falloff = o.falloff,
+                             .n_threads = o.n_threads, .part_labels = part_labels,
+                             .tile_cols = TILE_COLS, .tile_rows = TILE_ROWS};
+    if ((s = synth_character_from_body(out, &bd, &bo))) return s;
+    if (o.cloth == INS_SYNTH_CLOTH_SKIRT &&
+        (s = skirt_setup(&out->skirt, &bd, out->mesh.positions, out->mesh.num_vertices))) {
         ins_synth_character_free(out);
         return s;
     }
-    if ((s = body_uvs(out, &bd))) {
-        ins_synth_character_free(out);
-        return s;
-    }
-    float ylo = FLT_MAX, yhi = -FLT_MAX;
-    for (size_t v = 0; v < V; v++) {
-        ylo = fminf(ylo, out->mesh.positions[3 * v + 1]);
-        yhi = fmaxf(yhi, out->mesh.positions[3 * v + 1]);
-    }
-    out->height = yhi - ylo;
     return INS_OK;
 }
