@@ -29,6 +29,8 @@ extern "C" {
 
 /* The CMU skeleton of the procedural character (01_01.bvh's joints, in its order). */
 #define INS_SYNTH_PROCEDURAL_JOINTS 31
+/* The limb character's joints: Root, Middle, Tip. */
+#define INS_SYNTH_LIMB_JOINTS 3
 #define INS_SYNTH_MAX_INFLUENCES 4
 
 /* Clothing of the procedural character. */
@@ -83,6 +85,16 @@ typedef struct ins_synth_procedural_options {
  * INS_ERR_NUMERIC if the mesh came out not watertight or in several pieces (a bug). */
 ins_status ins_synth_character_procedural(ins_synth_character *out,
                                           const ins_synth_procedural_options *opt);
+
+/* Builds the limb: three bones in a straight chain along +Y, Root (at the origin), Middle
+ * (0.35 m up) and Tip (0.70 m up, its bone ending at 1 m), a body of round cones with
+ * radii from 0.10 m (root) to 0.06 m (the tip's end) and a bulge half-way along the middle
+ * segment, joined by the procedural character's smooth union; skin weights that blend the
+ * two bones at a joint by a smoothstep along the chain within 5 cm of it (1 for the
+ * segment's own bone elsewhere); UVs and the labelled texture (2 x 2 tiles of 160 pixels).
+ * About 2000 vertices at the default 56 cells over its length. `opt` may be NULL;
+ * opt->cloth must be none. Errors as for ins_synth_character_procedural. */
+ins_status ins_synth_character_limb(ins_synth_character *out, const ins_synth_procedural_options *opt);
 
 /* A skinned glTF character (ins_io_gltf_character_read): its welded mesh, which must be
  * watertight (INS_ERR_INVALID otherwise), skin and skeleton (the bind pose as rest).
