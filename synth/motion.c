@@ -29,6 +29,18 @@ static void rot_xyz(double out[12], const double a[3])
     synth_mat_mul(out, out, rz);
 }
 
+/* Local transform L [3, 4] turned by Rx Ry Rz of `a` (degrees) after its own rotation:
+ * R_rest R, the offset kept. */
+static void turn_local(float *L, const double a[3])
+{
+    double R[12], rest[12];
+    rot_xyz(R, a);
+    synth_mat_from_float(rest, L);
+    synth_mat_mul(R, rest, R);
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) L[4 * i + k] = (float)R[4 * i + k];
+}
+
 /* Arms hang `down` degrees below the T-pose, swing forward by `fwd` (left, right), elbows
  * bend by `elbow` (both). */
 static void arms_pose(pose_angles a, double down, double fwd_l, double fwd_r, double elbow)
@@ -169,20 +181,8 @@ static void frame_local(float *local, const ins_io_skeleton *sk, const int map[J
                         pose_angles a)
 {
     memcpy(local, sk->rest_local, 12 * sk->num_joints * sizeof *local);
-    for (int j = 0; j < J_COUNT; j++) {
-        double R[12];
-        rot_xyz(R, a[j]);
-        float *L = local + 12 * map[j];
-        double t[3] = {L[3], L[7], L[11]};
-        double rest[12];
-        synth_mat_from_float(rest, L);
-        /* The rest rotation (identity for the procedural skeleton) is kept: R_rest R. */
-        synth_mat_mul(R, rest, R);
-        for (int i = 0; i < 3; i++) {
-            for (int k = 0; k < 3; k++) L[4 * i + k] = (float)R[4 * i + k];
-            L[4 * i + 3] = (float)t[i];
-        }
-    }
+    /* The rest rotation (identity for the procedural skeleton) is kept: R_rest R. */
+    for (int j = 0; j < J_COUNT; j++) turn_local(local + 12 * map[j], a[j]);
 }
 
 /* Moves the root so the feet keep their rest height (lowest foot joint) and, when
@@ -309,14 +309,9 @@ static ins_status motion_random_generic(ins_io_motion *out, const ins_io_skeleto
         memcpy(local, sk->rest_local, 12 * (size_t)J * sizeof *local);
         for (int j = 0; j < J; j++) {
             if (sk->parents[j] < 0) continue;
-            double a[3], R[12], rest[12];
+            double a[3];
             for (int i = 0; i < 3; i++) a[i] = key0[3 * j + i] + t * (key1[3 * j + i] - key0[3 * j + i]);
-            rot_xyz(R, a);
-            float *L = local + 12 * j;
-            synth_mat_from_float(rest, L);
-            synth_mat_mul(R, rest, R); /* R_rest R, the rest offset kept */
-            for (int i = 0; i < 3; i++)
-                for (int k = 0; k < 3; k++) L[4 * i + k] = (float)R[4 * i + k];
+            turn_local(local + 12 * j, a);
         }
     }
     free(key0);
@@ -407,6 +402,77 @@ static ins_status motion_bvh(ins_io_motion *out, const ins_io_skeleton *sk, cons
     return s;
 }
 
+/* "bend" or "bend:MIN:MAX" (degrees): the limb's Middle joint turns about Z and its Tip
+ * joint about X, each by an angle in [MIN, MAX] (default 0 to 90). Frame f of F: the
+ * middle angle lies in the f-th of F equal strata of the range (rising over the frames),
+ * the tip angle in stratum perm(f) of a seeded permutation, each at a seeded uniform
+ * place within its stratum: both joints cover the range, not in lockstep, and another seed
+ * gives other angles in the same range. Every other joint keeps its rest transform. */
+#define BEND_DEFAULT_MAX 90.0
+#define BEND_LIMIT 180.0
+
+static ins_status bend_range(const char *spec, double *lo, double *hi)
+{
+    *lo = 0;
+    *hi = BEND_DEFAULT_MAX;
+    if (!strcmp(spec, "bend")) return INS_OK;
+    const char *p = spec + 5; /* after "bend:" */
+    char *end;
+    *lo = strtod(p, &end);
+    if (end == p || *end != ':') goto bad;
+    p = end + 1;
+    *hi = strtod(p, &end);
+    if (end == p || *end) goto bad;
+    if (!(*lo >= -BEND_LIMIT && *lo <= *hi && *hi <= BEND_LIMIT)) goto bad;
+    return INS_OK;
+bad:
+    return ins_fail(INS_ERR_INVALID, "motion '%s': expected bend or bend:MIN:MAX in degrees, "
+                    "-180 <= MIN <= MAX <= 180 (bend:0:60)", spec);
+}
+
+static int joint_named(const ins_io_skeleton *sk, const char *name)
+{
+    for (int k = 0; k < sk->num_joints; k++)
+        if (!strcmp(sk->names[k], name)) return k;
+    return -1;
+}
+
+static ins_status motion_bend(ins_io_motion *out, const ins_io_skeleton *sk, const char *spec, int F,
+                              uint64_t seed)
+{
+    double lo, hi;
+    ins_status s = bend_range(spec, &lo, &hi);
+    if (s) return s;
+    int mid = joint_named(sk, "Middle"), tip = joint_named(sk, "Tip"), J = sk->num_joints;
+    if (mid < 0 || tip < 0)
+        return ins_fail(INS_ERR_INVALID, "motion '%s' needs the limb character (--character limb): "
+                        "the skeleton has no joint '%s'", spec, mid < 0 ? "Middle" : "Tip");
+    int *perm = malloc((size_t)F * sizeof *perm);
+    if (!perm) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    if ((s = motion_alloc(out, F, J, 30))) {
+        free(perm);
+        return s;
+    }
+    uint64_t state = seed ^ 0xbe4dbe4dbe4dull;
+    for (int f = 0; f < F; f++) perm[f] = f;
+    for (int f = F - 1; f > 0; f--) { /* Fisher-Yates */
+        int k = (int)(rng_next(&state) % (uint64_t)(f + 1)), t = perm[f];
+        perm[f] = perm[k];
+        perm[k] = t;
+    }
+    for (int f = 0; f < F; f++) {
+        double a = lo + (hi - lo) * (f + rng_uniform(&state, 0, 1)) / F;
+        double b = lo + (hi - lo) * (perm[f] + rng_uniform(&state, 0, 1)) / F;
+        float *local = out->local + (size_t)f * J * 12;
+        memcpy(local, sk->rest_local, 12 * (size_t)J * sizeof *local);
+        const double turn_mid[3] = {0, 0, a}, turn_tip[3] = {b, 0, 0};
+        turn_local(local + 12 * mid, turn_mid);
+        turn_local(local + 12 * tip, turn_tip);
+    }
+    free(perm);
+    return INS_OK;
+}
+
 static int ends_with(const char *s, const char *suffix)
 {
     size_t n = strlen(s), m = strlen(suffix);
@@ -424,12 +490,13 @@ static ins_status motion_one(ins_io_motion *out, const ins_io_skeleton *skeleton
 {
     memset(out, 0, sizeof *out);
     if (ends_with(spec, ".bvh")) return motion_bvh(out, skeleton, spec, num_frames);
+    if (!strcmp(spec, "bend") || !strncmp(spec, "bend:", 5)) return motion_bend(out, skeleton, spec, num_frames, seed);
     if (!strcmp(spec, "random") && !has_cmu(skeleton)) return motion_random_generic(out, skeleton, num_frames, seed);
     for (size_t i = 0; i < sizeof motion_names / sizeof *motion_names; i++)
         if (!strcmp(spec, motion_names[i].name))
             return motion_procedural(out, skeleton, motion_names[i].kind, num_frames, seed);
     return ins_fail(INS_ERR_INVALID,
-                    "unknown motion '%s' (walk, squat, arms, twist, kick, random, or a .bvh file)", spec);
+                    "unknown motion '%s' (walk, squat, arms, twist, kick, random, bend[:MIN:MAX], or a .bvh file)", spec);
 }
 
 /* "walk+squat": each part's frames one after the other, num_frames each. A training set of
