@@ -1,4 +1,4 @@
-/* ins synth --character procedural|FILE.glb --motion SPEC --frames N [--seed S]
+/* ins synth --character procedural|limb|FILE.glb --motion SPEC --frames N [--seed S]
  *           [--deform lbs|dqs] [--cloth none|skirt] --out DIR */
 #include "cli.h"
 
@@ -10,24 +10,30 @@
 #include <unistd.h>
 
 static const char *help =
-    "usage: ins synth --character procedural|FILE.glb --motion SPEC --frames N [--seed S]\n"
+    "usage: ins synth --character procedural|limb|FILE.glb --motion SPEC --frames N [--seed S]\n"
     "                 [--deform lbs|dqs] [--cloth none|skirt] [--cells C] --out DIR\n"
     "Write a dataset (docs/DATASET.md): skeleton, bone transforms, posed meshes, rest mesh\n"
-    "with skin weights (and UVs and rest/texture.png: the procedural character's labelled\n"
+    "with skin weights (and UVs and rest/texture.png: the built-in characters' labelled\n"
     "per-part texture, or a glTF character's own).\n"
-    "  --character C  procedural (the built-in humanoid on the CMU skeleton; default) or a\n"
-    "                 skinned FILE.glb whose welded mesh is watertight\n"
+    "  --character C  procedural (the built-in humanoid on the CMU skeleton; default), limb\n"
+    "                 (three bones Root, Middle, Tip in a 1 m chain along +Y, about 2000\n"
+    "                 vertices) or a skinned FILE.glb whose welded mesh is watertight\n"
     "  --motion SPEC  walk, squat, arms, twist, kick (CMU skeleton only), random (seeded\n"
-    "                 random poses, any skeleton), a .bvh file with the character's joint\n"
-    "                 names, or anim:NAME_OR_INDEX (glTF); several joined by '+'\n"
-    "                 (walk+squat+arms) play one after the other\n"
+    "                 random poses, any skeleton), bend[:MIN:MAX] (limb only: the middle\n"
+    "                 joint about Z and the tip joint about X, each frame's two angles\n"
+    "                 spread over [MIN, MAX] degrees, default 0:90, placed by --seed; e.g.\n"
+    "                 train on bend:0:60 and test on bend:60:90 or on another seed), a .bvh\n"
+    "                 file with the character's joint names, or anim:NAME_OR_INDEX (glTF);\n"
+    "                 several joined by '+' (walk+squat+arms, bend:0:45+random) play one\n"
+    "                 after the other\n"
     "  --frames N     number of frames, per motion when several are joined (a BVH clip is\n"
     "                 sampled at N evenly spaced frames)\n"
-    "  --seed S       seed of the random motion (default 1)\n"
+    "  --seed S       seed of the random and bend motions (default 1)\n"
     "  --deform D     lbs (linear blend skinning, default) or dqs (dual quaternions)\n"
     "  --cloth C      none (default) or skirt (procedural character only): a flared skirt\n"
     "                 from the waist to the knees, posed as hanging cloth, not by skinning\n"
-    "  --cells C      marching-cubes cells over the body's height (default 112)\n"
+    "  --cells C      marching-cubes cells over the character's height (default 112 for\n"
+    "                 procedural, 56 for limb)\n"
     "  --out DIR      a new or empty directory\n";
 
 int cmd_synth(int argc, char **argv)
@@ -44,7 +50,7 @@ int cmd_synth(int argc, char **argv)
                                          {0, 0, 0, 0}};
     const char *character = "procedural", *motion = NULL, *deform_name = "lbs", *cloth = "none";
     const char *out = NULL;
-    long frames = 0, seed = 1, cells = 112;
+    long frames = 0, seed = 1, cells = 0; /* 0: the character's default */
     int have_frames = 0, c;
     optind = 1;
     opterr = 0;
@@ -73,7 +79,7 @@ int cmd_synth(int argc, char **argv)
         }
     }
     if (optind < argc) return cli_usage_error("synth", "unexpected argument '%s'", argv[optind]);
-    if (!motion) return cli_usage_error("synth", "--motion is required (walk, squat, arms, twist, kick, random or FILE.bvh)");
+    if (!motion) return cli_usage_error("synth", "--motion is required (walk, squat, arms, twist, kick, random, bend or FILE.bvh)");
     if (!have_frames) return cli_usage_error("synth", "--frames is required");
     if (!out) return cli_usage_error("synth", "--out DIR is required");
     ins_synth_deform deform;
@@ -81,12 +87,14 @@ int cmd_synth(int argc, char **argv)
     if (s) return cli_status_error("synth", s);
     ins_synth_cloth cloth_kind;
     if ((s = ins_synth_cloth_parse(cloth, &cloth_kind))) return cli_status_error("synth", s);
-    int procedural = !strcmp(character, "procedural"), anim = !strncmp(motion, "anim:", 5);
+    int procedural = !strcmp(character, "procedural"), limb = !strcmp(character, "limb");
+    int anim = !strncmp(motion, "anim:", 5);
     if (!procedural && cloth_kind != INS_SYNTH_CLOTH_NONE)
-        return cli_usage_error("synth", "--cloth %s needs --character procedural (a glTF character keeps its own mesh)",
-                               cloth);
-    if (procedural && anim)
-        return cli_usage_error("synth", "--motion %s needs a glTF --character (the procedural one has no animations)", motion);
+        return cli_usage_error("synth", "--cloth %s needs --character procedural (%s)", cloth,
+                               limb ? "the limb has no clothes" : "a glTF character keeps its own mesh");
+    if ((procedural || limb) && anim)
+        return cli_usage_error("synth", "--motion %s needs a glTF --character (the %s one has no animations)", motion,
+                               character);
 
     int progress = isatty(2);
     if (progress) fprintf(stderr, "synth: loading the character\n");
@@ -94,6 +102,7 @@ int cmd_synth(int argc, char **argv)
     ins_io_motion m;
     ins_synth_procedural_options po = {.cells = (int)cells, .cloth = cloth_kind};
     if (procedural) s = ins_synth_character_procedural(&ch, &po);
+    else if (limb) s = ins_synth_character_limb(&ch, &po);
     else s = ins_synth_character_gltf(&ch, anim ? &m : NULL, character, anim ? motion + 5 : NULL, (int)frames);
     if (s) return cli_status_error("synth", s);
     if (!anim && (s = ins_synth_motion(&m, &ch.skeleton, motion, (int)frames, (uint64_t)seed))) {
