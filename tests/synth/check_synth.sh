@@ -18,6 +18,18 @@ grep -q '"cloth": "skirt"' "$tmp/skirt/dataset.json"
 head -c 8 "$tmp/skirt/rest/texture.png" | od -An -c | grep -q 'P   N   G' || { echo "synth: texture.png is not a PNG"; exit 1; }
 grep -q '"uv"' "$tmp/skirt/rest/skin.safetensors" || { echo "synth: no uv in skin.safetensors"; exit 1; }
 
+# The limb: bend angles in a range, joined with random poses, DQS; readable by the trainer.
+"$ins" synth --character limb --motion bend:0:60 --frames 4 --seed 3 --out "$tmp/limb"
+grep -q '"character": "limb"' "$tmp/limb/dataset.json"
+grep -q '"Middle"' "$tmp/limb/dataset.json"
+grep -q '"uv"' "$tmp/limb/rest/skin.safetensors" || { echo "synth: no uv in the limb's skin.safetensors"; exit 1; }
+[ -s "$tmp/limb/rest/texture.png" ] && [ -s "$tmp/limb/frames/000003.ply" ]
+"$ins" synth --character limb --motion bend:60:90+random --frames 3 --deform dqs --out "$tmp/limb2"
+grep -q '"frames": 6' "$tmp/limb2/dataset.json"
+"$ins" train --data "$tmp/limb" --preset tiny --steps 2 --out "$tmp/limb.safetensors" > "$tmp/train.log" 2>&1 ||
+  { cat "$tmp/train.log"; echo "synth: ins train failed on the limb dataset"; exit 1; }
+[ -s "$tmp/limb.safetensors" ]
+
 # A BVH with a NaN in its first frame line.
 awk 'f==1 {sub(/^[^ ]+/, "nan"); f=2} /^Frame Time/ {f=1} {print}' <<'BVH' > "$tmp/nan.bvh"
 HIERARCHY
@@ -55,6 +67,11 @@ expect2 --motion walk --frames 2 --cloth cape --out "$tmp/e"
 expect2 --character "$tmp/nan.bvh" --motion walk --frames 2 --cloth skirt --out "$tmp/e"  # skirt: procedural only
 expect2 --motion walk --frames 2
 expect2 --bogus
+expect2 --character limb --motion walk --frames 2 --out "$tmp/g"      # a CMU motion on the limb
+expect2 --character limb --motion bend:60:30 --frames 2 --out "$tmp/g"
+expect2 --character limb --motion bend --cloth skirt --frames 2 --out "$tmp/g"
+expect2 --motion bend --frames 2 --out "$tmp/g"                       # bend: the limb only
+[ ! -e "$tmp/g" ] || { echo "synth: a refused limb run left $tmp/g"; exit 1; }
 if [ -n "$bvh" ] && [ -r "$bvh" ]; then
   "$ins" synth --motion "$bvh" --frames 3 --out "$tmp/bvh"
   [ -s "$tmp/bvh/frames/000002.ply" ]

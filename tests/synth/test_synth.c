@@ -629,6 +629,224 @@ START_TEST(random_motion_on_gltf_skeleton)
 }
 END_TEST
 
+/* ------------------------------------------------------------------- the limb */
+
+static ins_synth_character limb;
+
+static void limb_build(void)
+{
+    ck_assert_msg(ins_synth_character_limb(&limb, NULL) == INS_OK, "%s", ins_last_error());
+}
+
+static void limb_release(void) { ins_synth_character_free(&limb); }
+
+/* Rest-pose segments along +Y: the Middle joint at 0.35 m, Tip at 0.70 m. Vertices more
+ * than LIMB_CLEAR from both ends of a segment are its own (the blend zones are 5 cm). */
+#define LIMB_MIDDLE_Y 0.35f
+#define LIMB_TIP_Y 0.70f
+#define LIMB_CLEAR 0.06f
+
+START_TEST(limb_mesh_is_one_watertight_piece)
+{
+    const ins_io_mesh *m = &limb.mesh;
+    assert_watertight_one_piece(m->positions, m->num_vertices, m->faces, m->num_faces);
+    ck_assert_msg(m->num_vertices > 500 && m->num_vertices < 5000, "%zu vertices", m->num_vertices);
+    /* Outward-facing triangles: a positive volume, about a 9 cm-radius rod 1.1 m long. */
+    double vol = ins_mc_enclosed_volume(m->positions, m->num_vertices, m->faces, m->num_faces);
+    ck_assert_msg(vol > 0.015 && vol < 0.04, "volume %g m^3", vol);
+    ck_assert_msg(limb.height > 1.0 && limb.height < 1.3, "length %g", limb.height);
+    const ins_io_skeleton *sk = &limb.skeleton;
+    ck_assert_int_eq(sk->num_joints, INS_SYNTH_LIMB_JOINTS);
+    ck_assert_str_eq(sk->names[1], "Middle");
+    ck_assert_int_eq(sk->parents[0], -1);
+    ck_assert_int_eq(sk->parents[2], 1);
+    ck_assert_float_eq_tol(sk->rest_joints[7], LIMB_TIP_Y, 1e-6);
+    /* The segments differ in thickness: the widest point of each, root > middle's bulge
+     * > tip. */
+    double widest[3] = {0, 0, 0};
+    for (size_t v = 0; v < m->num_vertices; v++) {
+        const float *p = m->positions + 3 * v;
+        int seg = p[1] < LIMB_MIDDLE_Y ? 0 : p[1] < LIMB_TIP_Y ? 1 : 2;
+        widest[seg] = fmax(widest[seg], hypot(p[0], p[2]));
+    }
+    ck_assert_msg(widest[1] > widest[0] + 0.004 && widest[0] > widest[2] + 0.01, "radii %g %g %g", widest[0],
+                  widest[1], widest[2]);
+    ck_assert_ptr_nonnull(m->uvs);
+    ck_assert_ptr_nonnull(limb.texture.pixels);
+}
+END_TEST
+
+START_TEST(limb_weights_follow_the_segments)
+{
+    const ins_io_mesh *m = &limb.mesh;
+    size_t V = m->num_vertices, counted[3] = {0, 0, 0}, blended = 0;
+    float *dense = malloc(V * INS_SYNTH_LIMB_JOINTS * sizeof *dense);
+    ins_synth_weights_dense(dense, &limb);
+    for (size_t v = 0; v < V; v++) {
+        float y = m->positions[3 * v + 1];
+        const float *w = dense + INS_SYNTH_LIMB_JOINTS * v;
+        ck_assert_float_eq_tol(w[0] + w[1] + w[2], 1, 1e-5);
+        int seg = y < LIMB_MIDDLE_Y - LIMB_CLEAR                                 ? 0
+                  : y > LIMB_MIDDLE_Y + LIMB_CLEAR && y < LIMB_TIP_Y - LIMB_CLEAR ? 1
+                  : y > LIMB_TIP_Y + LIMB_CLEAR                                  ? 2
+                                                                                 : -1;
+        if (seg >= 0) {
+            ck_assert_msg(w[seg] == 1.0f, "vertex %zu at y = %g: weights %g %g %g", v, y, w[0], w[1], w[2]);
+            counted[seg]++;
+        }
+        /* Smooth: near a joint both bones share the vertex. */
+        if (w[0] > 0.2f && w[1] > 0.2f) blended++;
+    }
+    for (int s = 0; s < 3; s++) ck_assert_msg(counted[s] > V / 10, "segment %d: %zu vertices", s, counted[s]);
+    ck_assert_msg(blended > 20, "%zu vertices blend the root and middle bones", blended);
+    free(dense);
+}
+END_TEST
+
+/* The local rotation angle (degrees) of `joint` in frame f about axis 2 (Z) or 0 (X). */
+static double local_angle(const ins_io_motion *m, int f, int joint, int axis)
+{
+    const float *L = m->local + ((size_t)f * m->num_joints + joint) * 12;
+    return (axis == 2 ? atan2(L[4], L[0]) : atan2(L[9], L[10])) * 180 / M_PI;
+}
+
+START_TEST(limb_bend_moves_middle_and_tip_not_root)
+{
+    const ins_io_skeleton *sk = &limb.skeleton;
+    const ins_io_mesh *rest = &limb.mesh;
+    int F = 6, J = sk->num_joints;
+    size_t V = rest->num_vertices;
+    ins_io_motion m;
+    ck_assert_msg(ins_synth_motion(&m, sk, "bend:30:60", F, 1) == INS_OK, "%s", ins_last_error());
+    ck_assert_int_eq(m.num_frames, F);
+    float *bones = malloc(12 * (size_t)J * sizeof *bones), *posed = malloc(3 * V * sizeof *posed);
+    int lockstep = 1;
+    for (int f = 0; f < F; f++) {
+        double a = local_angle(&m, f, 1, 2), b = local_angle(&m, f, 2, 0);
+        ck_assert_msg(a >= 30 - 1e-3 && a <= 60 + 1e-3 && b >= 30 - 1e-3 && b <= 60 + 1e-3, "frame %d: %g %g", f,
+                      a, b);
+        if (fabs(a - b) > 1) lockstep = 0;
+        ck_assert_int_eq(ins_io_motion_bones(sk, &m, f, bones), INS_IO_STATUS_OK);
+        for (int k = 0; k < 12; k++) ck_assert_float_eq_tol(bones[k], k % 5 == 0, 1e-6); /* root: identity */
+        for (int d = 0; d < 2; d++) {
+            ins_synth_pose(posed, &limb, bones, d ? INS_SYNTH_DEFORM_DQS : INS_SYNTH_DEFORM_LBS);
+            double root_moved = 0, mid_moved = INFINITY, tip_moved = INFINITY;
+            for (size_t v = 0; v < V; v++) {
+                const float *p = rest->positions + 3 * v, *q = posed + 3 * v;
+                double dist = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                   (p[2] - q[2]) * (p[2] - q[2]));
+                if (p[1] < LIMB_MIDDLE_Y - LIMB_CLEAR) root_moved = fmax(root_moved, dist);
+                else if (p[1] > LIMB_MIDDLE_Y + 1.5 * LIMB_CLEAR && p[1] < LIMB_TIP_Y - LIMB_CLEAR)
+                    mid_moved = fmin(mid_moved, dist);
+                else if (p[1] > LIMB_TIP_Y + LIMB_CLEAR) tip_moved = fmin(tip_moved, dist);
+            }
+            /* The root segment stays; each vertex past the middle joint moves (a 30 degree turn
+             * 12 cm from the joint moves a vertex at least 6 cm, less its radius' share). */
+            ck_assert_msg(root_moved < 1e-6, "frame %d: the root segment moved %g m", f, root_moved);
+            ck_assert_msg(mid_moved > 0.02, "frame %d: a middle vertex moved only %g m", f, mid_moved);
+            ck_assert_msg(tip_moved > 0.1, "frame %d: a tip vertex moved only %g m", f, tip_moved);
+        }
+    }
+    ck_assert_msg(!lockstep, "the two joints bend in lockstep");
+    /* Another seed: other angles in the same range; another range: angles in it. */
+    ins_io_motion m2, m3;
+    ck_assert_int_eq(ins_synth_motion(&m2, sk, "bend:30:60", F, 2), INS_OK);
+    ck_assert(memcmp(m.local, m2.local, (size_t)F * J * 12 * sizeof(float)));
+    ck_assert_int_eq(ins_synth_motion(&m3, sk, "bend:60:90", F, 1), INS_OK);
+    for (int f = 0; f < F; f++) {
+        double a = local_angle(&m3, f, 1, 2), b = local_angle(&m3, f, 2, 0);
+        ck_assert_msg(a >= 60 - 1e-3 && a <= 90 + 1e-3 && b >= 60 - 1e-3 && b <= 90 + 1e-3, "frame %d: %g %g", f,
+                      a, b);
+    }
+    ins_io_motion_free(&m2);
+    ins_io_motion_free(&m3);
+    free(bones);
+    free(posed);
+    ins_io_motion_free(&m);
+}
+END_TEST
+
+START_TEST(limb_motion_specs)
+{
+    const ins_io_skeleton *sk = &limb.skeleton;
+    int J = sk->num_joints;
+    size_t per = (size_t)J * 12;
+    ins_io_motion a, b, c;
+    /* Joined: bend's frames, then random's (the generic random poses, root at rest). */
+    ck_assert_msg(ins_synth_motion(&a, sk, "bend:0:45+random", 4, 3) == INS_OK, "%s", ins_last_error());
+    ck_assert_int_eq(a.num_frames, 8);
+    ck_assert_int_eq(ins_synth_motion(&b, sk, "bend:0:45", 4, 3), INS_OK);
+    ck_assert_int_eq(ins_synth_motion(&c, sk, "random", 4, 3), INS_OK);
+    ck_assert(!memcmp(a.local, b.local, 4 * per * sizeof(float)));
+    ck_assert(!memcmp(a.local + 4 * per, c.local, 4 * per * sizeof(float)));
+    ins_io_motion_free(&a);
+    ins_io_motion_free(&b);
+    ins_io_motion_free(&c);
+    /* Plain "bend" is 0 to 90 degrees. */
+    ck_assert_int_eq(ins_synth_motion(&a, sk, "bend", 5, 1), INS_OK);
+    for (int f = 0; f < 5; f++) {
+        double ang = local_angle(&a, f, 1, 2);
+        ck_assert_msg(ang >= -1e-3 && ang <= 90 + 1e-3 && ang >= 18 * f - 1e-3, "frame %d: %g", f, ang);
+    }
+    ins_io_motion_free(&a);
+    static const char *bad[] = {"bend:60:30", "bend:", "bend:10", "bend:0:30:5", "bend:x:30", "bend:0:200",
+                                "bend:0:nan", "bends", "walk"};
+    for (size_t k = 0; k < sizeof bad / sizeof *bad; k++)
+        ck_assert_msg(ins_synth_motion(&a, sk, bad[k], 4, 1) == INS_ERR_INVALID, "%s accepted", bad[k]);
+    /* bend needs the limb's joints. */
+    ins_synth_character body;
+    ck_assert_int_eq(ins_synth_character_procedural(&body, &(ins_synth_procedural_options){.cells = 40}), INS_OK);
+    ck_assert_int_eq(ins_synth_motion(&a, &body.skeleton, "bend", 4, 1), INS_ERR_INVALID);
+    ck_assert_ptr_nonnull(strstr(ins_last_error(), "limb"));
+    ins_synth_character_free(&body);
+    /* No cloth on the limb. */
+    ck_assert_int_eq(ins_synth_character_limb(&body, &(ins_synth_procedural_options){.cloth = INS_SYNTH_CLOTH_SKIRT}),
+                     INS_ERR_INVALID);
+}
+END_TEST
+
+START_TEST(limb_dataset_opens)
+{
+    char *tmp = ins_test_temp_dir_make();
+    ins_io_motion m;
+    ck_assert_int_eq(ins_synth_motion(&m, &limb.skeleton, "bend:0:60", 3, 1), INS_OK);
+    ins_synth_dataset_options o = {.deform = INS_SYNTH_DEFORM_DQS, .character_name = "limb", .motion_name = "bend:0:60"};
+    ck_assert_msg(ins_synth_dataset_write(tmp, &limb, &m, &o) == INS_OK, "%s", ins_last_error());
+    ins_dataset *d;
+    ck_assert_msg(ins_dataset_open(&d, tmp) == INS_OK, "%s", ins_last_error());
+    ck_assert_int_eq(ins_dataset_num_frames(d), 3);
+    ck_assert_int_eq(ins_dataset_num_bones(d), INS_SYNTH_LIMB_JOINTS);
+    ck_assert_str_eq(ins_dataset_joint_name(d, 2), "Tip");
+    for (int f = 0; f < 3; f++) {
+        char path[4096];
+        ins_dataset_frame_path(d, f, path, sizeof path);
+        ins_io_mesh fm = {0};
+        ck_assert_msg(ins_io_mesh_read(path, &fm) == INS_IO_STATUS_OK, "%s", ins_io_last_error());
+        ck_assert_uint_eq(fm.num_vertices, limb.mesh.num_vertices);
+        assert_watertight_one_piece(fm.positions, fm.num_vertices, fm.faces, fm.num_faces);
+        ins_io_mesh_free(&fm);
+    }
+    ins_dataset_free(d);
+    char *skin = ins_test_path_join(tmp, "rest/skin.safetensors");
+    ins_st_file *st;
+    ins_st_tensor t;
+    ck_assert_int_eq(ins_st_read(&st, skin), INS_OK);
+    ck_assert(ins_st_get(st, "weights", &t));
+    ck_assert_int_eq(t.shape[1], INS_SYNTH_LIMB_JOINTS);
+    ck_assert(ins_st_get(st, "uv", &t));
+    ins_st_free(st);
+    free(skin);
+    char *png = ins_test_path_join(tmp, "rest/texture.png");
+    ins_io_image8 im = {0};
+    ck_assert_msg(ins_io_png_read(png, &im) == INS_IO_STATUS_OK, "%s", ins_io_last_error());
+    ck_assert_int_eq(im.width, 320);
+    ins_io_image8_free(&im);
+    free(png);
+    ins_io_motion_free(&m);
+    ins_test_temp_dir_remove(tmp);
+}
+END_TEST
+
 static Suite *synth_suite(void)
 {
     Suite *s = suite_create("synth");
@@ -650,6 +868,14 @@ static Suite *synth_suite(void)
     tcase_add_test(tc, texture_and_uvs);
     tcase_add_test(tc, random_motion_on_gltf_skeleton);
     suite_add_tcase(s, tc);
+    TCase *tl = tcase_create("limb");
+    tcase_add_checked_fixture(tl, limb_build, limb_release);
+    tcase_add_test(tl, limb_mesh_is_one_watertight_piece);
+    tcase_add_test(tl, limb_weights_follow_the_segments);
+    tcase_add_test(tl, limb_bend_moves_middle_and_tip_not_root);
+    tcase_add_test(tl, limb_motion_specs);
+    tcase_add_test(tl, limb_dataset_opens);
+    suite_add_tcase(s, tl);
     return s;
 }
 
