@@ -614,6 +614,21 @@ void ins_synth_weights_dense(float *out, const ins_synth_character *c)
             out[v * J + c->joints[4 * v + k]] += c->weights[4 * v + k];
 }
 
+ins_status synth_options_resolve(ins_synth_procedural_options *o, const ins_synth_procedural_options *opt,
+                                 int default_cells, const char *what)
+{
+    memset(o, 0, sizeof *o);
+    if (opt) *o = *opt;
+    if (o->cells == 0) o->cells = default_cells;
+    if (o->blend == 0) o->blend = 0.03f;
+    if (o->falloff == 0) o->falloff = 0.015f;
+    if (o->cells < 16 || o->cells > 512)
+        return ins_fail(INS_ERR_INVALID, "%s: cells must be 16 to 512, not %d", what, o->cells);
+    if (!(o->blend > 0 && o->blend < 0.2f) || !(o->falloff > 0 && o->falloff < 1))
+        return ins_fail(INS_ERR_INVALID, "%s: blend must be in (0, 0.2) m and falloff in (0, 1) m", what);
+    return INS_OK;
+}
+
 ins_status synth_character_from_body(ins_synth_character *out, const synth_body *bd,
                                      const synth_body_options *o)
 {
@@ -679,20 +694,14 @@ ins_status ins_synth_character_procedural(ins_synth_character *out,
 {
     SYNTH_ASSERT(out);
     memset(out, 0, sizeof *out);
-    ins_synth_procedural_options o = {0};
-    if (opt) o = *opt;
-    if (o.cells == 0) o.cells = 112;
-    if (o.blend == 0) o.blend = 0.03f;
-    if (o.falloff == 0) o.falloff = 0.015f;
-    if (o.cells < 16 || o.cells > 512)
-        return ins_fail(INS_ERR_INVALID, "procedural character: cells must be 16 to 512, not %d", o.cells);
-    if (!(o.blend > 0 && o.blend < 0.2f) || !(o.falloff > 0 && o.falloff < 1))
-        return ins_fail(INS_ERR_INVALID, "procedural character: blend must be in (0, 0.2) m and falloff in (0, 1) m");
+    ins_synth_procedural_options o;
+    ins_status s = synth_options_resolve(&o, opt, 112, "procedural character");
+    if (s) return s;
     if (o.cloth != INS_SYNTH_CLOTH_NONE && o.cloth != INS_SYNTH_CLOTH_SKIRT)
         return ins_fail(INS_ERR_INVALID, "procedural character: unknown cloth %d", (int)o.cloth);
 
     /* Build with the root at 0, then lift it so that the soles touch y = 0. */
-    ins_status s = skeleton_make(&out->skeleton, 0);
+    s = skeleton_make(&out->skeleton, 0);
     if (s) return s;
     float E[3 * J_COUNT];
     synth_body bd;

@@ -59,19 +59,13 @@ ins_status ins_synth_character_limb(ins_synth_character *out, const ins_synth_pr
 {
     SYNTH_ASSERT(out);
     memset(out, 0, sizeof *out);
-    ins_synth_procedural_options o = {0};
-    if (opt) o = *opt;
-    if (o.cells == 0) o.cells = 56;
-    if (o.blend == 0) o.blend = 0.03f;
-    if (o.falloff == 0) o.falloff = 0.015f;
-    if (o.cells < 16 || o.cells > 512)
-        return ins_fail(INS_ERR_INVALID, "limb character: cells must be 16 to 512, not %d", o.cells);
-    if (!(o.blend > 0 && o.blend < 0.2f) || !(o.falloff > 0 && o.falloff < 1))
-        return ins_fail(INS_ERR_INVALID, "limb character: blend must be in (0, 0.2) m and falloff in (0, 1) m");
+    ins_synth_procedural_options o;
+    ins_status s = synth_options_resolve(&o, opt, 56, "limb character");
+    if (s) return s;
     if (o.cloth != INS_SYNTH_CLOTH_NONE)
         return ins_fail(INS_ERR_INVALID, "limb character: no cloth (the skirt is the procedural character's)");
 
-    ins_status s = synth_skeleton_make(&out->skeleton, INS_SYNTH_LIMB_JOINTS, limb_names, limb_parents,
+    s = synth_skeleton_make(&out->skeleton, INS_SYNTH_LIMB_JOINTS, limb_names, limb_parents,
                                        limb_offsets);
     if (s) return s;
     const float *P = out->skeleton.rest_joints;

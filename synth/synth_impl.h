@@ -75,6 +75,12 @@ void synth_body_ellipsoid(synth_body *bd, int joint, const double c[3], double r
 ins_status synth_skeleton_make(ins_io_skeleton *sk, int J, const char *const *names, const int *parents,
                                const double (*offsets)[3]);
 
+/* `o` = *opt (zeroed when opt is NULL) with the defaults filled in (cells default_cells,
+ * blend 3 cm, falloff 1.5 cm) and checked: INS_ERR_INVALID, naming `what`, when out of
+ * range. The cloth is left for the caller to check. */
+ins_status synth_options_resolve(ins_synth_procedural_options *o, const ins_synth_procedural_options *opt,
+                                 int default_cells, const char *what);
+
 /* How synth_character_from_body meshes and textures a body. */
 typedef struct {
     const char *what;               /* the character, for messages ("limb character") */

@@ -710,6 +710,20 @@ static double local_angle(const ins_io_motion *m, int f, int joint, int axis)
     return (axis == 2 ? atan2(L[4], L[0]) : atan2(L[9], L[10])) * 180 / M_PI;
 }
 
+/* Every frame's two bend angles within [lo, hi] degrees; 1 when they are the same in every
+ * frame (lockstep). */
+static int assert_bend_angles(const ins_io_motion *m, double lo, double hi)
+{
+    int lockstep = 1;
+    for (int f = 0; f < m->num_frames; f++) {
+        double a = local_angle(m, f, 1, 2), b = local_angle(m, f, 2, 0);
+        ck_assert_msg(a >= lo - 1e-3 && a <= hi + 1e-3 && b >= lo - 1e-3 && b <= hi + 1e-3, "frame %d: %g %g", f,
+                      a, b);
+        if (fabs(a - b) > 1) lockstep = 0;
+    }
+    return lockstep;
+}
+
 START_TEST(limb_bend_moves_middle_and_tip_not_root)
 {
     const ins_io_skeleton *sk = &limb.skeleton;
@@ -720,12 +734,8 @@ START_TEST(limb_bend_moves_middle_and_tip_not_root)
     ck_assert_msg(ins_synth_motion(&m, sk, "bend:30:60", F, 1) == INS_OK, "%s", ins_last_error());
     ck_assert_int_eq(m.num_frames, F);
     float *bones = malloc(12 * (size_t)J * sizeof *bones), *posed = malloc(3 * V * sizeof *posed);
-    int lockstep = 1;
+    ck_assert_msg(!assert_bend_angles(&m, 30, 60), "the two joints bend in lockstep");
     for (int f = 0; f < F; f++) {
-        double a = local_angle(&m, f, 1, 2), b = local_angle(&m, f, 2, 0);
-        ck_assert_msg(a >= 30 - 1e-3 && a <= 60 + 1e-3 && b >= 30 - 1e-3 && b <= 60 + 1e-3, "frame %d: %g %g", f,
-                      a, b);
-        if (fabs(a - b) > 1) lockstep = 0;
         ck_assert_int_eq(ins_io_motion_bones(sk, &m, f, bones), INS_IO_STATUS_OK);
         for (int k = 0; k < 12; k++) ck_assert_float_eq_tol(bones[k], k % 5 == 0, 1e-6); /* root: identity */
         for (int d = 0; d < 2; d++) {
@@ -747,17 +757,12 @@ START_TEST(limb_bend_moves_middle_and_tip_not_root)
             ck_assert_msg(tip_moved > 0.1, "frame %d: a tip vertex moved only %g m", f, tip_moved);
         }
     }
-    ck_assert_msg(!lockstep, "the two joints bend in lockstep");
     /* Another seed: other angles in the same range; another range: angles in it. */
     ins_io_motion m2, m3;
     ck_assert_int_eq(ins_synth_motion(&m2, sk, "bend:30:60", F, 2), INS_OK);
     ck_assert(memcmp(m.local, m2.local, (size_t)F * J * 12 * sizeof(float)));
     ck_assert_int_eq(ins_synth_motion(&m3, sk, "bend:60:90", F, 1), INS_OK);
-    for (int f = 0; f < F; f++) {
-        double a = local_angle(&m3, f, 1, 2), b = local_angle(&m3, f, 2, 0);
-        ck_assert_msg(a >= 60 - 1e-3 && a <= 90 + 1e-3 && b >= 60 - 1e-3 && b <= 90 + 1e-3, "frame %d: %g %g", f,
-                      a, b);
-    }
+    assert_bend_angles(&m3, 60, 90);
     ins_io_motion_free(&m2);
     ins_io_motion_free(&m3);
     free(bones);
