@@ -19,7 +19,8 @@ static int make_dirs(const char *dir)
             if (mkdir(path, 0777) != 0 && errno != EEXIST) return -1;
             *p = '/';
         }
-    return mkdir(path, 0777);
+    /* EEXIST: "DIR/" with a trailing slash, made by the loop (the caller saw no DIR). */
+    return mkdir(path, 0777) == 0 || errno == EEXIST ? 0 : -1;
 }
 
 /* Creates `dir` (and its parents) when absent; refuses a non-directory or a directory

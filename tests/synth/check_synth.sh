@@ -11,6 +11,9 @@ for f in dataset.json poses.safetensors frames/000000.ply frames/000002.ply rest
 done
 [ ! -e "$tmp/ok/frames/000003.ply" ] || { echo "synth: one frame too many"; exit 1; }
 grep -q '"format": "ins-dataset-1"' "$tmp/ok/dataset.json"
+# --out with a trailing slash makes the directory too.
+"$ins" synth --character limb --motion bend --frames 1 --out "$tmp/slash/"
+[ -s "$tmp/slash/frames/000000.ply" ] || { echo "synth: --out DIR/ wrote nothing"; exit 1; }
 [ -z "$(find "$tmp/ok" -name "*.tmp.*")" ] || { echo "synth: temporary files left"; exit 1; }
 # The skirt, the texture and its UVs.
 "$ins" synth --motion kick --frames 2 --cloth skirt --out "$tmp/skirt"
