@@ -148,14 +148,17 @@ ins_status ins_synth_bones_from_local(float *bones, const ins_io_skeleton *skele
 /* A motion for `skeleton` from SPEC: "walk", "squat", "arms", "twist", "kick" (procedural,
  * for the CMU skeleton), "random" (seeded by `seed`: within rough joint limits on the CMU
  * skeleton; on any other skeleton every non-root joint turns up to 35 degrees about each
- * axis from its rest rotation, the root stays at rest), or a path ending in
+ * axis from its rest rotation, the root stays at rest), "bend" or "bend:MIN:MAX" (degrees,
+ * default 0:90; a skeleton with joints "Middle" and "Tip", the limb's: Middle turns about
+ * Z and Tip about X, each frame's two angles in the range, stratified over the frames and
+ * placed by `seed`, README.md "Motions"), or a path ending in
  * ".bvh" whose joints have the skeleton's names and parents (mapped by name; the BVH's
  * rotations drive the skeleton's own offsets, its root translation is rescaled to the
  * skeleton's leg length). num_frames >= 1; a BVH is sampled at num_frames evenly spaced
  * frames of its clip. `out` is overwritten (zeroed on failure); its fps is set. Errors:
  * INS_ERR_INVALID (unknown SPEC, num_frames < 1, a procedural motion on a skeleton that
- * lacks the CMU joints it moves), INS_ERR_FORMAT (a bad BVH file), INS_ERR_MISMATCH (a
- * BVH whose joints do not match). Several SPECs joined by '+' ("walk+squat+arms") play one
+ * lacks the CMU joints it moves, bend without Middle and Tip or with a bad range),
+ * INS_ERR_FORMAT (a bad BVH file), INS_ERR_MISMATCH (a BVH whose joints do not match). Several SPECs joined by '+' ("walk+squat+arms") play one
  * after the other, num_frames frames each (a training set of several motions). */
 ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
                             const char *spec, int num_frames, uint64_t seed);
