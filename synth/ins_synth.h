@@ -29,6 +29,8 @@ extern "C" {
 
 /* The CMU skeleton of the procedural character (01_01.bvh's joints, in its order). */
 #define INS_SYNTH_PROCEDURAL_JOINTS 31
+/* The limb character's joints: Root, Middle, Tip. */
+#define INS_SYNTH_LIMB_JOINTS 3
 #define INS_SYNTH_MAX_INFLUENCES 4
 
 /* Clothing of the procedural character. */
@@ -84,6 +86,16 @@ typedef struct ins_synth_procedural_options {
 ins_status ins_synth_character_procedural(ins_synth_character *out,
                                           const ins_synth_procedural_options *opt);
 
+/* Builds the limb: three bones in a straight chain along +Y, Root (at the origin), Middle
+ * (0.35 m up) and Tip (0.70 m up, its bone ending at 1 m), a body of round cones with
+ * radii from 0.10 m (root) to 0.06 m (the tip's end) and a bulge half-way along the middle
+ * segment, joined by the procedural character's smooth union; skin weights that blend the
+ * two bones at a joint by a smoothstep along the chain within 5 cm of it (1 for the
+ * segment's own bone elsewhere); UVs and the labelled texture (2 x 2 tiles of 160 pixels).
+ * About 2000 vertices at the default 56 cells over its length. `opt` may be NULL;
+ * opt->cloth must be none. Errors as for ins_synth_character_procedural. */
+ins_status ins_synth_character_limb(ins_synth_character *out, const ins_synth_procedural_options *opt);
+
 /* A skinned glTF character (ins_io_gltf_character_read): its welded mesh, which must be
  * watertight (INS_ERR_INVALID otherwise), skin and skeleton (the bind pose as rest).
  * When `motion` is not NULL, it gets `animation` (a name, or a 0-based index in digits)
@@ -136,14 +148,17 @@ ins_status ins_synth_bones_from_local(float *bones, const ins_io_skeleton *skele
 /* A motion for `skeleton` from SPEC: "walk", "squat", "arms", "twist", "kick" (procedural,
  * for the CMU skeleton), "random" (seeded by `seed`: within rough joint limits on the CMU
  * skeleton; on any other skeleton every non-root joint turns up to 35 degrees about each
- * axis from its rest rotation, the root stays at rest), or a path ending in
+ * axis from its rest rotation, the root stays at rest), "bend" or "bend:MIN:MAX" (degrees,
+ * default 0:90; a skeleton with joints "Middle" and "Tip", the limb's: Middle turns about
+ * Z and Tip about X, each frame's two angles in the range, stratified over the frames and
+ * placed by `seed`, README.md "Motions"), or a path ending in
  * ".bvh" whose joints have the skeleton's names and parents (mapped by name; the BVH's
  * rotations drive the skeleton's own offsets, its root translation is rescaled to the
  * skeleton's leg length). num_frames >= 1; a BVH is sampled at num_frames evenly spaced
  * frames of its clip. `out` is overwritten (zeroed on failure); its fps is set. Errors:
  * INS_ERR_INVALID (unknown SPEC, num_frames < 1, a procedural motion on a skeleton that
- * lacks the CMU joints it moves), INS_ERR_FORMAT (a bad BVH file), INS_ERR_MISMATCH (a
- * BVH whose joints do not match). Several SPECs joined by '+' ("walk+squat+arms") play one
+ * lacks the CMU joints it moves, bend without Middle and Tip or with a bad range),
+ * INS_ERR_FORMAT (a bad BVH file), INS_ERR_MISMATCH (a BVH whose joints do not match). Several SPECs joined by '+' ("walk+squat+arms") play one
  * after the other, num_frames frames each (a training set of several motions). */
 ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
                             const char *spec, int num_frames, uint64_t seed);
