@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "frame_samples.h"
+#include "ins_metrics.h"
 #include "ins_train.h"
 
 static const char *help =
@@ -97,12 +98,12 @@ typedef struct {
 static ins_status eval_model(void *p, const ins_model *m, double *iou_bbox, double *iou_surface)
 {
     eval_ctx *e = p;
-    cli_iou iou = {0};
-    cli_model_inside_ctx mctx = {m, e->data};
-    ins_status s = cli_eval_iou(&iou, e->data, e->frames, e->n_frames, (size_t)e->points, 0,
-                                cli_model_inside, &mctx);
-    *iou_bbox = iou.iou_bbox;
-    *iou_surface = iou.iou_surface;
+    ins_metrics_eval_result r = {0};
+    ins_metrics_eval_opts o = {.points = (size_t)e->points, .skip_meshes = 1};
+    ins_status s = ins_metrics_eval_model(&r, m, e->data, e->frames, e->n_frames, 0, &o);
+    *iou_bbox = r.mean_iou_bbox;
+    *iou_surface = r.mean_iou_surface;
+    ins_metrics_eval_result_free(&r);
     return s;
 }
 
