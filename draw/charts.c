@@ -9,8 +9,6 @@
 static const uint8_t chart_white[3] = {255, 255, 255};
 static const uint8_t chart_ink[3] = {30, 30, 30};
 static const uint8_t chart_grid[3] = {225, 225, 225};
-static const uint8_t chart_palette[6][3] = {
-    {66, 114, 196}, {221, 132, 82}, {85, 168, 104}, {196, 78, 82}, {129, 114, 179}, {147, 120, 96}};
 
 /* Copies text into buf, shortened with ".." to at most max_chars characters. */
 static const char *fit_text(char *buf, size_t size, const char *text, int max_chars)
@@ -26,19 +24,12 @@ static const char *fit_text(char *buf, size_t size, const char *text, int max_ch
     return buf;
 }
 
-/* A "nice" step (1, 2 or 5 times a power of ten) giving about `ticks` ticks over span. */
-static double nice_step(double span, int ticks)
-{
-    double raw = span / (ticks > 0 ? ticks : 1), p = pow(10, floor(log10(raw))), m = raw / p;
-    return (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10) * p;
-}
-
 void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *chart)
 {
     assert(image && chart && chart->n >= 0 && (chart->n == 0 || (chart->labels && chart->values)));
     const int W = image->width, H = image->height, n = chart->n;
     const char *fmt = chart->value_format ? chart->value_format : "%.3g";
-    const int s = H >= 360 && W >= 480 ? 2 : 1; /* text scale */
+    const int s = ins_draw_chart_text_scale(W, H);
     const int line = (INS_DRAW_FONT_HEIGHT + 3) * s;
     char buf[128];
     ins_draw_fill_rect(image, 0, 0, W, H, chart_white);
@@ -52,14 +43,16 @@ void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *c
             lo = fmin(lo, chart->values[i]), hi = fmax(hi, chart->values[i]);
     if (!(hi > lo))
         hi = lo + 1;
-    double step = nice_step(hi - lo, 5);
-    lo = floor(lo / step) * step;
-    hi = ceil(hi / step) * step;
+    ins_draw_ticks ticks;
+    ins_draw_ticks_linear(&ticks, lo, hi, 5);
+    lo = ticks.lo;
+    hi = ticks.hi;
 
     /* Plot area: room for the tick labels at the left, title and value above, labels below. */
     int tick_chars = 0;
-    for (double t = lo; t <= hi + 0.5 * step; t += step) {
-        int k = snprintf(buf, sizeof buf, "%g", fabs(t) < 1e-12 * step ? 0.0 : t);
+    for (int i = 0; i < ticks.count; i++) {
+        ins_draw_tick_label(buf, sizeof buf, &ticks, ticks.values[i]);
+        int k = (int)strlen(buf);
         if (k > tick_chars)
             tick_chars = k;
     }
@@ -70,10 +63,10 @@ void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *c
     if (chart->y_label)
         ins_draw_text(image, 4, 2 * line - line / 2, s, chart_ink, chart->y_label);
 #define CHART_Y(v) (py1 - (int)lround(((v) - lo) / (hi - lo) * (double)(py1 - py0)))
-    for (double t = lo; t <= hi + 0.5 * step; t += step) {
-        int y = CHART_Y(t);
+    for (int i = 0; i < ticks.count; i++) {
+        int y = CHART_Y(ticks.values[i]);
         ins_draw_fill_rect(image, px0, y, px1, y + 1, chart_grid);
-        snprintf(buf, sizeof buf, "%g", fabs(t) < 1e-12 * step ? 0.0 : t);
+        ins_draw_tick_label(buf, sizeof buf, &ticks, ticks.values[i]);
         ins_draw_text(image, px0 - 4 * s - ins_draw_text_width(s, buf),
                       y - INS_DRAW_FONT_HEIGHT * s / 2, s, chart_ink, buf);
     }
@@ -93,8 +86,9 @@ void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *c
         int top;
         if (isfinite(v)) {
             int yv = CHART_Y(v);
-            ins_draw_fill_rect(image, bx0, yv < y0 ? yv : y0 + 1, bx1, yv < y0 ? y0 : yv + 1,
-                               chart_palette[i % 6]);
+            uint8_t rgb[3];
+            ins_draw_palette(i, rgb);
+            ins_draw_fill_rect(image, bx0, yv < y0 ? yv : y0 + 1, bx1, yv < y0 ? y0 : yv + 1, rgb);
             snprintf(buf, sizeof buf, fmt, v);
             top = yv < y0 ? yv : y0;
         } else {

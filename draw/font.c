@@ -1,7 +1,8 @@
 /* The built-in 5x7 bitmap font, text and rectangle drawing (ins_draw.h). */
-#include "ins_draw.h"
+#include "draw_impl.h"
 
 #include <assert.h>
+#include <math.h>
 #include <string.h>
 
 /* One glyph per ASCII 32..126: 7 rows, top first, bit 4 = leftmost column. Designed for
@@ -127,7 +128,23 @@ static void draw_put(ins_io_image8 *image, int x, int y, const uint8_t rgb[3])
         p[3] = 255;
 }
 
-static void draw_check_image(const ins_io_image8 *image)
+void draw_blend(ins_io_image8 *image, int x, int y, const uint8_t rgb[3], float alpha)
+{
+    if (alpha <= 0 || x < 0 || y < 0 || x >= image->width || y >= image->height)
+        return;
+    if (alpha >= 1) {
+        draw_put(image, x, y, rgb);
+        return;
+    }
+    const uint8_t *p = image->pixels +
+                       ((size_t)y * (size_t)image->width + (size_t)x) * (size_t)image->num_channels;
+    uint8_t mixed[3], old[3] = {p[0], p[image->num_channels > 1], p[2 * (image->num_channels > 1)]};
+    for (int c = 0; c < 3; c++)
+        mixed[c] = (uint8_t)lrintf((float)old[c] + alpha * ((float)rgb[c] - (float)old[c]));
+    draw_put(image, x, y, mixed);
+}
+
+void draw_check_image(const ins_io_image8 *image)
 {
     assert(image && (image->pixels || image->width == 0 || image->height == 0));
     assert(image->width >= 0 && image->height >= 0);
@@ -178,4 +195,26 @@ int ins_draw_text(ins_io_image8 *image, int x, int y, int scale, const uint8_t r
         gx += INS_DRAW_FONT_ADVANCE * scale;
     }
     return ins_draw_text_width(scale, text);
+}
+
+int ins_draw_text_up(ins_io_image8 *image, int x, int y, int scale, const uint8_t rgb[3],
+                     const char *text)
+{
+    draw_check_image(image);
+    assert(rgb && text && scale >= 1);
+    /* Upright text's font pixel (u along the text, v down) lands at column x + v and row
+     * bottom - u: a quarter turn counter-clockwise. */
+    int length = ins_draw_text_width(scale, text), bottom = y + length, u0 = 0;
+    for (const unsigned char *s = (const unsigned char *)text; *s; s++) {
+        const uint8_t *glyph = ins_draw_font_glyph(*s);
+        for (int row = 0; row < INS_DRAW_FONT_HEIGHT; row++)
+            for (int col = 0; col < INS_DRAW_FONT_WIDTH; col++)
+                if (glyph[row] & (0x10 >> col)) {
+                    int u = u0 + col * scale;
+                    ins_draw_fill_rect(image, x + row * scale, bottom - u - scale,
+                                       x + (row + 1) * scale, bottom - u, rgb);
+                }
+        u0 += INS_DRAW_FONT_ADVANCE * scale;
+    }
+    return length;
 }

@@ -45,6 +45,12 @@ int ins_draw_text(ins_io_image8 *image, int x, int y, int scale, const uint8_t r
  * edge of the last one's ink cell (n characters: (6n - 1) * scale; 0 for ""). */
 int ins_draw_text_width(int scale, const char *text);
 
+/* Draws `text` turned a quarter turn counter-clockwise (reading upwards, as a y-axis
+ * title), in the box x <= X < x + 7 * scale, y <= Y < y + ins_draw_text_width(scale, text),
+ * the first character at the bottom. Returns the length of the text in pixels. */
+int ins_draw_text_up(ins_io_image8 *image, int x, int y, int scale, const uint8_t rgb[3],
+                     const char *text);
+
 /* ---- Rectangles (font.c) ----------------------------------------------------------- */
 
 /* Fills the pixels with x0 <= x < x1 and y0 <= y < y1 (half-open; nothing when x1 <= x0
@@ -153,6 +159,91 @@ typedef struct ins_draw_bar_chart {
 /* Draws the chart over the whole image (3 or 4 channels; white background, bars in a fixed
  * palette). Any size works; below about 160 x 120 pixels the text is clipped. */
 void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *chart);
+
+/* ---- Colours of charts (plot.c) ----------------------------------------------------- */
+
+/* The i-th colour (i >= 0, cycling) of the palette every chart here uses for bars and
+ * lines, sRGB, chosen to stay apart for common colour-vision deficiencies and in grey. */
+void ins_draw_palette(int i, uint8_t rgb[3]);
+
+/* ---- Axis ticks (plot.c) -------------------------------------------------------------- */
+
+#define INS_DRAW_MAX_TICKS 24
+
+/* Tick values along an axis, ascending; the axis runs from values[0] to
+ * values[count - 1] (lo and hi below). */
+typedef struct ins_draw_ticks {
+    double values[INS_DRAW_MAX_TICKS];
+    int count;     /* 2 .. INS_DRAW_MAX_TICKS */
+    double lo, hi; /* values[0], values[count - 1] */
+    double step;   /* linear: the spacing; log: the ratio of neighbouring ticks when it
+                      is one power of ten (10, 100, ...), else 0 */
+    int log;       /* 1: a log10 axis */
+} ins_draw_ticks;
+
+/* Linear "nice" ticks covering [lo, hi]: the step is 1, 2 or 5 times a power of ten, the
+ * smallest such step that needs at most `max_intervals` (>= 1; larger values are capped
+ * so that count <= INS_DRAW_MAX_TICKS) intervals from floor(lo / step) * step to
+ * ceil(hi / step) * step. Tick values are exact multiples of the step written as
+ * k * m / 10^e (0.3, not 0.30000000000000004). lo > hi are swapped; lo == hi is widened
+ * to a unit around it (lo +- 0.5 when lo is 0, +- 10% of |lo| else); non-finite bounds
+ * give [0, 1]. */
+void ins_draw_ticks_linear(ins_draw_ticks *ticks, double lo, double hi, int max_intervals);
+
+/* Log10 ticks covering [lo, hi] (both > 0; others are treated as in ticks_linear after
+ * taking logs of what is positive, [1, 10] when nothing is): whole decades 10^a .. 10^b
+ * around the range, every k-th decade (k = 1, 2, 5, 10, ...) so that at most
+ * max_intervals intervals remain; when the range is within one decade, the 1-2-5 values
+ * (1, 2, 5, 10, 20, ...) that bracket it, or linear-looking nice ticks when even those are
+ * too few. */
+void ins_draw_ticks_log(ins_draw_ticks *ticks, double lo, double hi, int max_intervals);
+
+/* Text of tick value v on an axis with those ticks: fixed decimals enough for the step
+ * ("0.0", "0.2", ... "1.0"; "0", "500", "1000"), never "-0"; plain for 0.001 .. 99999
+ * on log axes ("0.01", "1", "100") and "1e-5", "1e6" outside that; numbers beyond 1e6 or
+ * steps below 1e-4 on linear axes also in the short exponent form. Writes at most size
+ * bytes (size >= 16 always suffices). */
+void ins_draw_tick_label(char *buf, size_t size, const ins_draw_ticks *ticks, double v);
+
+/* ---- Line charts (plot.c) ------------------------------------------------------------- */
+
+/* One line of a line chart: points (x[i], y[i]) joined in order; a point with a
+ * non-finite coordinate (or y <= 0 on a log axis) breaks the line there. */
+typedef struct ins_draw_series {
+    const char *name;       /* legend entry; NULL or "": not in the legend */
+    const double *x, *y;    /* [n] */
+    int n;
+    const uint8_t *rgb;     /* [3] colour; NULL: palette colour of the series' index */
+    float line_width;       /* in pixels at text scale 1 (scaled with the text); 0: 1.5 */
+    int marker;             /* 0: none; 1 circle, 2 square, 3 diamond, 4 triangle;
+                               -1: the series' index mod 4, plus 1 */
+} ins_draw_series;
+
+/* A line chart with a frame, inward ticks at "nice" values with labels and light grid
+ * lines, axis titles (the y title turned to read upwards), a title centred above and a
+ * legend in the corner of the plot that covers the fewest points. All zero is valid
+ * (an empty chart with axes 0..1). */
+typedef struct ins_draw_line_chart {
+    const char *title;              /* may be NULL */
+    const char *x_label, *y_label;  /* axis titles; may be NULL */
+    const ins_draw_series *series;  /* [num_series] */
+    int num_series;
+    int y_log;                      /* nonzero: log10 y axis */
+    double x_lo, x_hi;              /* range to show; x_lo >= x_hi (as all zero): the
+                                       data's. Widened to whole tick steps either way. */
+    double y_lo, y_hi;              /* the same for y */
+} ins_draw_line_chart;
+
+/* The text scale the chart functions use for an image of that size: 1 below 480 x 320
+ * pixels, else min(width / 480, height / 300) kept within 2 .. 8 (2 for 960 x 600, 4 for
+ * 1920 x 1200). */
+int ins_draw_chart_text_scale(int width, int height);
+
+/* Draws the chart over the whole image (3 or 4 channels; white background). Lines and
+ * markers are antialiased (blended over what is there by their coverage of each pixel);
+ * where a line covers a pixel wholly it has exactly its colour. Anything outside the
+ * plot area is clipped. Any size works; below about 200 x 150 pixels text is clipped. */
+void ins_draw_line_chart_render(ins_io_image8 *image, const ins_draw_line_chart *chart);
 
 #ifdef __cplusplus
 }

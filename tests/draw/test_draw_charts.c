@@ -26,7 +26,10 @@ static int bar_height(const ins_io_image8 *im, const uint8_t *rgb, int *columns)
 
 START_TEST(test_bars_proportional)
 {
-    static const uint8_t blue[3] = {66, 114, 196}, orange[3] = {221, 132, 82}, green[3] = {85, 168, 104};
+    uint8_t blue[3], orange[3], green[3];
+    ins_draw_palette(0, blue);
+    ins_draw_palette(1, orange);
+    ins_draw_palette(2, green);
     const char *labels[3] = {"ins", "snarf", "broken"};
     const double values[3] = {1.0, 3.0, NAN};
     ins_draw_bar_chart chart = {"IoU", "fraction", labels, values, 3, "%.2f"};
