@@ -17,6 +17,7 @@ int cmd_synth(int argc, char **argv);
 int cmd_export(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 int cmd_render(int argc, char **argv);
+int cmd_curves(int argc, char **argv);
 
 /* Print "ins CMD: message" on stderr and return CLI_EXIT_USAGE. */
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

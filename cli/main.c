@@ -22,6 +22,7 @@ static const command commands[] = {
     {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames"},
     {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)"},
     {"render", cmd_render, "a picture of a (textured) mesh from several sides, as PNG"},
+    {"curves", cmd_curves, "learning curves of runs (their evaluation CSVs) as one PNG figure"},
     {"demo", cmd_demo, "the whole pipeline on the built-in character (--quick: a few minutes)"},
     {"export", cmd_export, "the canonical mesh reposed into every frame of a motion, to glb/EXR/PLY files"},
 };

@@ -343,9 +343,9 @@ static void plot_series_line(ins_io_image8 *im, const ins_draw_line_chart *c, co
         }
         double x = axis_pos(&ax->xt, sr->x[i], ax->px0, ax->px1);
         double y = axis_pos(&ax->yt, sr->y[i], ax->py1, ax->py0);
-        if (have_prev || sr->n == 1)
-            plot_segment(im, cov, clip, rgb, have_prev ? qx : x, have_prev ? qy : y, x, y, half_width);
-        else if (i + 1 < sr->n && !point_ok(c, sr->x[i + 1], sr->y[i + 1]))
+        if (have_prev)
+            plot_segment(im, cov, clip, rgb, qx, qy, x, y, half_width);
+        else if (i + 1 == sr->n || !point_ok(c, sr->x[i + 1], sr->y[i + 1]))
             plot_segment(im, cov, clip, rgb, x, y, x, y, half_width); /* a lone point: a dot */
         qx = x, qy = y, have_prev = 1;
     }
@@ -475,14 +475,23 @@ void ins_draw_line_chart_render(ins_io_image8 *im, const ins_draw_line_chart *c)
     double left = gap * 2 + (c->y_label && c->y_label[0] ? fh + 2 * gap : 0) +
                   tick_labels_width(&ax.yt, s) + gap;
     double right = W - 12 * s;
-    /* x ticks: as many as fit with room between their labels */
-    int x_intervals = (int)((right - left) / (40 * s));
-    for (;;) {
-        ins_draw_ticks_linear(&ax.xt, xlo, xhi, x_intervals);
-        int w = tick_labels_width(&ax.xt, s) + 10 * s;
-        if (x_intervals <= 1 || (double)w * (ax.xt.count - 1) <= right - left)
+    /* x ticks: as many as fit with room between their labels; the last label may need a
+     * wider right margin, which leaves less room, so twice */
+    for (int pass = 0; pass < 2; pass++) {
+        int x_intervals = (int)((right - left) / (40 * s));
+        for (;;) {
+            ins_draw_ticks_linear(&ax.xt, xlo, xhi, x_intervals);
+            int w = tick_labels_width(&ax.xt, s) + 10 * s;
+            if (x_intervals <= 1 || (double)w * (ax.xt.count - 1) <= right - left)
+                break;
+            x_intervals = ax.xt.count - 2;
+        }
+        char last[32];
+        ins_draw_tick_label(last, sizeof last, &ax.xt, ax.xt.hi);
+        double need = W - ins_draw_text_width(s, last) / 2.0 - 4 * s;
+        if (need >= right)
             break;
-        x_intervals = ax.xt.count - 2;
+        right = need;
     }
     ax.px0 = floor(left), ax.px1 = floor(right), ax.py0 = floor(top), ax.py1 = floor(bottom);
     if (ax.px1 - ax.px0 < 4 || ax.py1 - ax.py0 < 4)
@@ -535,8 +544,16 @@ void ins_draw_line_chart_render(ins_io_image8 *im, const ins_draw_line_chart *c)
     if (c->x_label && c->x_label[0])
         ins_draw_text(im, (X0 + X1 - ins_draw_text_width(s, c->x_label)) / 2,
                       Y1 + frame + gap + s + fh + 2 * gap, s, plot_ink, c->x_label);
-    if (c->y_label && c->y_label[0])
-        ins_draw_text_up(im, 2 * gap, (Y0 + Y1 - ins_draw_text_width(s, c->y_label)) / 2, s, plot_ink,
-                         c->y_label);
+    if (c->y_label && c->y_label[0]) { /* smaller, then shortened, to fit the plot's height */
+        int ys = s;
+        while (ys > 1 && ins_draw_text_width(ys, c->y_label) > Y1 - Y0)
+            ys--;
+        char fitted[128];
+        snprintf(fitted, sizeof fitted, "%s", c->y_label);
+        for (size_t n = strlen(fitted); n > 3 && ins_draw_text_width(ys, fitted) > Y1 - Y0; n--)
+            strcpy(fitted + n - 3, "..");
+        ins_draw_text_up(im, 2 * gap + (s - ys) * INS_DRAW_FONT_HEIGHT,
+                         (Y0 + Y1 - ins_draw_text_width(ys, fitted)) / 2, ys, plot_ink, fitted);
+    }
     plot_legend(im, c, &ax, s, 0.75 * s);
 }
