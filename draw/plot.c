@@ -326,64 +326,96 @@ static int tick_labels_width(const ins_draw_ticks *t, int s)
     return w;
 }
 
-/* Draws one series' line into the plot: through a coverage plane when one can be had, so
- * the joints of a polyline are not blended twice. */
-static void plot_series_line(ins_io_image8 *im, const ins_draw_line_chart *c, const plot_axes *ax,
-                             plot_rect clip, const ins_draw_series *sr, const uint8_t rgb[3],
-                             double half_width)
+/* Calls fn for every drawn point of sr in order with its pixel position `to`; `joined`
+ * when the point before it was drawn too (then `from` is that one's position), `alone`
+ * when neither neighbour is drawn. */
+typedef void (*series_fn)(void *ctx, const double from[2], const double to[2], int joined, int alone);
+
+static void series_walk(const ins_draw_line_chart *c, const plot_axes *ax, const ins_draw_series *sr,
+                        series_fn fn, void *ctx)
 {
-    size_t cw = (size_t)(clip.x1 - clip.x0), ch = (size_t)(clip.y1 - clip.y0);
-    float *cov = calloc(cw * ch, sizeof *cov); /* NULL: blend each segment directly */
+    double prev[2] = {0, 0};
     int have_prev = 0;
-    double qx = 0, qy = 0;
     for (int i = 0; i < sr->n; i++) {
         if (!point_ok(c, sr->x[i], sr->y[i])) {
             have_prev = 0;
             continue;
         }
-        double x = axis_pos(&ax->xt, sr->x[i], ax->px0, ax->px1);
-        double y = axis_pos(&ax->yt, sr->y[i], ax->py1, ax->py0);
-        if (have_prev)
-            plot_segment(im, cov, clip, rgb, qx, qy, x, y, half_width);
-        else if (i + 1 == sr->n || !point_ok(c, sr->x[i + 1], sr->y[i + 1]))
-            plot_segment(im, cov, clip, rgb, x, y, x, y, half_width); /* a lone point: a dot */
-        qx = x, qy = y, have_prev = 1;
+        double p[2] = {axis_pos(&ax->xt, sr->x[i], ax->px0, ax->px1), axis_pos(&ax->yt, sr->y[i], ax->py1, ax->py0)};
+        int next_ok = i + 1 < sr->n && point_ok(c, sr->x[i + 1], sr->y[i + 1]);
+        fn(ctx, prev, p, have_prev, !have_prev && !next_ok);
+        prev[0] = p[0], prev[1] = p[1], have_prev = 1;
     }
-    if (cov) {
+}
+
+typedef struct {
+    ins_io_image8 *im;
+    float *cov;
+    plot_rect clip;
+    const uint8_t *rgb;
+    double half_width;
+    int marker;
+    long hits; /* plot_points_in */
+} plot_walk;
+
+static void walk_segment(void *ctx, const double from[2], const double to[2], int joined, int alone)
+{
+    plot_walk *w = ctx;
+    if (joined)
+        plot_segment(w->im, w->cov, w->clip, w->rgb, from[0], from[1], to[0], to[1], w->half_width);
+    else if (alone) /* a lone point: a dot */
+        plot_segment(w->im, w->cov, w->clip, w->rgb, to[0], to[1], to[0], to[1], w->half_width);
+}
+
+static void walk_marker(void *ctx, const double from[2], const double to[2], int joined, int alone)
+{
+    plot_walk *w = ctx;
+    (void)from, (void)joined, (void)alone;
+    plot_marker(w->im, w->clip, w->rgb, w->marker, to[0], to[1], w->half_width);
+}
+
+/* Counts the point, and points every 4 pixels along the segment to it, inside w->clip. */
+static void walk_count(void *ctx, const double from[2], const double to[2], int joined, int alone)
+{
+    plot_walk *w = ctx;
+    (void)alone;
+    int parts = joined ? 1 + (int)(hypot(to[0] - from[0], to[1] - from[1]) / 4) : 1;
+    for (int j = 1; j <= parts; j++) {
+        double u = joined ? (double)j / parts : 1;
+        double x = from[0] + u * (to[0] - from[0]), y = from[1] + u * (to[1] - from[1]);
+        w->hits += x >= w->clip.x0 && x < w->clip.x1 && y >= w->clip.y0 && y < w->clip.y1;
+    }
+}
+
+/* Draws one series' line, then its markers, into the plot: the line through a coverage
+ * plane when one can be had, so the joints of a polyline are not blended twice. */
+static void plot_series(ins_io_image8 *im, const ins_draw_line_chart *c, const plot_axes *ax,
+                        plot_rect clip, const ins_draw_series *sr, const uint8_t rgb[3],
+                        double half_width, int marker, double marker_radius)
+{
+    size_t cw = (size_t)(clip.x1 - clip.x0), ch = (size_t)(clip.y1 - clip.y0);
+    plot_walk w = {im, calloc(cw * ch, sizeof(float)), clip, rgb, half_width, marker, 0};
+    series_walk(c, ax, sr, walk_segment, &w); /* cov NULL: blends each segment directly */
+    if (w.cov) {
         for (size_t y = 0; y < ch; y++)
             for (size_t x = 0; x < cw; x++)
-                if (cov[y * cw + x] > 0)
-                    draw_blend(im, clip.x0 + (int)x, clip.y0 + (int)y, rgb, cov[y * cw + x]);
-        free(cov);
+                if (w.cov[y * cw + x] > 0)
+                    draw_blend(im, clip.x0 + (int)x, clip.y0 + (int)y, rgb, w.cov[y * cw + x]);
+        free(w.cov);
     }
+    w.half_width = marker_radius;
+    if (marker)
+        series_walk(c, ax, sr, walk_marker, &w);
 }
 
 /* How many of the chart's points, and of points every few pixels along its lines, fall in
  * the pixel box b: the legend goes where this is smallest. */
 static long plot_points_in(const ins_draw_line_chart *c, const plot_axes *ax, plot_rect b)
 {
-    long hits = 0;
-    for (int k = 0; k < c->num_series; k++) {
-        const ins_draw_series *sr = &c->series[k];
-        int have_prev = 0;
-        double qx = 0, qy = 0;
-        for (int i = 0; i < sr->n; i++) {
-            if (!point_ok(c, sr->x[i], sr->y[i])) {
-                have_prev = 0;
-                continue;
-            }
-            double x = axis_pos(&ax->xt, sr->x[i], ax->px0, ax->px1);
-            double y = axis_pos(&ax->yt, sr->y[i], ax->py1, ax->py0);
-            int parts = have_prev ? 1 + (int)(hypot(x - qx, y - qy) / 4) : 1;
-            for (int j = 1; j <= parts; j++) {
-                double u = (double)j / parts;
-                double sx = have_prev ? qx + u * (x - qx) : x, sy = have_prev ? qy + u * (y - qy) : y;
-                hits += sx >= b.x0 && sx < b.x1 && sy >= b.y0 && sy < b.y1;
-            }
-            qx = x, qy = y, have_prev = 1;
-        }
-    }
-    return hits;
+    plot_walk w = {.clip = b};
+    for (int k = 0; k < c->num_series; k++)
+        series_walk(c, ax, &c->series[k], walk_count, &w);
+    return w.hits;
 }
 
 static void plot_legend(ins_io_image8 *im, const ins_draw_line_chart *c, const plot_axes *ax,
@@ -515,12 +547,7 @@ void ins_draw_line_chart_render(ins_io_image8 *im, const ins_draw_line_chart *c)
         uint8_t rgb[3];
         series_colour(sr, k, rgb);
         double hw = (sr->line_width > 0 ? sr->line_width : 1.5) * s / 2.0;
-        plot_series_line(im, c, &ax, clip, sr, rgb, hw);
-        int m = series_marker(sr, k);
-        for (int i = 0; m && i < sr->n; i++)
-            if (point_ok(c, sr->x[i], sr->y[i]))
-                plot_marker(im, clip, rgb, m, axis_pos(&ax.xt, sr->x[i], ax.px0, ax.px1),
-                            axis_pos(&ax.yt, sr->y[i], ax.py1, ax.py0), 2.6 * s);
+        plot_series(im, c, &ax, clip, sr, rgb, hw, series_marker(sr, k), 2.6 * s);
     }
     ins_draw_fill_rect(im, X0 - frame, Y0 - frame, X1 + frame, Y0, plot_ink);
     ins_draw_fill_rect(im, X0 - frame, Y1, X1 + frame, Y1 + frame, plot_ink);
