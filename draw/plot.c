@@ -225,7 +225,8 @@ static double segment_distance(double px, double py, double ax, double ay, doubl
     double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
     double u = len2 > 0 ? ((px - ax) * dx + (py - ay) * dy) / len2 : 0;
     u = u < 0 ? 0 : u > 1 ? 1 : u;
-    return hypot(px - ax - u * dx, py - ay - u * dy);
+    double ex = px - ax - u * dx, ey = py - ay - u * dy;
+    return sqrt(ex * ex + ey * ey); /* not hypot(): far slower, and nothing here overflows */
 }
 
 /* A thick segment with round ends into the coverage plane cov [r.y1 - r.y0, r.x1 - r.x0]
@@ -265,7 +266,7 @@ static double marker_distance(int shape, double dx, double dy, double r)
         double s = 1.15 * r;
         return fmax(y - 0.5 * s, (k * x - y) / 2 - 0.5 * s);
     }
-    default: return hypot(dx, dy) - r;                               /* circle */
+    default: return sqrt(dx * dx + dy * dy) - r;                     /* circle */
     }
 }
 
@@ -379,7 +380,7 @@ static void walk_count(void *ctx, const double from[2], const double to[2], int 
 {
     plot_walk *w = ctx;
     (void)alone;
-    int parts = joined ? 1 + (int)(hypot(to[0] - from[0], to[1] - from[1]) / 4) : 1;
+    int parts = joined ? 1 + (int)(fabs(to[0] - from[0]) + fabs(to[1] - from[1])) / 4 : 1;
     for (int j = 1; j <= parts; j++) {
         double u = joined ? (double)j / parts : 1;
         double x = from[0] + u * (to[0] - from[0]), y = from[1] + u * (to[1] - from[1]);
