@@ -65,6 +65,8 @@ static void print_json(const ins_metrics_eval_result *r, double skin)
     json_object_set_new(pf, "no_root_fraction", num_array(r->no_root_fraction, r->n_frames));
     json_object_set_new(pf, "corr_error", num_array(r->corr_error, r->n_frames));
     json_object_set_new(pf, "corr_unplaced", unplaced);
+    json_object_set_new(pf, "vertices", num_array(r->vertices, r->n_frames)); /* null: no meshes */
+    json_object_set_new(o, "empty_frames", json_integer((json_int_t)r->empty_frames));
     json_object_set_new(o, "per_frame", pf);
     char *t = json_dumps(o, JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(6));
     puts(t);

@@ -119,21 +119,20 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
                sigmoid(s_k) weighted by softmax(5 p), p = sum a_k p_k, back to a logit.
                d logit / d s_k = a_k (1 + 5 (p_k - p)) p_k (1 - p_k) / (p (1 - p)), and 0
                where p is clamped. */
-            double mx = 0, sum = 0, p = 0;
+            double mx = 0, sum = 0, p = 0, a[INS_MAX_BONES], pk[INS_MAX_BONES]; /* double: 1 - p_k
+                                                                                  keeps its digits */
             for (int i = i0; i < i1; i++) {
-                double pk = 1 / (1 + exp(-(double)s[i]));
-                blend_w[i] = (ins_real)pk;
-                mx = pk > mx ? pk : mx;
+                pk[i - i0] = 1 / (1 + exp(-(double)s[i]));
+                mx = pk[i - i0] > mx ? pk[i - i0] : mx;
             }
-            double a[INS_MAX_BONES];
-            for (int i = i0; i < i1; i++) sum += a[i - i0] = exp(BLEND_WEIGHT * (blend_w[i] - mx));
-            for (int i = i0; i < i1; i++) p += a[i - i0] / sum * blend_w[i];
+            for (int i = i0; i < i1; i++) sum += a[i - i0] = exp(BLEND_WEIGHT * (pk[i - i0] - mx));
+            for (int i = i0; i < i1; i++) p += a[i - i0] / sum * pk[i - i0];
             int clamped = p < BLEND_EPS || p > 1 - BLEND_EPS;
             p = p < BLEND_EPS ? BLEND_EPS : (p > 1 - BLEND_EPS ? 1 - BLEND_EPS : p);
             logit[r] = (ins_real)log(p / (1 - p));
             for (int i = i0; i < i1; i++) {
-                double pk = blend_w[i], ak = a[i - i0] / sum;
-                blend_w[i] = clamped ? 0 : (ins_real)(ak * (1 + BLEND_WEIGHT * (pk - p)) * pk * (1 - pk) / (p * (1 - p)));
+                double q = pk[i - i0], ak = a[i - i0] / sum;
+                blend_w[i] = clamped ? 0 : (ins_real)(ak * (1 + BLEND_WEIGHT * (q - p)) * q * (1 - q) / (p * (1 - p)));
             }
         }
         i0 = i1;
