@@ -1,11 +1,14 @@
 /* dump_query OUT_DIR: the C side of the PyTorch cross-check (ins_reference.py).
  *
- * For the tiny and the small preset (variant ins, 5 bones) it builds a model with
- * non-identity PINs and bones owning distinct regions, saves it as
- * OUT_DIR/model_<preset>.safetensors, makes a fixed batch of two mildly posed frames and
- * writes OUT_DIR/batch_<preset>.safetensors holding the batch, what ins_query returns for
- * it (combine MAX, every bone as an init, with the candidates) and the loss and every
- * parameter gradient of ins_loss_backward (combine BLEND, every bone as an init).
+ * For the tiny and the small preset of variant ins, and the tiny preset of variant snarf
+ * (5 bones each), it builds a model with non-identity PINs and bones owning distinct
+ * regions, gives it a normalisation with a centre away from the origin and a scale other
+ * than 1, saves it as OUT_DIR/model_<name>.safetensors, makes a fixed batch of two frames
+ * (the root bone moved far, the others mildly posed relative to it) and writes
+ * OUT_DIR/batch_<name>.safetensors holding the batch; what ins_query returns for it
+ * (combine MAX, every bone as an init, with the candidates); what ins_repose returns for
+ * some canonical points; and the loss and every parameter gradient of ins_loss_backward
+ * (combine BLEND, every bone as an init).
  * ins_reference.py recomputes all of it independently and compares. */
 #include "ins_impl.h"
 #include "testmodel.h"
@@ -33,6 +36,14 @@
 /* Points whose candidates' LBS Jacobians have a singular value below this are left out
  * (see classify). */
 #define MIN_SIGMA 0.4
+/* Canonical points per frame given to ins_repose. */
+#define N_REPOSE 64
+/* The model's normalisation: x_model = NORM_SCALE (x - NORM_CENTER). Not the defaults (the
+ * root's rest joint, here the origin, and 1), so that the reference has to get the frame
+ * changes right. The canonical points are drawn so that they fill the same part of model
+ * space as with the defaults. */
+static const float NORM_CENTER[3] = {0.12f, -0.21f, 0.07f};
+#define NORM_SCALE 1.3f
 
 /* ---- the batch file: safetensors entries gathered, then written in one go ---------- */
 
@@ -91,26 +102,53 @@ static double uniform(ins_rng *r, double lo, double hi)
     return lo + (hi - lo) * ins_rng_uniform(r);
 }
 
-/* Bone transforms: a rotation by up to max_angle about a random axis, a small translation. */
+/* A rigid transform [R | t] (double, row-major 3x4): a rotation by an angle in
+ * [min_angle, max_angle] of either sign about a random axis, a translation in [-shift, shift]^3. */
+static void random_rigid(double *b, ins_rng *r, double min_angle, double max_angle, double shift)
+{
+    double ax[3], len = 0;
+    do {
+        len = 0;
+        for (int i = 0; i < 3; i++) ax[i] = uniform(r, -1, 1), len += ax[i] * ax[i];
+    } while (len < 1e-4);
+    len = sqrt(len);
+    double x = ax[0] / len, y = ax[1] / len, z = ax[2] / len;
+    double a = uniform(r, min_angle, max_angle) * (ins_rng_uniform(r) < 0.5 ? -1 : 1);
+    double s = sin(a), c = cos(a), v = 1 - c;
+    double R[9] = {x * x * v + c,     x * y * v - z * s, x * z * v + y * s,
+                   y * x * v + z * s, y * y * v + c,     y * z * v - x * s,
+                   z * x * v - y * s, z * y * v + x * s, z * z * v + c};
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) b[i * 4 + j] = R[i * 3 + j];
+        b[i * 4 + 3] = uniform(r, -shift, shift);
+    }
+}
+
+/* Bone transforms: the root moved far (a turn of 1 to 2.5 rad, up to 1 m away), every other
+ * bone the root's transform times a mild one of its own (up to max_angle, 0.1 m). The
+ * model works in the root's frame, so only the mild parts should matter to it. */
 static void random_bones(ins_real (*b)[12], ins_rng *r, double max_angle)
 {
+    double G[12];
+    random_rigid(G, r, 1.0, 2.5, 1.0);
     for (int k = 0; k < N_BONES; k++) {
-        double ax[3], len = 0;
-        do {
-            len = 0;
-            for (int i = 0; i < 3; i++) ax[i] = uniform(r, -1, 1), len += ax[i] * ax[i];
-        } while (len < 1e-4);
-        len = sqrt(len);
-        double x = ax[0] / len, y = ax[1] / len, z = ax[2] / len;
-        double a = uniform(r, -max_angle, max_angle), s = sin(a), c = cos(a), v = 1 - c;
-        double R[9] = {x * x * v + c,     x * y * v - z * s, x * z * v + y * s,
-                       y * x * v + z * s, y * y * v + c,     y * z * v - x * s,
-                       z * x * v - y * s, z * y * v + x * s, z * z * v + c};
-        for (int i = 0; i < 3; i++) {
-            for (int j = 0; j < 3; j++) b[k][i * 4 + j] = (ins_real)R[i * 3 + j];
-            b[k][i * 4 + 3] = (ins_real)uniform(r, -0.1, 0.1);
-        }
+        double L[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+        if (k > 0) random_rigid(L, r, 0, max_angle, 0.1);
+        for (int i = 0; i < 3; i++) /* G L */
+            for (int j = 0; j < 4; j++) {
+                double v = j == 3 ? G[i * 4 + 3] : 0;
+                for (int q = 0; q < 3; q++) v += G[i * 4 + q] * L[q * 4 + j];
+                b[k][i * 4 + j] = (ins_real)v;
+            }
     }
+}
+
+/* Canonical points (user coordinates) filling the box [-h, h]^3 of model coordinates. */
+static void canonical_points(ins_real *xc, int n, double h, ins_rng *rng)
+{
+    for (int i = 0; i < n; i++)
+        for (int a = 0; a < 3; a++)
+            xc[3 * i + a] = (ins_real)(NORM_CENTER[a] + uniform(rng, -h, h) / NORM_SCALE);
 }
 
 static int fail(const char *what)
@@ -119,13 +157,13 @@ static int fail(const char *what)
     return 1;
 }
 
-/* Reposed canonical points in [-0.4,0.4]^3 into xd [n,3]. */
+/* Reposed canonical points (filling [-0.4,0.4]^3 of model space) into xd [n,3]. */
 static int reposed_points(ins_real *xd, int n, const ins_model *m, const ins_pose *pose,
                           ins_rng *rng)
 {
     ins_real *xc = malloc(sizeof(ins_real) * 3 * (size_t)n);
     INS_ASSERT(xc);
-    for (int i = 0; i < 3 * n; i++) xc[i] = (ins_real)uniform(rng, -0.4, 0.4);
+    canonical_points(xc, n, 0.4, rng);
     ins_status s = ins_repose(m, pose, xc, n, xd);
     free(xc);
     return s ? fail("repose") : 0;
@@ -151,12 +189,19 @@ static int classify(unsigned char *ok, unsigned char *multi, const ins_model *m,
         free(valid);
         return fail("query (pool)");
     }
+    /* the roots come back in the user's canonical coordinates; the skinning works in the
+       model's, with the bones in the root's frame */
+    float c[3], k;
+    ins_model_normalization(m, c, &k);
+    ins_real *qm = malloc(sizeof(ins_real) * 3 * K * (size_t)n);
+    INS_ASSERT(qm);
+    for (long i = 0; i < 3L * K * n; i++) qm[i] = k * (q[i] - c[i % 3]);
     ins_arena ar = {0};
     ins_lbs_acts acts;
-    ins_lbs_weights(&acts, &ar, m->params, &m->lbs, q, n * K);
+    ins_lbs_weights(&acts, &ar, m->params, &m->lbs, qm, n * K);
     ins_real *Jac = ins_arena_alloc(&ar, (size_t)9 * n * K);
-    ins_lbs_jacobian(Jac, &acts, &ar, m->params, &m->lbs, q, (const ins_real(*)[12])pose->bones,
-                     n * K);
+    ins_lbs_jacobian(Jac, &acts, &ar, m->params, &m->lbs, qm,
+                     (const ins_real(*)[12])pose->model_bones, n * K);
     for (int i = 0; i < n; i++) {
         ok[i] = 1;
         double spread = 0;
@@ -181,6 +226,7 @@ static int classify(unsigned char *ok, unsigned char *multi, const ins_model *m,
         multi[i] = sqrt(spread) > 1e-2;
     }
     ins_arena_free(&ar);
+    free(qm);
     free(q);
     free(valid);
     return 0;
@@ -219,9 +265,12 @@ static int frame_points(ins_real (*pts)[3], const ins_model *m, const ins_pose *
         fprintf(stderr, "dump_query: too few well-conditioned points in the pool\n");
         return -1;
     }
-    const int n_random = POOL / 16;
-    for (int i = 0; i < n_random; i++)
-        for (int a = 0; a < 3; a++) pool[i][a] = (ins_real)uniform(rng, -0.7, 0.7);
+    const int n_random = POOL / 16; /* the box [-0.7,0.7]^3 of model space, in the world */
+    for (int i = 0; i < n_random; i++) {
+        ins_real xm[3];
+        for (int a = 0; a < 3; a++) xm[a] = (ins_real)uniform(rng, -0.7, 0.7);
+        ins_rigid_apply(pool[i], pose->to_world, xm);
+    }
     if (classify(ok, multi, m, pose, &pool[0][0], n_random, opts)) return -1;
     memset(used, 0, sizeof used);
     int got = take(&pts[N_REPOSED][0], N_RANDOM, &pool[0][0], ok, multi, n_random, 0, used);
@@ -232,11 +281,32 @@ static int frame_points(ins_real (*pts)[3], const ins_model *m, const ins_pose *
     return picked;
 }
 
-static int dump_preset(ins_preset preset, uint64_t seed, const char *dir)
+/* SNARF's occupancy starts as a ball around the root, logits about 0 to 0.85 here: no
+ * blend of candidates comes near the clamp of its probability. The snarf model's last
+ * occupancy layer is made to give SHARPEN (s - SHIFT) instead, so that some points' blends
+ * clamp (no gradient there) and others do not. */
+#define SHARPEN 60
+#define SHIFT 0.62
+
+static void sharpen_occupancy(ins_model *m)
 {
-    const char *pname = ins_preset_name(preset);
+    char name[64];
+    int L = ins_model_config(m)->occ_layers;
+    snprintf(name, sizeof name, "occupancy.%d.weight_g", L);
+    ins_real *g = test_tensor(m, name);
+    snprintf(name, sizeof name, "occupancy.%d.bias", L);
+    ins_real *b = test_tensor(m, name);
+    g[0] *= SHARPEN;
+    b[0] = (ins_real)(SHARPEN * (b[0] - SHIFT));
+}
+
+/* name: the files' suffix (model_<name>, batch_<name>). */
+static int dump_preset(ins_preset preset, ins_variant variant, const char *name, uint64_t seed,
+                       const char *dir)
+{
+    const char *pname = name;
     ins_config cfg;
-    if (ins_config_preset(&cfg, preset, INS_VARIANT_INS, N_BONES)) return fail("config");
+    if (ins_config_preset(&cfg, preset, variant, N_BONES)) return fail("config");
     /* a small chain with a fork: root, spine, neck, two arms */
     const float joints[3 * N_BONES] = {0, 0, 0, 0, .3f, 0, 0, .6f, 0, .2f, .5f, 0, -.2f, .5f, 0};
     const int parents[N_BONES] = {-1, 0, 1, 1, 1};
@@ -244,6 +314,8 @@ static int dump_preset(ins_preset preset, uint64_t seed, const char *dir)
     if (ins_model_create(&m, &cfg, seed, joints, parents)) return fail("model");
     ins_model_randomize(m, seed + 1, 0.5); /* PINs no longer the identity */
     test_skeleton_like_lbs(m, LBS_SHARPNESS);
+    if (ins_model_set_normalization(m, NORM_CENTER, NORM_SCALE)) return fail("normalisation");
+    if (variant == INS_VARIANT_SNARF) sharpen_occupancy(m);
 
     char path[4096];
     snprintf(path, sizeof path, "%s/model_%s.safetensors", dir, pname);
@@ -255,6 +327,7 @@ static int dump_preset(ins_preset preset, uint64_t seed, const char *dir)
     enum { F = N_FRAMES, N = N_POINTS, K = N_BONES };
     static ins_real bones[F][N_BONES][12], points[F][N][3], labels[F][N], logits[F][N];
     static ins_real cand_q[F][N][K][3], cand_xc[F][N][K][3], cand_logit[F][N][K];
+    static ins_real repose_xc[F][N_REPOSE][3], repose_xd[F][N_REPOSE][3];
     static unsigned char cand_valid[F][N][K];
     ins_rng rng = {seed + 2};
     ins_query_opts qopts = {0}; /* all bones as inits */
@@ -274,6 +347,9 @@ static int dump_preset(ins_preset preset, uint64_t seed, const char *dir)
         ins_query_out out = {&logits[f][0], &cand_q[f][0][0][0], &cand_xc[f][0][0][0],
                              &cand_logit[f][0][0], &cand_valid[f][0][0]};
         if (ins_query(m, &pose, &points[f][0][0], N, &qopts, &out, &qst)) return fail("query");
+        canonical_points(&repose_xc[f][0][0], N_REPOSE, 0.5, &rng);
+        if (ins_repose(m, &pose, &repose_xc[f][0][0], N_REPOSE, &repose_xd[f][0][0]))
+            return fail("repose");
         ins_pose_free(&pose);
     }
 
@@ -299,6 +375,8 @@ static int dump_preset(ins_preset preset, uint64_t seed, const char *dir)
     st_add(sf, "cand_q", "F32", cand_q, R, 4, F, N, K, 3);
     st_add(sf, "cand_xc", "F32", cand_xc, R, 4, F, N, K, 3);
     st_add(sf, "cand_logit", "F32", cand_logit, R, 3, F, N, K, 0);
+    st_add(sf, "repose_xc", "F32", repose_xc, R, 3, F, N_REPOSE, 3, 0);
+    st_add(sf, "repose_xd", "F32", repose_xd, R, 3, F, N_REPOSE, 3, 0);
     st_add(sf, "loss", "F64", &loss, sizeof loss, 1, 1, 0, 0, 0);
     static char names[INS_MAX_TENSORS][80];
     const ins_real *G = ins_model_grads(m);
@@ -308,6 +386,8 @@ static int dump_preset(ins_preset preset, uint64_t seed, const char *dir)
         st_add(sf, names[i], "F32", G + t->offset, R, t->ndim, t->shape[0], t->shape[1], 0, 0);
     }
     char tol[32], iters[32], npicked[32], qvalid[32], qnoroot[32], lvalid[32], lnoroot[32];
+    char lcapped[32];
+    snprintf(lcapped, sizeof lcapped, "%ld", lst.capped);
     snprintf(tol, sizeof tol, "%.9g", (double)(ins_real)ROOT_TOL);
     snprintf(iters, sizeof iters, "%d", ROOT_ITERS);
     snprintf(npicked, sizeof npicked, "%d", picked);
@@ -317,15 +397,17 @@ static int dump_preset(ins_preset preset, uint64_t seed, const char *dir)
     snprintf(lnoroot, sizeof lnoroot, "%ld", lst.no_root);
     const char *meta[] = {"preset", pname, "tol", tol, "max_iter", iters, "multi_root_picked",
                           npicked, "query_valid", qvalid, "query_no_root", qnoroot,
-                          "loss_valid", lvalid, "loss_no_root", lnoroot, NULL};
+                          "loss_valid", lvalid, "loss_no_root", lnoroot, "loss_capped",
+                          lcapped, NULL};
     snprintf(path, sizeof path, "%s/batch_%s.safetensors", dir, pname);
     int rc = st_write(sf, meta, path);
     if (rc) fprintf(stderr, "dump_query: cannot write %s\n", path);
     else
         printf("dump_query: %s: %zu parameters, %d tensors, %d x %d points (%d picked with "
-               "several roots), %ld/%ld candidates valid, %ld points without a root, loss %.9g\n",
+               "several roots), %ld/%ld candidates valid, %ld points without a root, loss %.9g, "
+               "%ld implicit gradients capped\n",
                pname, ins_model_num_params(m), ins_model_num_tensors(m), F, N, picked, qst.valid,
-               qst.candidates, qst.no_root, loss);
+               qst.candidates, qst.no_root, loss, lst.capped);
     free(sf);
     ins_model_free(m);
     return rc ? 1 : 0;
@@ -337,7 +419,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: dump_query OUT_DIR\n");
         return 2;
     }
-    if (dump_preset(INS_PRESET_TINY, 1000, argv[1])) return 1;
-    if (dump_preset(INS_PRESET_SMALL, 2000, argv[1])) return 1;
+    if (dump_preset(INS_PRESET_TINY, INS_VARIANT_INS, "tiny", 1000, argv[1])) return 1;
+    if (dump_preset(INS_PRESET_SMALL, INS_VARIANT_INS, "small", 2000, argv[1])) return 1;
+    if (dump_preset(INS_PRESET_TINY, INS_VARIANT_SNARF, "snarf-tiny", 3000, argv[1])) return 1;
     return 0;
 }

@@ -1,6 +1,7 @@
 #!/bin/sh
 # ctest driver of reference_pytorch: dump_query into a temporary directory, then the
-# PyTorch reference on what it wrote, for the tiny and the small preset.
+# PyTorch reference on what it wrote: variant ins at the tiny and the small preset, variant
+# snarf at the tiny one.
 # usage: run_reference.sh DUMP_QUERY PYTHON SCRIPT_DIR
 set -u
 if [ $# -ne 3 ]; then
@@ -19,7 +20,7 @@ tmp=$(mktemp -d "${TMPDIR:-/tmp}/ins-reference.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT
 start=$(date +%s)
 "$dump" "$tmp" || { echo "reference_pytorch: dump_query failed" >&2; exit 1; }
-"$py" "$dir/ins_reference.py" "$tmp" tiny small
+"$py" "$dir/ins_reference.py" "$tmp" tiny small snarf-tiny
 rc=$?
 echo "reference_pytorch: $(($(date +%s) - start)) s"
 exit $rc
