@@ -6,9 +6,9 @@
  * than 1, saves it as OUT_DIR/model_<name>.safetensors, makes a fixed batch of two frames
  * (the root bone moved far, the others mildly posed relative to it) and writes
  * OUT_DIR/batch_<name>.safetensors holding the batch; what ins_query returns for it
- * (combine MAX, every bone as an init, with the candidates); what ins_repose returns for
- * some canonical points; and the loss and every parameter gradient of ins_loss_backward
- * (combine BLEND, every bone as an init).
+ * (combine MAX, every bone as an init, with the candidates; and the logits of combine
+ * BLEND); what ins_repose returns for some canonical points; and the loss and every
+ * parameter gradient of ins_loss_backward (combine BLEND, every bone as an init).
  * ins_reference.py recomputes all of it independently and compares. */
 #include "ins_impl.h"
 #include "testmodel.h"
@@ -327,7 +327,7 @@ static int dump_preset(ins_preset preset, ins_variant variant, const char *name,
     enum { F = N_FRAMES, N = N_POINTS, K = N_BONES };
     static ins_real bones[F][N_BONES][12], points[F][N][3], labels[F][N], logits[F][N];
     static ins_real cand_q[F][N][K][3], cand_xc[F][N][K][3], cand_logit[F][N][K];
-    static ins_real repose_xc[F][N_REPOSE][3], repose_xd[F][N_REPOSE][3];
+    static ins_real repose_xc[F][N_REPOSE][3], repose_xd[F][N_REPOSE][3], logits_blend[F][N];
     static unsigned char cand_valid[F][N][K];
     ins_rng rng = {seed + 2};
     ins_query_opts qopts = {0}; /* all bones as inits */
@@ -347,6 +347,10 @@ static int dump_preset(ins_preset preset, ins_variant variant, const char *name,
         ins_query_out out = {&logits[f][0], &cand_q[f][0][0][0], &cand_xc[f][0][0][0],
                              &cand_logit[f][0][0], &cand_valid[f][0][0]};
         if (ins_query(m, &pose, &points[f][0][0], N, &qopts, &out, &qst)) return fail("query");
+        ins_query_opts bopts = qopts; /* the training-time blend of the same candidates */
+        bopts.combine = INS_COMBINE_BLEND;
+        ins_query_out bout = {&logits_blend[f][0], NULL, NULL, NULL, NULL};
+        if (ins_query(m, &pose, &points[f][0][0], N, &bopts, &bout, NULL)) return fail("query (blend)");
         canonical_points(&repose_xc[f][0][0], N_REPOSE, 0.5, &rng);
         if (ins_repose(m, &pose, &repose_xc[f][0][0], N_REPOSE, &repose_xd[f][0][0]))
             return fail("repose");
@@ -371,6 +375,7 @@ static int dump_preset(ins_preset preset, ins_variant variant, const char *name,
     st_add(sf, "points", "F32", points, R, 3, F, N, 3, 0);
     st_add(sf, "labels", "F32", labels, R, 2, F, N, 0, 0);
     st_add(sf, "logits", "F32", logits, R, 2, F, N, 0, 0);
+    st_add(sf, "logits_blend", "F32", logits_blend, R, 2, F, N, 0, 0);
     st_add(sf, "cand_valid", "U8", cand_valid, 1, 3, F, N, K, 0);
     st_add(sf, "cand_q", "F32", cand_q, R, 4, F, N, K, 3);
     st_add(sf, "cand_xc", "F32", cand_xc, R, 4, F, N, K, 3);

@@ -623,6 +623,8 @@ def check_preset(directory, preset):
                     torch.tensor(batch["repose_xd"][f], dtype=torch.float64)).detach().numpy()
         for f in range(F)])
     rows = [("logits (MAX)", batch["logits"][keep], lambda r: r["logits_max"][keep], 0.0),
+            ("logits (BLEND)", batch["logits_blend"][keep], lambda r: r["logits_blend"][keep],
+             0.0),
             ("cand_logit", batch["cand_logit"][kc], lambda r: r["cand_logit"][kc], 0.0),
             ("cand_q", c_q[kc], lambda r: r["cand_q"][kc], 0.0),
             ("cand_q (model coordinates)", c_qm[kc], lambda r: r["cand_q_model"][kc], 0.0),
