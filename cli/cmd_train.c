@@ -30,7 +30,9 @@ static const char *help =
     "                        (rest/skin.safetensors): a prior real scans do not have; off by\n"
     "                        default\n"
     "  --bootstrap-steps N   steps with SNARF's skeleton bootstrap losses (default: the\n"
-    "                        preset's, tiny 50, small 200, paper 1000); 0 turns it off\n"
+    "                        preset's, tiny 500, small 200, paper 1000); 0 turns it off\n"
+    "  --surface-fraction F  share of near-surface points in a batch, the rest uniform in the\n"
+    "                        box (default 0.5); fixed when the model is created\n"
     "  --time-limit SEC      stop after SEC seconds of training (wall clock), checkpointed;\n"
     "                        --resume with a larger --time-limit or --steps continues it\n"
     "  --eval-data DIR       a dataset of unseen poses: its mean per-frame IoU goes to\n"
@@ -123,6 +125,7 @@ int cmd_train(int argc, char **argv)
                                          {"json", no_argument, 0, 'j'},
                                          {"bootstrap-steps", required_argument, 0, 'B'},
                                          {"time-limit", required_argument, 0, 'T'},
+                                         {"surface-fraction", required_argument, 0, 'F'},
                                          {"eval-data", required_argument, 0, 'E'},
                                          {"eval-every", required_argument, 0, 'e'},
                                          {"eval-points", required_argument, 0, 'n'},
@@ -131,7 +134,7 @@ int cmd_train(int argc, char **argv)
     const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
     const char *eval_data = NULL;
     long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000;
-    double time_limit = 0;
+    double time_limit = 0, surface_fraction = -1;
     int resume = 0, progress = isatty(2), json = 0, init_lbs = 0, c;
     optind = 1;
     opterr = 0;
@@ -163,6 +166,13 @@ int cmd_train(int argc, char **argv)
             time_limit = strtod(optarg, &end);
             if (end == optarg || *end || !(time_limit > 0) || !isfinite(time_limit))
                 return cli_usage_error("train", "--time-limit must be a positive number of seconds");
+            break;
+        }
+        case 'F': {
+            char *end;
+            surface_fraction = strtod(optarg, &end);
+            if (end == optarg || *end || !(surface_fraction >= 0 && surface_fraction <= 1))
+                return cli_usage_error("train", "--surface-fraction must be a number from 0 to 1");
             break;
         }
         case 'E': eval_data = optarg; break;
@@ -197,17 +207,18 @@ int cmd_train(int argc, char **argv)
     if (!rc && resume && exists) {
         if ((s = ins_checkpoint_load(&m, out))) rc = cli_status_error("train", s);
         else rc = check_resumable(m, d, preset, variant, out);
+        if (!rc && (boot >= 0 || surface_fraction >= 0))
+            rc = cli_usage_error("train", "--bootstrap-steps and --surface-fraction are fixed when a model is created, not on --resume");
         if (!rc) p = ins_model_config(m)->preset;
     } else if (!rc) {
         ins_config cfg;
         if ((s = ins_config_preset(&cfg, p, v, ins_dataset_num_bones(d)))) rc = cli_status_error("train", s);
         if (!rc && boot >= 0) cfg.bootstrap_steps = (int)boot;
+        if (!rc && surface_fraction >= 0) cfg.surface_fraction = (float)surface_fraction;
         if (!rc && ((s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))) ||
                     (s = ins_dataset_normalize_model(m, d))))
             rc = cli_status_error("train", s);
         else if (!rc && init_lbs) rc = init_lbs_from_skin(m, d, progress);
-    } else if (!rc && boot >= 0) {
-        rc = cli_usage_error("train", "--bootstrap-steps is fixed when a model is created; %s does not exist yet", out);
     }
     ins_dataset *ed = NULL;
     eval_ctx ec = {0};

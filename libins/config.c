@@ -62,7 +62,8 @@ ins_status ins_config_preset(ins_config *c, ins_preset p, ins_variant v, int n_b
     c->warmup_factor = 0.2f;
     c->clip_norm = 4;
     c->lbs_weight_norm = 1;
-    c->surface_fraction = 8.0f / 9; /* SNARF: 2000 near-surface + 250 box points a frame */
+    c->surface_fraction = 0.5f; /* SNARF: 8/9 (2000 near-surface + 250 box points a frame);
+                                   measured in docs/RESULTS.md */
     switch (p) {
     case INS_PRESET_PAPER:
         c->pose_dim = 120;
@@ -92,7 +93,7 @@ ins_status ins_config_preset(ins_config *c, ins_preset p, ins_variant v, int n_b
         c->occ_hidden = 32, c->occ_layers = 2;
         c->warmup_steps = 20, c->batch_frames = 2, c->points_per_batch = 2048;
         c->train_init_bones = 4;
-        c->bootstrap_steps = 50;
+        c->bootstrap_steps = 500;
         break;
     }
     switch (v) {
