@@ -33,6 +33,8 @@ static const char *help =
     "                        preset's, tiny 500, small 200, paper 1000); 0 turns it off\n"
     "  --surface-fraction F  share of near-surface points in a batch, the rest uniform in the\n"
     "                        box (default 0.5); fixed when the model is created\n"
+    "  --frame-points N      labelled points sampled (and cached) per training frame, half near\n"
+    "                        the surface, half in the box (default 200000, SPEC 4)\n"
     "  --time-limit SEC      stop after SEC seconds of training (wall clock), checkpointed;\n"
     "                        --resume with a larger --time-limit or --steps continues it\n"
     "  --eval-data DIR       a dataset of unseen poses: its mean per-frame IoU goes to\n"
@@ -126,6 +128,7 @@ int cmd_train(int argc, char **argv)
                                          {"bootstrap-steps", required_argument, 0, 'B'},
                                          {"time-limit", required_argument, 0, 'T'},
                                          {"surface-fraction", required_argument, 0, 'F'},
+                                         {"frame-points", required_argument, 0, 'N'},
                                          {"eval-data", required_argument, 0, 'E'},
                                          {"eval-every", required_argument, 0, 'e'},
                                          {"eval-points", required_argument, 0, 'n'},
@@ -133,7 +136,7 @@ int cmd_train(int argc, char **argv)
                                          {0, 0, 0, 0}};
     const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
     const char *eval_data = NULL;
-    long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000;
+    long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000, frame_points = 0;
     double time_limit = 0, surface_fraction = -1;
     int resume = 0, progress = isatty(2), json = 0, init_lbs = 0, c;
     optind = 1;
@@ -175,6 +178,9 @@ int cmd_train(int argc, char **argv)
                 return cli_usage_error("train", "--surface-fraction must be a number from 0 to 1");
             break;
         }
+        case 'N':
+            if (!cli_parse_int(optarg, 100, 100000000, &frame_points)) return cli_usage_error("train", "--frame-points must be an integer of at least 100");
+            break;
         case 'E': eval_data = optarg; break;
         case 'e':
             if (!cli_parse_int(optarg, 1, 100000000, &eval_every)) return cli_usage_error("train", "--eval-every must be a positive integer");
@@ -234,7 +240,7 @@ int cmd_train(int argc, char **argv)
         ec.points = eval_points;
         if (!rc && !ec.frames) rc = cli_status_error("train", ins_fail(INS_ERR_NOMEM, "out of memory"));
     }
-    if (!rc && (s = ins_frame_samples_open(&fs, d, TRAIN_SAMPLE_SEED, 0, progress))) rc = cli_status_error("train", s);
+    if (!rc && (s = ins_frame_samples_open(&fs, d, TRAIN_SAMPLE_SEED, (size_t)frame_points, progress))) rc = cli_status_error("train", s);
     ins_train_report rep = {0};
     if (!rc) {
         ins_train_opts o = {.out = out,
