@@ -63,7 +63,8 @@ typedef struct {               /* all zero: defaults */
     const char *log_csv;       /* NULL: OUT with .csv; "" for none */
     const char *loss_png;      /* NULL: OUT with .png; "" for none */
     double time_limit;         /* > 0: stop (with a checkpoint) once training has run this
-                                  many wall-clock seconds in this call */
+                                  many wall-clock seconds in all, earlier calls of a resumed
+                                  run included (the log's seconds column) */
     int bootstrap;             /* -1: none; otherwise the model's bootstrap_steps */
     ins_eval_fn eval;          /* NULL: no learning curve */
     void *eval_ctx;

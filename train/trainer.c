@@ -309,7 +309,7 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
     double loss = NAN, no_root = 0;
 #define TRAIN_SECONDS() (spent0 + now() - t0 - eval_time)
     long last_step = first;
-    while (!s && ins_model_step(m) < o->steps) {
+    while (!s && ins_model_step(m) < o->steps && !(o->time_limit > 0 && spent0 >= o->time_limit)) {
         long step = ins_model_step(m) + 1;
         double ts = now();
         /* the frames of this batch: a partial shuffle of the training frames */
@@ -353,7 +353,7 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
                        INS_BOOTSTRAP_OCC_WEIGHT * boot_occ + INS_BOOTSTRAP_SKIN_WEIGHT * boot_w};
         if (!log_push(&log, row)) s = ins_fail(INS_ERR_NOMEM, "out of memory");
         if (o->progress) progress(step, o->steps, first, loss, row.points_per_s, t0);
-        int out_of_time = o->time_limit > 0 && now() - t0 - eval_time >= o->time_limit;
+        int out_of_time = o->time_limit > 0 && TRAIN_SECONDS() >= o->time_limit;
         int last = step == o->steps || out_of_time;
         if (!s && o->eval && (step == 1 || step % (o->eval_every > 0 ? o->eval_every : every) == 0 || last)) {
             double te = now(), ib = 0, is = 0;
