@@ -163,10 +163,10 @@ int cmd_demo(int argc, char **argv)
     char *j_seq = join(logs, "export-draco.json"), *j_cmp = join(logs, "compare.json");
     char *j_eval = join(logs, "eval-kick.json");
 
-    /* One training set of several motions is one dataset per motion in the CLI, so the
-     * demo trains on a walk set that has the skirt swinging; the kick is never seen. */
-    rc = run_stage("synthesising the training motion (walk, skirt, dqs)", NULL, "synth",
-                   "--character", "procedural", "--motion", "walk", "--frames", tf, "--deform",
+    /* Trained on a walk (the skirt swinging) and random poses, from the posed meshes and
+     * bone transforms alone (no skin weights); the kick is never seen. */
+    rc = run_stage("synthesising the training motions (walk and random poses, skirt, dqs)", NULL, "synth",
+                   "--character", "procedural", "--motion", "walk+random", "--frames", tf, "--deform",
                    "dqs", "--cloth", "skirt", "--out", train, (char *)NULL);
     if (!rc)
         rc = run_stage("synthesising the unseen motion (kick)", NULL, "synth", "--character",
@@ -174,12 +174,12 @@ int cmd_demo(int argc, char **argv)
                        "--cloth", "skirt", "--out", test, (char *)NULL);
     if (!rc)
         rc = run_stage("training INS (small preset)", j_train, "train", "--data", train, "--preset",
-                       "small", "--steps", steps, "--init-lbs-from-skin", "--out", ins_model,
+                       "small", "--steps", steps, "--out", ins_model,
                        "--json", (char *)NULL);
     if (!rc)
         rc = run_stage("training the SNARF baseline (small preset)", j_snarf, "train", "--data",
                        train, "--preset", "small", "--variant", "snarf", "--steps", steps,
-                       "--init-lbs-from-skin", "--out", snarf_model, "--json", (char *)NULL);
+                       "--out", snarf_model, "--json", (char *)NULL);
     if (!rc)
         rc = run_stage("evaluating INS on the unseen kick", j_eval, "eval", "--model", ins_model,
                        "--data", test, "--points", points, "--json", (char *)NULL);

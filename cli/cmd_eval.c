@@ -30,6 +30,7 @@ static const char *help =
     "  --points N      points per frame (default 200000)\n"
     "  --res R         marching-cubes cells of the model's meshes for corr_error (default 64;\n"
     "                  0: no corr_error)\n"
+    "  --progress      progress on standard error even when it is not a terminal\n"
     "  --json          one JSON object on standard output, with per-frame arrays in per_frame\n";
 
 static json_t *num(double v)
@@ -93,11 +94,13 @@ int cmd_eval(int argc, char **argv)
                                          {"points", required_argument, 0, 'n'},
                                          {"res", required_argument, 0, 'r'},
                                          {"json", no_argument, 0, 'j'},
+                                         {"progress", no_argument, 0, 'P'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *model = NULL, *data = NULL, *frames = NULL;
     long points = 200000, res = EVAL_DEFAULT_RES;
     int json = 0, c;
+    int force_progress = 0;
     optind = 1;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -113,6 +116,7 @@ int cmd_eval(int argc, char **argv)
             if (!cli_parse_int(optarg, 0, 2048, &res) || (res && res < 8))
                 return cli_usage_error("eval", "--res must be 0 or an integer from 8 to 2048");
             break;
+        case 'P': force_progress = 1; break;
         case 'h': fputs(help, stdout); return CLI_EXIT_OK;
         default: return cli_usage_error("eval", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
         }
@@ -132,7 +136,7 @@ int cmd_eval(int argc, char **argv)
         rc = cli_usage_error("eval", "%s has %d bones, the dataset %d", model, ins_model_config(m)->n_bones, ins_dataset_num_bones(d));
     if (!rc && (s = cli_frame_list(d, frames, &fl, &nf))) rc = cli_status_error("eval", s);
     ins_metrics_eval_result r = {0};
-    ins_metrics_eval_opts eo = {.points = (size_t)points, .progress = isatty(2)};
+    ins_metrics_eval_opts eo = {.points = (size_t)points, .progress = force_progress || isatty(2)};
     if (!rc && (s = ins_metrics_eval_model(&r, m, d, fl, nf, (int)res, &eo))) rc = cli_status_error("eval", s);
     double skin = NAN;
     if (!rc && (s = ins_metrics_model_skin_agreement(&skin, m, d))) rc = cli_status_error("eval", s);

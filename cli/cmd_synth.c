@@ -29,6 +29,7 @@ static const char *help =
     "  --frames N     number of frames, per motion when several are joined (a BVH clip is\n"
     "                 sampled at N evenly spaced frames)\n"
     "  --seed S       seed of the random and bend motions (default 1)\n"
+    "  --progress     progress on standard error even when it is not a terminal\n"
     "  --deform D     lbs (linear blend skinning, default) or dqs (dual quaternions)\n"
     "  --cloth C      none (default) or skirt (procedural character only): a flared skirt\n"
     "                 from the waist to the knees, posed as hanging cloth, not by skinning\n"
@@ -46,12 +47,14 @@ int cmd_synth(int argc, char **argv)
                                          {"cloth", required_argument, 0, 'l'},
                                          {"cells", required_argument, 0, 'g'},
                                          {"out", required_argument, 0, 'o'},
+                                         {"progress", no_argument, 0, 'P'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *character = "procedural", *motion = NULL, *deform_name = "lbs", *cloth = "none";
     const char *out = NULL;
     long frames = 0, seed = 1, cells = 0; /* 0: the character's default */
     int have_frames = 0, c;
+    int force_progress = 0;
     optind = 1;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -74,6 +77,7 @@ int cmd_synth(int argc, char **argv)
                 return cli_usage_error("synth", "--cells must be an integer from 16 to 512, not '%s'", optarg);
             break;
         case 'o': out = optarg; break;
+        case 'P': force_progress = 1; break;
         case 'h': fputs(help, stdout); return CLI_EXIT_OK;
         default: return cli_usage_error("synth", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
         }
@@ -96,7 +100,7 @@ int cmd_synth(int argc, char **argv)
         return cli_usage_error("synth", "--motion %s needs a glTF --character (the %s one has no animations)", motion,
                                character);
 
-    int progress = isatty(2);
+    int progress = force_progress || isatty(2);
     if (progress) fprintf(stderr, "synth: loading the character\n");
     ins_synth_character ch;
     ins_io_motion m;
