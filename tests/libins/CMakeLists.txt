@@ -9,3 +9,4 @@ ins_add_check_test(test_training SOURCES test_training.c LIBS ins)
 # The command line's model-info contract (CLI.md) and the paper preset's sizes (Table 1).
 add_test(NAME cli_model_info
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_model_info.sh $<TARGET_FILE:ins_cli>)
+ins_add_check_test(test_frame SOURCES test_frame.c LIBS ins)
