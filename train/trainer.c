@@ -17,7 +17,7 @@
 
 typedef struct {
     long step;
-    double loss, grad_norm, points_per_s, no_root, seconds, bootstrap;
+    double loss, grad_norm, points_per_s, no_root, seconds, bootstrap, capped;
 } log_row;
 
 typedef struct {
@@ -128,8 +128,8 @@ static void log_load(train_log *l, const char *path, long upto)
     char line[512];
     while (fgets(line, sizeof line, f)) {
         log_row r = {0};
-        if (sscanf(line, "%ld,%lf,%lf,%lf,%lf,%lf,%lf", &r.step, &r.loss, &r.grad_norm, &r.points_per_s,
-                   &r.no_root, &r.seconds, &r.bootstrap) >= 6 && r.step <= upto)
+        if (sscanf(line, "%ld,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &r.step, &r.loss, &r.grad_norm, &r.points_per_s,
+                   &r.no_root, &r.seconds, &r.bootstrap, &r.capped) >= 6 && r.step <= upto)
             log_push(l, r);
     }
     fclose(f);
@@ -139,11 +139,11 @@ static ins_status log_write(const train_log *l, const char *path)
 {
     ins_io_atomic_file f;
     if (ins_io_atomic_open(&f, path)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
-    fprintf(f.stream, "step,loss,grad_norm,points_per_s,no_root_fraction,seconds,bootstrap_loss\n");
+    fprintf(f.stream, "step,loss,grad_norm,points_per_s,no_root_fraction,seconds,bootstrap_loss,capped_fraction\n");
     for (int i = 0; i < l->n; i++)
-        fprintf(f.stream, "%ld,%.9g,%.9g,%.6g,%.6g,%.6g,%.6g\n", l->rows[i].step, l->rows[i].loss,
+        fprintf(f.stream, "%ld,%.9g,%.9g,%.6g,%.6g,%.6g,%.6g,%.6g\n", l->rows[i].step, l->rows[i].loss,
                 l->rows[i].grad_norm, l->rows[i].points_per_s, l->rows[i].no_root, l->rows[i].seconds,
-                l->rows[i].bootstrap);
+                l->rows[i].bootstrap, l->rows[i].capped);
     if (ferror(f.stream)) {
         ins_io_atomic_abort(&f);
         return ins_fail(INS_ERR_IO, "cannot write the training log %s", path);
@@ -350,7 +350,8 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
         double dt = now() - ts;
         no_root = st.points ? (double)st.no_root / st.points : 0;
         log_row row = {step, loss, gn, (double)B * per / dt, no_root, TRAIN_SECONDS(),
-                       INS_BOOTSTRAP_OCC_WEIGHT * boot_occ + INS_BOOTSTRAP_SKIN_WEIGHT * boot_w};
+                       INS_BOOTSTRAP_OCC_WEIGHT * boot_occ + INS_BOOTSTRAP_SKIN_WEIGHT * boot_w,
+                       st.valid ? (double)st.capped / st.valid : 0};
         if (!log_push(&log, row)) s = ins_fail(INS_ERR_NOMEM, "out of memory");
         if (o->progress) progress(step, o->steps, first, loss, row.points_per_s, t0);
         int out_of_time = o->time_limit > 0 && TRAIN_SECONDS() >= o->time_limit;
