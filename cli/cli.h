@@ -27,6 +27,8 @@ int cli_status_error(const char *cmd, ins_status s);
 int cli_has_ext(const char *path, const char *ext);
 /* Parse a whole decimal integer in [lo, hi]; 0 on failure. */
 int cli_parse_int(const char *s, long lo, long hi, long *out);
+/* A finite number in [lo, hi] (hi may be INFINITY); 1 on success. */
+int cli_parse_double(const char *s, double lo, double hi, double *out);
 
 /* ---- the per-frame baseline and the comparison (cmd_snarf_extract.c, cmd_compare.c) ---- */
 int cmd_snarf_extract(int argc, char **argv);

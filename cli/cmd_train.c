@@ -165,20 +165,14 @@ int cmd_train(int argc, char **argv)
         case 'B':
             if (!cli_parse_int(optarg, 0, 100000000, &boot)) return cli_usage_error("train", "--bootstrap-steps must be a non-negative integer");
             break;
-        case 'T': {
-            char *end;
-            time_limit = strtod(optarg, &end);
-            if (end == optarg || *end || !(time_limit > 0) || !isfinite(time_limit))
+        case 'T':
+            if (!cli_parse_double(optarg, 1e-3, INFINITY, &time_limit))
                 return cli_usage_error("train", "--time-limit must be a positive number of seconds");
             break;
-        }
-        case 'F': {
-            char *end;
-            surface_fraction = strtod(optarg, &end);
-            if (end == optarg || *end || !(surface_fraction >= 0 && surface_fraction <= 1))
+        case 'F':
+            if (!cli_parse_double(optarg, 0, 1, &surface_fraction))
                 return cli_usage_error("train", "--surface-fraction must be a number from 0 to 1");
             break;
-        }
         case 'N':
             if (!cli_parse_int(optarg, 100, 100000000, &frame_points)) return cli_usage_error("train", "--frame-points must be an integer of at least 100");
             break;

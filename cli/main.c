@@ -1,6 +1,7 @@
 /* `ins`: dispatch to a subcommand. */
 #include "cli.h"
 
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -65,6 +66,16 @@ int cli_parse_int(const char *s, long lo, long hi, long *out)
     if (!s || !*s) return 0;
     long v = strtol(s, &end, 10);
     if (*end || v < lo || v > hi) return 0;
+    *out = v;
+    return 1;
+}
+
+int cli_parse_double(const char *s, double lo, double hi, double *out)
+{
+    char *end;
+    if (!s || !*s) return 0;
+    double v = strtod(s, &end);
+    if (*end || !isfinite(v) || v < lo || v > hi) return 0;
     *out = v;
     return 1;
 }

@@ -234,6 +234,8 @@ struct ins_model {
 };
 
 int ins_model_uses_pose_code(const ins_model *m);
+/* The rest pose (every bone the identity), prepared: for calls whose pose is NULL. */
+ins_status ins_rest_pose_prepare(ins_pose *pose, const ins_model *m);
 /* Parents in -1..J-1 and no cycles. */
 ins_status ins_skeleton_check(const int *parents, int J);
 /* Bone encoder backward (pose.c): parameter grads from dz [pose_dim] of a prepared pose. */

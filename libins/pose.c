@@ -147,3 +147,10 @@ void ins_pose_free(ins_pose *pose)
     pose->z = NULL;
     pose->enc = NULL;
 }
+
+ins_status ins_rest_pose_prepare(ins_pose *pose, const ins_model *m)
+{
+    ins_real bones[INS_MAX_BONES * 12] = {0};
+    for (int b = 0; b < m->cfg.n_bones; b++) bones[12 * b] = bones[12 * b + 5] = bones[12 * b + 10] = 1;
+    return ins_pose_prepare(pose, m, bones);
+}

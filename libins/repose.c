@@ -67,9 +67,7 @@ ins_status ins_skin_weights(const ins_model *m, const ins_pose *pose, const ins_
             return ins_fail(INS_ERR_INVALID, "canonical point %ld is not finite", i / 3);
     ins_pose rest = {0};
     if (!pose) {
-        ins_real bones[INS_MAX_BONES * 12] = {0};
-        for (int b = 0; b < m->cfg.n_bones; b++) bones[12 * b] = bones[12 * b + 5] = bones[12 * b + 10] = 1;
-        ins_status s = ins_pose_prepare(&rest, m, bones);
+        ins_status s = ins_rest_pose_prepare(&rest, m);
         if (s) return s;
         pose = &rest;
     }
