@@ -14,6 +14,10 @@ for f in a.safetensors a.csv a.png; do [ -s "$tmp/$f" ] || { echo "missing $f"; 
 [ "$(wc -l < "$tmp/a.csv")" = 41 ] || { echo "a.csv should have 40 rows"; exit 1; }
 ls "$tmp/data/cache" | grep -q samples || { echo "no sample cache written"; exit 1; }
 
+# resuming a checkpoint already at --steps runs nothing and reports no loss (it crashed once)
+"$ins" train --data "$tmp/data" --steps 40 --resume --out "$tmp/a.safetensors" --json > "$tmp/a0.json"
+/usr/bin/python3 -c 'import json,sys; o=json.load(open(sys.argv[1])); assert o["steps_run"] == 0 and o["loss"] is None and o["ranks"] == 1, o' "$tmp/a0.json"
+
 # an existing output is not overwritten without --resume
 before=$(cksum < "$tmp/a.safetensors")
 set +e
