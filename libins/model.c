@@ -275,6 +275,8 @@ static ins_status config_check(const ins_config *c)
     if (!(c->embed_omega > 0 && c->occ_omega > 0 && c->lbs_softmax_scale > 0 && c->lr_pin >= 0 &&
           c->lr_rest >= 0 && c->warmup_factor >= 0 && c->warmup_factor <= 1 && c->clip_norm >= 0))
         return ins_fail(INS_ERR_INVALID, "config has a frequency, scale or learning rate out of range");
+    if (c->occ_skip_layer > 0 && c->occ_hidden <= 3)
+        return ins_fail(INS_ERR_INVALID, "config occ_hidden = %d is too narrow for a skip connection", c->occ_hidden);
     if ((long)c->bone_feat * c->n_bones > MAX_WIDTH * 16)
         return ins_fail(INS_ERR_INVALID, "config bone_feat * n_bones is too large");
     return INS_OK;
