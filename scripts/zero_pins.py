@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""ins diagnostics: copies an ins checkpoint with both PINs set to the identity (the last layer of every
-operation map zeroed, as at initialisation), for measuring what the learned PINs do."""
+"""Copies an ins checkpoint with both PINs set to the identity (the last layer of every
+operation map zeroed, as at initialisation), to measure what the learned PINs do
+(docs/RESULTS.md). Usage: zero_pins.py IN.safetensors OUT.safetensors"""
 import json, struct, sys, zlib
 import numpy as np
 
