@@ -107,15 +107,22 @@ static char *with_ext(const char *path, const char *ext)
     return s;
 }
 
+/* A growable array of `size`-byte rows with room for one more (both logs use it): the
+ * array, moved if it had to grow, or NULL (the old one intact) when memory ran out. */
+static void *room_for_one(void *rows, int n, int *cap, size_t size)
+{
+    if (n < *cap) return rows;
+    int c = *cap ? 2 * *cap : 64;
+    void *p = realloc(rows, size * c);
+    if (p) *cap = c;
+    return p;
+}
+
 static int log_push(train_log *l, log_row r)
 {
-    if (l->n == l->cap) {
-        int cap = l->cap ? 2 * l->cap : 256;
-        log_row *p = realloc(l->rows, sizeof *p * cap);
-        if (!p) return 0;
-        l->rows = p;
-        l->cap = cap;
-    }
+    void *p = room_for_one(l->rows, l->n, &l->cap, sizeof r);
+    if (!p) return 0;
+    l->rows = p;
     l->rows[l->n++] = r;
     return 1;
 }
@@ -159,13 +166,9 @@ typedef struct {
 
 static int eval_push(eval_log *l, eval_row r)
 {
-    if (l->n == l->cap) {
-        int cap = l->cap ? 2 * l->cap : 64;
-        eval_row *p = realloc(l->rows, sizeof *p * cap);
-        if (!p) return 0;
-        l->rows = p;
-        l->cap = cap;
-    }
+    void *p = room_for_one(l->rows, l->n, &l->cap, sizeof r);
+    if (!p) return 0;
+    l->rows = p;
     l->rows[l->n++] = r;
     return 1;
 }
