@@ -229,11 +229,8 @@ int cmd_train(int argc, char **argv)
             rc = cli_usage_error("train", "--eval-data has %d joints, the training data %d", ins_dataset_num_bones(ed),
                                  ins_dataset_num_bones(d));
         ec.data = ed;
-        ec.n_frames = ed ? ins_dataset_num_frames(ed) : 0;
-        ec.frames = malloc(sizeof(int) * (ec.n_frames + 1));
-        for (int f = 0; ec.frames && f < ec.n_frames; f++) ec.frames[f] = f;
         ec.points = eval_points;
-        if (!rc && !ec.frames) rc = cli_status_error("train", ins_fail(INS_ERR_NOMEM, "out of memory"));
+        if (!rc && (s = cli_frame_list(ed, NULL, &ec.frames, &ec.n_frames))) rc = cli_status_error("train", s);
     }
     if (!rc && (s = ins_frame_samples_open(&fs, d, TRAIN_SAMPLE_SEED, (size_t)frame_points, progress))) rc = cli_status_error("train", s);
     ins_train_report rep = {0};
