@@ -31,6 +31,10 @@ static const char *help =
     "                        default\n"
     "  --bootstrap-steps N   steps with SNARF's skeleton bootstrap losses (default: the\n"
     "                        preset's, tiny 500, small 200, paper 1000); 0 turns it off\n"
+    "  --bootstrap-rule R    snarf: SNARF's two losses (bone occupancy, weights at the\n"
+    "                        joints); nearest: also the weights around every bone, on the\n"
+    "                        nearest bone of the rest skeleton (default: snarf for snarf and\n"
+    "                        snarf-nc, nearest for the others)\n"
     "  --surface-fraction F  share of near-surface points in a batch, the rest uniform in the\n"
     "                        box (default 0.5); fixed when the model is created\n"
     "  --frame-points N      labelled points sampled (and cached) per training frame, half near\n"
@@ -127,6 +131,7 @@ int cmd_train(int argc, char **argv)
                                          {"init-lbs-from-skin", no_argument, 0, 'L'},
                                          {"json", no_argument, 0, 'j'},
                                          {"bootstrap-steps", required_argument, 0, 'B'},
+                                         {"bootstrap-rule", required_argument, 0, 'R'},
                                          {"time-limit", required_argument, 0, 'T'},
                                          {"surface-fraction", required_argument, 0, 'F'},
                                          {"frame-points", required_argument, 0, 'N'},
@@ -136,7 +141,7 @@ int cmd_train(int argc, char **argv)
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
-    const char *eval_data = NULL;
+    const char *eval_data = NULL, *rule = NULL;
     long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000, frame_points = 0;
     double time_limit = 0, surface_fraction = -1;
     int resume = 0, progress = isatty(2), json = 0, init_lbs = 0, c;
@@ -164,6 +169,11 @@ int cmd_train(int argc, char **argv)
             break;
         case 'B':
             if (!cli_parse_int(optarg, 0, 100000000, &boot)) return cli_usage_error("train", "--bootstrap-steps must be a non-negative integer");
+            break;
+        case 'R':
+            if (strcmp(optarg, "snarf") && strcmp(optarg, "nearest"))
+                return cli_usage_error("train", "--bootstrap-rule must be snarf or nearest");
+            rule = optarg;
             break;
         case 'T':
             if (!cli_parse_double(optarg, 1e-3, INFINITY, &time_limit))
@@ -208,13 +218,14 @@ int cmd_train(int argc, char **argv)
     if (!rc && resume && exists) {
         if ((s = ins_checkpoint_load(&m, out))) rc = cli_status_error("train", s);
         else rc = check_resumable(m, d, preset, variant, out);
-        if (!rc && (boot >= 0 || surface_fraction >= 0))
-            rc = cli_usage_error("train", "--bootstrap-steps and --surface-fraction are fixed when a model is created, not on --resume");
+        if (!rc && (boot >= 0 || surface_fraction >= 0 || rule))
+            rc = cli_usage_error("train", "--bootstrap-steps, --bootstrap-rule and --surface-fraction are fixed when a model is created, not on --resume");
         if (!rc) p = ins_model_config(m)->preset;
     } else if (!rc) {
         ins_config cfg;
         if ((s = ins_config_preset(&cfg, p, v, ins_dataset_num_bones(d)))) rc = cli_status_error("train", s);
         if (!rc && boot >= 0) cfg.bootstrap_steps = (int)boot;
+        if (!rc && rule) cfg.bootstrap_nearest = !strcmp(rule, "nearest");
         if (!rc && surface_fraction >= 0) cfg.surface_fraction = (float)surface_fraction;
         if (!rc && ((s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))) ||
                     (s = ins_dataset_normalize_model(m, d))))

@@ -64,23 +64,39 @@ static ins_status bone_occupancy(ins_model *m, ins_arena *ar, int F, const ins_r
     return INS_OK;
 }
 
-/* MSE of the LBS weights at the joints: own bone at each joint, the parent's at a child. */
-static void joint_weights(ins_model *m, ins_arena *ar, double *loss)
+/* MSE of the LBS weights at the joints: own bone at each joint, the parent's at a child.
+ * With bootstrap_nearest also at points spread around every bone, on the nearest bone:
+ * SNARF's joint targets fix the weights at 2J points only, and the occupancy loss alone
+ * does not carry them to the rest of the body in a short run (docs/RESULTS.md). */
+static void joint_weights(ins_model *m, ins_arena *ar, ins_rng *r, double *loss)
 {
     int J = m->cfg.n_bones, n = 0;
     *loss = 0;
     if (m->lbs.rigid) return;
-    ins_real *q = ins_arena_alloc(ar, (size_t)2 * J * 3);
-    int *owner = (int *)ins_arena_alloc(ar, (size_t)2 * J);
+    int spread = m->cfg.bootstrap_nearest ? INS_BOOTSTRAP_NEAREST_POINTS : 0;
+    size_t cap = (size_t)2 * J + (size_t)J * spread;
+    ins_real *q = ins_arena_alloc(ar, cap * 3);
+    int *owner = (int *)ins_arena_alloc(ar, cap);
+    const float *j = m->model_joints;
     for (int b = 0; b < J; b++, n++) {
-        for (int a = 0; a < 3; a++) q[3 * n + a] = m->model_joints[3 * b + a];
+        for (int a = 0; a < 3; a++) q[3 * n + a] = j[3 * b + a];
         owner[n] = b;
     }
     for (int b = 0; b < J; b++)
         if (m->parents[b] >= 0) {
-            for (int a = 0; a < 3; a++) q[3 * n + a] = m->model_joints[3 * b + a];
+            for (int a = 0; a < 3; a++) q[3 * n + a] = j[3 * b + a];
             owner[n++] = m->parents[b];
         }
+    for (int b = 0; b < J; b++) { /* along the bone from its parent (a ball for the root) */
+        int p = m->parents[b] >= 0 ? m->parents[b] : b;
+        for (int i = 0; i < spread; i++, n++) {
+            double t = ins_rng_uniform(r);
+            for (int a = 0; a < 3; a++)
+                q[3 * n + a] = (ins_real)(j[3 * p + a] + t * (j[3 * b + a] - j[3 * p + a]) +
+                                          INS_BOOTSTRAP_NEAREST_SPREAD * ins_rng_normal(r));
+            owner[n] = ins_nearest_bone(j, m->parents, J, q + 3 * n);
+        }
+    }
     ins_lbs_acts acts;
     const ins_real *w = ins_lbs_weights(&acts, ar, m->params, &m->lbs, q, n);
     ins_real *dw = ins_arena_alloc(ar, (size_t)n * J), *dl = ins_arena_alloc(ar, (size_t)n * J);
@@ -105,7 +121,7 @@ ins_status ins_bootstrap_backward(ins_model *m, int F, const ins_real *bones, ui
     ins_rng r = {seed};
     double lo = 0, lw = 0;
     ins_status s = bone_occupancy(m, &ar, F, bones, &r, &lo);
-    if (!s) joint_weights(m, &ar, &lw);
+    if (!s) joint_weights(m, &ar, &r, &lw);
     ins_arena_free(&ar);
     if (loss_occ) *loss_occ = lo;
     if (loss_weights) *loss_weights = lw;

@@ -32,7 +32,10 @@ static const config_field fields[] = {
     FF(warmup_factor), FI(warmup_steps), FF(clip_norm),    FI(batch_frames), FI(points_per_batch),
     FI(train_init_bones), FI(occ_cond_layer), FI(occ_skip_layer), FI(occ_weight_norm),
     FI(occ_geometric), FI(lbs_weight_norm), FI(bootstrap_steps), FF(surface_fraction),
+    FI(bootstrap_nearest),
 };
+/* Fields added after ins-checkpoint-2 was first written: absent means the old behaviour (0). */
+static int optional_field(const char *name) { return !strcmp(name, "bootstrap_nearest"); }
 
 static char *config_to_json(const ins_config *c)
 {
@@ -66,6 +69,7 @@ static ins_status config_from_json(ins_config *c, const char *text)
     for (size_t i = 0; !s && i < sizeof fields / sizeof *fields; i++) {
         json_t *v = json_object_get(o, fields[i].name);
         char *p = (char *)c + fields[i].offset;
+        if (!v && optional_field(fields[i].name)) continue;
         if (!json_is_number(v)) s = ins_fail(INS_ERR_FORMAT, "checkpoint config lacks '%s'", fields[i].name);
         else if (fields[i].kind == FIELD_INT) {
             json_int_t x = json_is_integer(v) ? json_integer_value(v) : -1;

@@ -117,6 +117,10 @@ ins_status ins_config_preset(ins_config *c, ins_preset p, ins_variant v, int n_b
     if (v == INS_VARIANT_SNARF || v == INS_VARIANT_SNARF_NC) {
         /* SNARF's optimiser (config/config.yaml): Adam 1e-3, no warm-up, clip 0.1 */
         c->warmup_factor = 1, c->clip_norm = 0.1f;
+    } else {
+        /* the nearest-bone weights in the bootstrap: measured in docs/RESULTS.md; the two
+           SNARFs keep their authors' bootstrap */
+        c->bootstrap_nearest = 1;
     }
     if (c->train_init_bones > n_bones) c->train_init_bones = n_bones;
     return INS_OK;

@@ -90,6 +90,8 @@ typedef struct {
     int points_per_batch;
     int train_init_bones; /* root-finding inits in training (<= J); all bones at test time */
     int bootstrap_steps;  /* steps with SNARF's skeleton bootstrap losses (0: none) */
+    int bootstrap_nearest; /* the bootstrap also fits the LBS weights to the rest skeleton's
+                              nearest-bone regions (docs/DESIGN.md, "Training loop") */
     float surface_fraction; /* share of near-surface points in a batch (rest: the box) */
 } ins_config;
 
@@ -243,11 +245,16 @@ ins_status ins_loss_backward(ins_model *m, int n_frames, const ins_real *bones,
  *   joint to child joint at 0, 1/4 .. 1, each jittered by N(0, 0.1) and clamped), BCE of
  *   the canonical occupancy (conditioned on that frame's pose where it is) against inside;
  * - joint skinning weights, weight 10: every joint one-hot on its own bone and every child
- *   joint one-hot on its parent's, MSE of the LBS network's weights (none for no-lbsnet).
+ *   joint one-hot on its parent's, MSE of the LBS network's weights (none for no-lbsnet);
+ *   with cfg.bootstrap_nearest, also INS_BOOTSTRAP_NEAREST_POINTS points around every bone
+ *   (along it, offset by N(0, INS_BOOTSTRAP_NEAREST_SPREAD) in model units), each one-hot
+ *   on the bone of the rest skeleton nearest to it (the rule of no-lbsnet), in the same MSE.
  * bones: [F, J, 3, 4]; seed: the jitter. *loss_occ, *loss_weights: the two unweighted losses
  * (either may be NULL). Deterministic. */
 #define INS_BOOTSTRAP_OCC_WEIGHT 1.0
 #define INS_BOOTSTRAP_SKIN_WEIGHT 10.0
+#define INS_BOOTSTRAP_NEAREST_POINTS 32
+#define INS_BOOTSTRAP_NEAREST_SPREAD 0.1
 ins_status ins_bootstrap_backward(ins_model *m, int n_frames, const ins_real *bones, uint64_t seed,
                                   double *loss_occ, double *loss_weights);
 

@@ -176,6 +176,10 @@ typedef struct {
     const int *parents;       /* [J] (rigid) */
 } ins_lbs;
 
+/* The bone of the skeleton (joints [J,3], parents [J]) nearest to q: bone b owns its joint
+ * and the segments to its children (lbs.c). */
+int ins_nearest_bone(const float *joints, const int *parents, int J, const ins_real *q);
+
 typedef struct {
     ins_mlp_acts net;
     ins_real *w;            /* [n, J] skinning weights */

@@ -38,16 +38,16 @@ static ins_real seg_param(const ins_real *p, const float *a, const float *b)
 /* Bone b moves its joint and the segments to its children rigidly. Past a child's joint a
  * segment's nearest point is that joint, which the child bone owns: the segment does not
  * count there, so the two are not an exact tie decided by rounding. */
-static int nearest_bone(const ins_lbs *l, const ins_real *q)
+int ins_nearest_bone(const float *joints, const int *parents, int J, const ins_real *q)
 {
     int best = 0;
     ins_real bestd = INFINITY;
-    for (int b = 0; b < l->n_bones; b++) {
-        const float *jb = l->rest_joints + 3 * b;
+    for (int b = 0; b < J; b++) {
+        const float *jb = joints + 3 * b;
         ins_real d = seg_dist2(q, jb, jb);
-        for (int c = 0; c < l->n_bones; c++)
-            if (l->parents[c] == b && seg_param(q, jb, l->rest_joints + 3 * c) < 1) {
-                ins_real dc = seg_dist2(q, jb, l->rest_joints + 3 * c);
+        for (int c = 0; c < J; c++)
+            if (parents[c] == b && seg_param(q, jb, joints + 3 * c) < 1) {
+                ins_real dc = seg_dist2(q, jb, joints + 3 * c);
                 d = dc < d ? dc : d;
             }
         if (d < bestd) {
@@ -65,7 +65,7 @@ const ins_real *ins_lbs_weights(ins_lbs_acts *acts, ins_arena *ar, const ins_rea
     ins_real *w;
     if (l->rigid) {
         w = ins_arena_zalloc(ar, (size_t)n * J);
-        for (int r = 0; r < n; r++) w[(size_t)r * J + nearest_bone(l, q + 3 * r)] = 1;
+        for (int r = 0; r < n; r++) w[(size_t)r * J + ins_nearest_bone(l->rest_joints, l->parents, J, q + 3 * r)] = 1;
     } else {
         const ins_real *logits = ins_mlp_forward(&acts->net, ar, P, &l->net, q, NULL, n);
         w = ins_arena_alloc(ar, (size_t)n * J);

@@ -180,6 +180,65 @@ START_TEST(lbs_fits_skin_weights)
 }
 END_TEST
 
+/* The bootstrap's nearest-bone rule gives every bone the space around it from the skeleton
+ * alone. (On this simple skeleton SNARF's joint targets alone come close too; where they do
+ * not, with the occupancy loss beside them on a real character, is in docs/RESULTS.md.)
+ * A skeleton of long bones: */
+static const float long_joints[3 * TEST_BONES] = {0, 0, 0, 0, .8f, 0, 0, 1.6f, 0, .7f, 1.2f, 0, -.7f, 1.2f, 0};
+#define test_joints long_joints
+
+static double nearest_agreement_after_bootstrap(int nearest, int steps)
+{
+    ins_config cfg;
+    ck_assert_int_eq(ins_config_preset(&cfg, INS_PRESET_SMALL, INS_VARIANT_INS, TEST_BONES), INS_OK);
+    cfg.bootstrap_nearest = nearest;
+    ins_model *m;
+    ck_assert_int_eq(ins_model_create(&m, &cfg, 61, test_joints, test_parents), INS_OK);
+    ins_real bones[TEST_BONES][12] = {{0}};
+    for (int b = 0; b < TEST_BONES; b++) bones[b][0] = bones[b][5] = bones[b][10] = 1;
+    double lo, lw;
+    for (int k = 0; k < steps; k++) {
+        ins_model_zero_grad(m);
+        ck_assert_int_eq(ins_bootstrap_backward(m, 1, &bones[0][0], 100 + (uint64_t)k, &lo, &lw), INS_OK);
+        ck_assert_int_eq(ins_adam_step(m, NULL), INS_OK);
+    }
+    /* points around the bones, as a body would be: within 0.08 of a segment */
+    ins_rng r = {62};
+    int n = 2000, agree = 0;
+    ins_real *q = malloc(sizeof(ins_real) * 3 * n);
+    for (int i = 0; i < n; i++) {
+        int b = 1 + (int)(ins_rng_uniform(&r) * (TEST_BONES - 1)), p = test_parents[b];
+        double t = ins_rng_uniform(&r);
+        for (int a = 0; a < 3; a++)
+            q[3 * i + a] = (ins_real)(test_joints[3 * p + a] + t * (test_joints[3 * b + a] - test_joints[3 * p + a]) +
+                                      0.08 * (2 * ins_rng_uniform(&r) - 1));
+    }
+    ins_arena ar = {0};
+    ins_lbs_acts acts;
+    const ins_real *w = ins_lbs_weights(&acts, &ar, m->params, &m->lbs, q, n);
+    for (int i = 0; i < n; i++) {
+        int best = 0;
+        for (int k = 1; k < TEST_BONES; k++)
+            if (w[i * TEST_BONES + k] > w[i * TEST_BONES + best]) best = k;
+        agree += best == ins_nearest_bone(test_joints, test_parents, TEST_BONES, q + 3 * i);
+    }
+    ins_arena_free(&ar);
+    free(q);
+    ins_model_free(m);
+    return (double)agree / n;
+}
+#undef test_joints
+
+START_TEST(bootstrap_nearest_bone)
+{
+    int steps = ins_test_repeats(300, 40);
+    double with = nearest_agreement_after_bootstrap(1, steps), without = nearest_agreement_after_bootstrap(0, steps);
+    printf("bootstrap %d steps: nearest bone at %.3f of the points with the rule, %.3f without\n", steps, with, without);
+    if (ins_test_light()) return;
+    ck_assert_msg(with >= 0.9, "the nearest-bone rule gives the right bone at only %.3f of the points", with);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("training");
@@ -189,6 +248,7 @@ int main(void)
     tcase_add_test(tc, adam_groups_warmup_clip);
     tcase_add_test(tc, loss_falls);
     tcase_add_test(tc, lbs_fits_skin_weights);
+    tcase_add_test(tc, bootstrap_nearest_bone);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
