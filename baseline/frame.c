@@ -66,7 +66,11 @@ void ins_baseline_skeleton_box(const ins_model *m, float lo[3], float hi[3])
     double d = 0;
     for (int a = 0; a < 3; a++)
         d += (double)(hi[a] - lo[a]) * (hi[a] - lo[a]);
-    float grow = (float)(0.5 * sqrt(d) + 0.2);
+    /* The occupancy is trained near the body only (a SIREN's field away from it is noise):
+     * where the body's reach is known, the box is the skeleton's grown by a quarter more
+     * than that; otherwise a generous guess. */
+    float reach = ins_model_reach(m);
+    float grow = reach > 0 ? (float)(1.25 * reach + 0.02 * sqrt(d)) : (float)(0.5 * sqrt(d) + 0.2);
     for (int a = 0; a < 3; a++)
         lo[a] -= grow, hi[a] += grow;
 }

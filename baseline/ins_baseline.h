@@ -32,8 +32,10 @@ extern "C" {
 void ins_baseline_posed_box(const ins_model *m, const ins_pose *pose, const float canon_lo[3],
                             const float canon_hi[3], float lo[3], float hi[3]);
 
-/* The canonical box a model's surface is searched in when nothing better is known: the rest
- * skeleton's box grown by half its diagonal plus 0.2 units (as ins extract does). */
+/* The canonical box a model's surface is searched in when nothing better is known (as ins
+ * extract does): the rest skeleton's box grown by 1.25 times the body's reach
+ * (ins_model_reach) plus 2% of its diagonal, or, for a model without a reach, by half its
+ * diagonal plus 0.2 units. */
 void ins_baseline_skeleton_box(const ins_model *m, float lo[3], float hi[3]);
 
 /* The canonical box of a rest mesh: the box of points [n, 3] (n >= 1) grown by 5% of its

@@ -40,7 +40,7 @@ static const char *help =
     "                      and FILE.texture.exr (linear float)\n"
     "  --data DIR          take the box from the dataset's rest mesh (grown by 10%)\n"
     "  --bbox ...          X0,Y0,Z0,X1,Y1,Z1: the box in canonical space (default: the rest\n"
-    "                      skeleton, generously grown)\n"
+    "                      skeleton grown by the body's reach, measured in training)\n"
     "  --keep-all          keep every connected component (default: only the largest)\n"
     "  --progress          progress on standard error even when it is not a terminal\n"
     "  --json              one JSON object on standard output\n"

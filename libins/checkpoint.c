@@ -130,11 +130,13 @@ ins_status ins_checkpoint_save(const ins_model *mc, const char *path)
         st[i] = e[i].st;
         crc = crc32(crc, st[i].data, (uInt)st[i].bytes);
     }
-    char *cfg = config_to_json(&m->cfg), step[32], crcs[16];
+    char *cfg = config_to_json(&m->cfg), step[32], crcs[16], reach[32];
     snprintf(step, sizeof step, "%ld", m->step);
     snprintf(crcs, sizeof crcs, "%08lx", (unsigned long)crc);
-    const char *meta[] = {"format", FORMAT_NAME, "config", cfg, "step", step, "crc32", crcs};
-    ins_status s = cfg ? ins_st_write(path, st, n, meta, 4) : ins_fail(INS_ERR_NOMEM, "out of memory");
+    snprintf(reach, sizeof reach, "%.9g", m->reach);
+    /* "reach" came after ins-checkpoint-2 was first written: optional when reading */
+    const char *meta[] = {"format", FORMAT_NAME, "config", cfg, "step", step, "crc32", crcs, "reach", reach};
+    ins_status s = cfg ? ins_st_write(path, st, n, meta, 5) : ins_fail(INS_ERR_NOMEM, "out of memory");
     free(cfg);
     free(e), free(names), free(st);
     return s;
@@ -209,6 +211,12 @@ static ins_status parse(ins_model **out, const ins_st_file *f, const char *path)
             s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint rest joint %d is not finite (NaN or Inf)", path, j / 3);
     if (!s && ins_skeleton_check(m->parents, m->cfg.n_bones))
         s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint skeleton is broken: %s", path, ins_last_error());
+    const char *reach = ins_st_meta(f, "reach");
+    if (!s && reach) {
+        double r = strtod(reach, &end);
+        if (*end || end == reach || ins_model_set_reach(m, (float)r))
+            s = ins_fail(INS_ERR_FORMAT, "%s: bad reach in checkpoint", path);
+    }
     if (!s && ins_model_set_normalization(m, m->norm, m->norm[3]))
         s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint normalisation is broken: %s", path, ins_last_error());
     free(e);

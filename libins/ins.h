@@ -146,6 +146,12 @@ const float *ins_model_rest_joints(const ins_model *m); /* [J,3] */
  * a dataset in centimetres trains as the same one in metres. Stored in checkpoints. */
 ins_status ins_model_set_normalization(ins_model *m, const float *center, float scale);
 void ins_model_normalization(const ins_model *m, float *center, float *scale);
+/* How far the body reaches from its skeleton (canonical units: the largest distance of a
+ * rest surface point from its nearest bone), set by the trainer from the dataset and
+ * stored in checkpoints; 0 where unknown. It bounds the canonical box that tools search
+ * for the surface: the occupancy is only trained near the body. */
+ins_status ins_model_set_reach(ins_model *m, float reach);
+float ins_model_reach(const ins_model *m);
 const int *ins_model_parents(const ins_model *m);       /* [J] */
 void ins_model_zero_grad(ins_model *m);
 /* Fill every weight (including the zero-initialised last layers of the PINs) with random

@@ -366,6 +366,15 @@ ins_status ins_model_set_normalization(ins_model *m, const float *center, float 
     return INS_OK;
 }
 
+ins_status ins_model_set_reach(ins_model *m, float reach)
+{
+    if (!(reach >= 0) || !isfinite(reach)) return ins_fail(INS_ERR_INVALID, "the body's reach must be finite and >= 0");
+    m->reach = reach;
+    return INS_OK;
+}
+
+float ins_model_reach(const ins_model *m) { return m->reach; }
+
 void ins_model_normalization(const ins_model *m, float *center, float *scale)
 {
     memcpy(center, m->norm, sizeof(float) * 3);

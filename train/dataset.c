@@ -201,15 +201,31 @@ ins_status ins_dataset_rest_skin(const ins_dataset *d, float **points, float **w
     return s;
 }
 
+/* The mesh the body's size and reach come from: the rest mesh, or for scans without one
+ * the first frame, with the joints of the same pose ([J,3] into joints). */
+static ins_status body_mesh(const ins_dataset *d, ins_io_mesh *mesh, float *joints, char *path, size_t cap)
+{
+    snprintf(path, cap, "%s/rest/mesh.ply", d->dir);
+    FILE *f = fopen(path, "rb");
+    const float *B = NULL;
+    if (f) fclose(f);
+    else ins_dataset_frame_path(d, 0, path, cap), B = ins_dataset_bones(d, 0);
+    for (int j = 0; j < d->n_bones; j++)
+        for (int a = 0; a < 3; a++) {
+            const float *r = d->rest + 3 * j, *b = B ? B + 12 * j + 4 * a : NULL;
+            joints[3 * j + a] = b ? b[0] * r[0] + b[1] * r[1] + b[2] * r[2] + b[3] : r[a];
+        }
+    if (ins_io_mesh_read(path, mesh)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+    return INS_OK;
+}
+
 ins_status ins_dataset_body_size(const ins_dataset *d, double *size)
 {
     char path[4096];
-    snprintf(path, sizeof path, "%s/rest/mesh.ply", d->dir);
-    FILE *f = fopen(path, "rb");
-    if (f) fclose(f);
-    else ins_dataset_frame_path(d, 0, path, sizeof path); /* scans: the first frame */
+    float joints[INS_MAX_BONES * 3];
     ins_io_mesh mesh = {0};
-    if (ins_io_mesh_read(path, &mesh)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+    ins_status s = body_mesh(d, &mesh, joints, path, sizeof path);
+    if (s) return s;
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (size_t i = 0; i < mesh.num_vertices; i++)
         for (int a = 0; a < 3; a++) {
@@ -222,10 +238,46 @@ ins_status ins_dataset_body_size(const ins_dataset *d, double *size)
     return INS_OK;
 }
 
+static double segment_dist2(const float *p, const float *a, const float *b)
+{
+    double ab[3], ap[3], t = 0, len2 = 0, d2 = 0;
+    for (int i = 0; i < 3; i++) ab[i] = b[i] - a[i], ap[i] = p[i] - a[i], t += ab[i] * ap[i], len2 += ab[i] * ab[i];
+    t = len2 > 0 ? fmin(fmax(t / len2, 0), 1) : 0;
+    for (int i = 0; i < 3; i++) d2 += (ap[i] - t * ab[i]) * (ap[i] - t * ab[i]);
+    return d2;
+}
+
+ins_status ins_dataset_reach(const ins_dataset *d, double *reach)
+{
+    char path[4096];
+    float joints[INS_MAX_BONES * 3];
+    ins_io_mesh mesh = {0};
+    ins_status s = body_mesh(d, &mesh, joints, path, sizeof path);
+    if (s) return s;
+    double worst = 0;
+    for (size_t i = 0; i < mesh.num_vertices; i++) {
+        const float *p = mesh.positions + 3 * i;
+        double best = INFINITY;
+        for (int j = 0; j < d->n_bones; j++) {
+            int q = d->parents[j] >= 0 ? d->parents[j] : j;
+            best = fmin(best, segment_dist2(p, joints + 3 * q, joints + 3 * j));
+        }
+        worst = fmax(worst, best);
+    }
+    ins_io_mesh_free(&mesh);
+    *reach = sqrt(worst);
+    if (!isfinite(*reach)) return ins_fail(INS_ERR_FORMAT, "%s: the body's reach is not finite", path);
+    return INS_OK;
+}
+
 ins_status ins_dataset_normalize_model(ins_model *m, const ins_dataset *d)
 {
     double size;
     ins_status s = ins_dataset_body_size(d, &size);
     if (s) return s;
-    return ins_model_set_normalization(m, ins_dataset_rest_joints(d), (float)(INS_BODY_SIZE / size));
+    double reach;
+    if (!s) s = ins_model_set_normalization(m, ins_dataset_rest_joints(d), (float)(INS_BODY_SIZE / size));
+    if (!s) s = ins_dataset_reach(d, &reach);
+    if (!s) s = ins_model_set_reach(m, (float)reach);
+    return s;
 }

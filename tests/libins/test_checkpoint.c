@@ -51,6 +51,7 @@ START_TEST(round_trip_bit_exact)
         test_uniform(ins_model_adam_m(m), n, -1, 1, &r);
         test_uniform(ins_model_adam_v(m), n, 0, 1, &r);
         m->step = 1234 + v;
+        ck_assert_int_eq(ins_model_set_reach(m, 0.25f + 0.01f * v), INS_OK);
         char p[300];
         path_in(p, "m.safetensors");
         ck_assert_int_eq(ins_checkpoint_save(m, p), INS_OK);
@@ -64,6 +65,7 @@ START_TEST(round_trip_bit_exact)
         ck_assert(memcmp(ins_model_rest_joints(l), test_joints, sizeof test_joints) == 0);
         ck_assert(memcmp(ins_model_parents(l), test_parents, sizeof test_parents) == 0);
         ck_assert_int_eq(ins_model_step(l), 1234 + v);
+        ck_assert(ins_model_reach(l) == 0.25f + 0.01f * v);
         /* saving the loaded model gives the same bytes */
         char p2[300];
         path_in(p2, "m2.safetensors");
