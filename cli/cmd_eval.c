@@ -19,7 +19,9 @@ static const char *help =
     "usage: ins eval --model MODEL.safetensors --data DIR [--frames LIST] [--points N] [--res R] [--json]\n"
     "Measure a trained model on dataset frames with freshly drawn points (SPEC 5): IoU per\n"
     "frame over the uniform points (iou_bbox) and over the near-surface points (iou_surface),\n"
-    "then the mean over frames; the fraction of points whose root finding found no valid root;\n"
+    "then the mean over frames, and where it is lost (false_inside, false_outside: shares of\n"
+    "the union predicted inside but outside, and the reverse; iou = 1 - the two); the fraction\n"
+    "of points whose root finding found no valid root;\n"
     "where the dataset is in correspondence, corr_error (dataset units): for frame 0's followed\n"
     "surface points, the distance between where the model's surface in each frame puts them\n"
     "and where they are (metrics/README.md; null with corr_error_reason when it cannot be\n"
@@ -54,6 +56,9 @@ static void print_json(const ins_metrics_eval_result *r, double skin)
     }
     json_t *o = json_pack("{sosfsfsf}", "frames", fr, "iou_bbox", r->mean_iou_bbox, "iou_surface", r->mean_iou_surface,
                           "no_root_fraction", r->mean_no_root_fraction);
+    /* where the IoU is lost: iou = 1 - false_inside - false_outside, per point set */
+    json_object_set_new(o, "false_inside", json_pack("{sfsf}", "bbox", r->mean_misses[0], "surface", r->mean_misses[2]));
+    json_object_set_new(o, "false_outside", json_pack("{sfsf}", "bbox", r->mean_misses[1], "surface", r->mean_misses[3]));
     json_object_set_new(o, "corr_error", num(r->mean_corr_error));
     if (!isfinite(r->mean_corr_error))
         json_object_set_new(o, "corr_error_reason", json_string(r->corr_missing ? r->corr_missing : "not measured"));

@@ -18,7 +18,8 @@ static ins_status alloc_result(ins_metrics_eval_result *r, const int *fl, int nf
     r->no_root_fraction = malloc(sizeof(double) * n), r->corr_error = malloc(sizeof(double) * n);
     r->seconds = malloc(sizeof(double) * n), r->vertices = malloc(sizeof(double) * n);
     r->corr_unplaced = calloc(n, sizeof(long));
-    if (!r->frames || !r->iou_bbox || !r->iou_surface || !r->no_root_fraction || !r->corr_error || !r->seconds ||
+    r->misses = calloc(n, sizeof *r->misses);
+    if (!r->misses || !r->frames || !r->iou_bbox || !r->iou_surface || !r->no_root_fraction || !r->corr_error || !r->seconds ||
         !r->vertices || !r->corr_unplaced) {
         ins_metrics_eval_result_free(r);
         return ins_fail(INS_ERR_NOMEM, "out of memory");
@@ -47,6 +48,7 @@ static ins_status frame_iou(ins_metrics_eval_result *r, int f, ins_frame_samples
     s = ins_metrics_method_inside(me, d, r->frames[f], P, n, prob, &no_root);
     if (!s) {
         ins_metrics_frame_iou(&r->iou_bbox[f], &r->iou_surface[f], L, prob, kinds, n);
+        ins_metrics_frame_misses(r->misses[f], L, prob, kinds, n);
         r->no_root_fraction[f] = n ? (double)no_root / (double)n : 0;
     }
     free(prob);
@@ -132,6 +134,11 @@ ins_status ins_metrics_eval(ins_metrics_eval_result *out, const ins_metrics_meth
         out->mean_iou_bbox = ins_metrics_mean(out->iou_bbox, nf);
         out->mean_iou_surface = ins_metrics_mean(out->iou_surface, nf);
         out->mean_no_root_fraction = ins_metrics_mean(out->no_root_fraction, nf);
+        for (int k = 0; k < 4; k++) {
+            double sum = 0;
+            for (int f = 0; f < nf; f++) sum += out->misses[f][k];
+            out->mean_misses[k] = sum / nf;
+        }
         out->mean_seconds = meshes ? ins_metrics_mean(out->seconds, nf) : NAN;
         out->mean_vertices = meshes ? ins_metrics_mean(out->vertices, nf) : NAN;
         out->mean_corr_error = ins_metrics_corr_mean(&t.corr);
@@ -160,6 +167,7 @@ ins_status ins_metrics_eval_model(ins_metrics_eval_result *out, const ins_model 
 
 void ins_metrics_eval_result_free(ins_metrics_eval_result *r)
 {
+    free(r->misses);
     free(r->frames), free(r->iou_bbox), free(r->iou_surface), free(r->no_root_fraction), free(r->corr_error);
     free(r->corr_unplaced), free(r->seconds), free(r->vertices);
     memset(r, 0, sizeof *r);

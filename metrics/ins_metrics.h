@@ -40,6 +40,13 @@ extern "C" {
 void ins_metrics_frame_iou(double *iou_bbox, double *iou_surface, const uint8_t *truth,
                            const float *prob, const uint8_t *kinds, size_t n);
 
+/* Where one frame's IoU is lost, as shares of the same union |{g = 1 or h > 0.5}|:
+ * miss[0] = |{g = 0, h > 0.5}| (false inside) and miss[1] = |{g = 1, h <= 0.5}| (false
+ * outside) over the uniform points, miss[2], miss[3] the same over the near-surface ones;
+ * iou = 1 - false inside - false outside. An empty union gives 0 and 0. */
+void ins_metrics_frame_misses(double miss[4], const uint8_t *truth, const float *prob,
+                              const uint8_t *kinds, size_t n);
+
 /* The mean of values [n] (SNARF's report: IoU per test frame, then the mean over frames;
  * every frame counts once, whatever its number of points). NaN for n = 0. */
 double ins_metrics_mean(const double *values, int n);
@@ -219,11 +226,12 @@ typedef struct {
     int *frames;               /* [n_frames] the frames evaluated */
     /* per frame [n_frames] */
     double *iou_bbox, *iou_surface, *no_root_fraction;
+    double (*misses)[4];       /* ins_metrics_frame_misses */
     double *corr_error;        /* NaN where nothing of the frame was placed or not measured */
     long *corr_unplaced;
     double *seconds, *vertices; /* producing M_t (NaN without meshes) and its vertex count */
     /* over frames: means of the per-frame values */
-    double mean_iou_bbox, mean_iou_surface, mean_no_root_fraction;
+    double mean_iou_bbox, mean_iou_surface, mean_no_root_fraction, mean_misses[4];
     double mean_seconds, mean_vertices;
     /* over all placed pairs (ins_metrics_corr_mean) and consecutive frame pairs (jitter) */
     double mean_corr_error, mean_jitter;

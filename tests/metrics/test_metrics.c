@@ -18,6 +18,14 @@ START_TEST(frame_iou_known)
     ins_metrics_frame_iou(&b, &s, truth, prob, kinds, 6);
     ck_assert_double_eq_tol(b, 1.0 / 3, 1e-12);
     ck_assert_double_eq_tol(s, 1.0, 1e-12);
+    /* the lost 2/3 of the uniform union: one false inside (0.7), one false outside (0.2) */
+    double miss[4];
+    ins_metrics_frame_misses(miss, truth, prob, kinds, 6);
+    ck_assert_double_eq_tol(miss[0], 1.0 / 3, 1e-12);
+    ck_assert_double_eq_tol(miss[1], 1.0 / 3, 1e-12);
+    ck_assert_double_eq_tol(1 - miss[0] - miss[1], b, 1e-12);
+    ck_assert_double_eq(miss[2], 0);
+    ck_assert_double_eq(miss[3], 0);
 }
 END_TEST
 
