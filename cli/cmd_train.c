@@ -35,6 +35,9 @@ static const char *help =
     "                        joints); nearest: also the weights around every bone, on the\n"
     "                        nearest bone of the rest skeleton (default: snarf for snarf and\n"
     "                        snarf-nc, nearest for the others)\n"
+    "  --lr-decay F          cosine decay of the learning rates to F times their value at the\n"
+    "                        end of the run (--steps, or --time-limit when that ends it first);\n"
+    "                        default: none, constant after the warm-up as in the paper\n"
     "  --surface-fraction F  share of near-surface points in a batch, the rest uniform in the\n"
     "                        box (default 0.5); fixed when the model is created\n"
     "  --frame-points N      labelled points sampled (and cached) per training frame, half near\n"
@@ -132,6 +135,7 @@ int cmd_train(int argc, char **argv)
                                          {"json", no_argument, 0, 'j'},
                                          {"bootstrap-steps", required_argument, 0, 'B'},
                                          {"bootstrap-rule", required_argument, 0, 'R'},
+                                         {"lr-decay", required_argument, 0, 'D'},
                                          {"time-limit", required_argument, 0, 'T'},
                                          {"surface-fraction", required_argument, 0, 'F'},
                                          {"frame-points", required_argument, 0, 'N'},
@@ -143,7 +147,7 @@ int cmd_train(int argc, char **argv)
     const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
     const char *eval_data = NULL, *rule = NULL;
     long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000, frame_points = 0;
-    double time_limit = 0, surface_fraction = -1;
+    double time_limit = 0, surface_fraction = -1, lr_final = -1;
     int resume = 0, progress = isatty(2), json = 0, init_lbs = 0, c;
     optind = 1;
     opterr = 0;
@@ -174,6 +178,10 @@ int cmd_train(int argc, char **argv)
             if (strcmp(optarg, "snarf") && strcmp(optarg, "nearest"))
                 return cli_usage_error("train", "--bootstrap-rule must be snarf or nearest");
             rule = optarg;
+            break;
+        case 'D':
+            if (!cli_parse_double(optarg, 1e-6, 1, &lr_final))
+                return cli_usage_error("train", "--lr-decay must be a factor in (0, 1]");
             break;
         case 'T':
             if (!cli_parse_double(optarg, 1e-3, INFINITY, &time_limit))
@@ -218,14 +226,15 @@ int cmd_train(int argc, char **argv)
     if (!rc && resume && exists) {
         if ((s = ins_checkpoint_load(&m, out))) rc = cli_status_error("train", s);
         else rc = check_resumable(m, d, preset, variant, out);
-        if (!rc && (boot >= 0 || surface_fraction >= 0 || rule))
-            rc = cli_usage_error("train", "--bootstrap-steps, --bootstrap-rule and --surface-fraction are fixed when a model is created, not on --resume");
+        if (!rc && (boot >= 0 || surface_fraction >= 0 || rule || lr_final >= 0))
+            rc = cli_usage_error("train", "--bootstrap-steps, --bootstrap-rule, --lr-decay and --surface-fraction are fixed when a model is created, not on --resume");
         if (!rc) p = ins_model_config(m)->preset;
     } else if (!rc) {
         ins_config cfg;
         if ((s = ins_config_preset(&cfg, p, v, ins_dataset_num_bones(d)))) rc = cli_status_error("train", s);
         if (!rc && boot >= 0) cfg.bootstrap_steps = (int)boot;
         if (!rc && rule) cfg.bootstrap_nearest = !strcmp(rule, "nearest");
+        if (!rc && lr_final >= 0) cfg.lr_final = (float)lr_final;
         if (!rc && surface_fraction >= 0) cfg.surface_fraction = (float)surface_fraction;
         if (!rc && ((s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))) ||
                     (s = ins_dataset_normalize_model(m, d))))

@@ -6,6 +6,8 @@
 #define ADAM_BETA2 0.999
 #define ADAM_EPS 1e-8
 
+void ins_model_set_progress(ins_model *m, double progress) { m->progress = progress; }
+
 ins_status ins_adam_step(ins_model *m, double *grad_norm)
 {
     const ins_config *c = &m->cfg;
@@ -20,6 +22,10 @@ ins_status ins_adam_step(ins_model *m, double *grad_norm)
     double warm = c->warmup_steps > 0 && t < c->warmup_steps
                       ? c->warmup_factor + (1 - c->warmup_factor) * (double)t / c->warmup_steps
                       : 1;
+    if (c->lr_final > 0) { /* cosine from 1 to lr_final over the run */
+        double p = m->progress < 0 ? 0 : (m->progress > 1 ? 1 : m->progress);
+        warm *= c->lr_final + (1 - c->lr_final) * 0.5 * (1 + cos(M_PI * p));
+    }
     double bc1 = 1 - pow(ADAM_BETA1, (double)t), bc2 = 1 - pow(ADAM_BETA2, (double)t);
     for (int k = 0; k < m->n_tensors; k++) {
         const ins_tensor_info *ti = &m->tensors[k];

@@ -32,10 +32,13 @@ static const config_field fields[] = {
     FF(warmup_factor), FI(warmup_steps), FF(clip_norm),    FI(batch_frames), FI(points_per_batch),
     FI(train_init_bones), FI(occ_cond_layer), FI(occ_skip_layer), FI(occ_weight_norm),
     FI(occ_geometric), FI(lbs_weight_norm), FI(bootstrap_steps), FF(surface_fraction),
-    FI(bootstrap_nearest),
+    FI(bootstrap_nearest), FF(lr_final),
 };
 /* Fields added after ins-checkpoint-2 was first written: absent means the old behaviour (0). */
-static int optional_field(const char *name) { return !strcmp(name, "bootstrap_nearest"); }
+static int optional_field(const char *name)
+{
+    return !strcmp(name, "bootstrap_nearest") || !strcmp(name, "lr_final");
+}
 
 static char *config_to_json(const ins_config *c)
 {

@@ -93,6 +93,9 @@ typedef struct {
     int bootstrap_nearest; /* the bootstrap also fits the LBS weights to the rest skeleton's
                               nearest-bone regions (docs/DESIGN.md, "Training loop") */
     float surface_fraction; /* share of near-surface points in a batch (rest: the box) */
+    float lr_final;       /* 0: constant learning rate after the warm-up (the paper's); else
+                             cosine decay to lr_final x lr at the end of the run (the trainer
+                             sets the run's progress, ins_model_set_progress) */
 } ins_config;
 
 const char *ins_preset_name(ins_preset p);
@@ -269,6 +272,9 @@ ins_status ins_bootstrap_backward(ins_model *m, int n_frames, const ins_real *bo
  * before clipping in *grad_norm (may be NULL); INS_ERR_NUMERIC if it is not finite (the
  * weights are then left unchanged). */
 ins_status ins_adam_step(ins_model *m, double *grad_norm);
+/* How far the run is, 0..1 (its steps or its time budget, whichever is nearer its end), for
+ * the learning-rate decay of cfg.lr_final; 0 until set. Not stored in checkpoints. */
+void ins_model_set_progress(ins_model *m, double progress);
 long ins_model_step(const ins_model *m);
 ins_real *ins_model_adam_m(ins_model *m);
 ins_real *ins_model_adam_v(ins_model *m);

@@ -235,6 +235,7 @@ struct ins_model {
     /* model coordinates (canonical): x_model = norm[3] * (x - norm[0..2]) */
     float norm[4]; /* centre x, y, z and scale */
     float reach;   /* ins_model_set_reach; 0: unknown */
+    double progress; /* ins_model_set_progress */
     float model_joints[INS_MAX_BONES * 3]; /* rest joints in model coordinates */
 };
 

@@ -346,6 +346,9 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
             stream rb = stream_for(o->seed, step, 0xB0075);
             if ((s = ins_bootstrap_backward(m, B, bones, next(&rb), &boot_occ, &boot_w))) break;
         }
+        double by_steps = (double)step / (double)o->steps,
+               by_time = o->time_limit > 0 ? TRAIN_SECONDS() / o->time_limit : 0;
+        ins_model_set_progress(m, by_steps > by_time ? by_steps : by_time);
         if ((s = ins_adam_step(m, &gn))) {
             s = ins_fail(s, "training stopped at step %ld: %s; the last checkpoint is intact", step, ins_last_error());
             break;

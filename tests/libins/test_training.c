@@ -108,6 +108,20 @@ START_TEST(adam_groups_warmup_clip)
     ck_assert_int_eq(ins_adam_step(m, NULL), INS_ERR_NUMERIC);
     ck_assert(memcmp(p0, m->params, sizeof(ins_real) * n) == 0);
     ck_assert_int_eq(ins_model_step(m), 1);
+    /* the cosine decay (--lr-decay): half-way through, the first step moves a weight by
+     * lr * warm * (F + (1 - F) / 2) */
+    m->grads[3] = 0;
+    ins_model_free(m);
+    m = test_model(INS_PRESET_TINY, INS_VARIANT_INS, 31, 1);
+    m->cfg.lr_final = 0.1f;
+    ins_model_set_progress(m, 0.5);
+    memcpy(p0, m->params, sizeof(ins_real) * n);
+    test_uniform(m->grads, n, -1, 1, &r);
+    g_occ = m->grads[i_occ];
+    ck_assert_int_eq(ins_adam_step(m, &norm), INS_OK);
+    clip = m->cfg.clip_norm / norm;
+    want_occ = p0[i_occ] - m->cfg.lr_rest * warm * (0.1 + 0.9 * 0.5) * (g_occ * clip) / (fabs(g_occ * clip) + eps);
+    ck_assert_msg(fabs(m->params[i_occ] - want_occ) < 1e-7, "decayed weight %g, expected %g", m->params[i_occ], want_occ);
     free(p0);
     ins_model_free(m);
 }
