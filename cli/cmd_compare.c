@@ -48,6 +48,8 @@ static const char *help =
     "the next, canonical units), seconds_per_frame (producing one frame's mesh: INS reposes,\n"
     "the baseline extracts; INS's one extraction is reported apart as extract_seconds),\n"
     "vertices_per_frame; skin_agreement for models where the dataset has skin weights.\n"
+    "A dataset of scans (no skin weights, not in correspondence) is fine: corr_error and\n"
+    "jitter are then null, with the reason in corr_error_reason; only lbs needs the weights.\n"
     "  --json         report.json's object on standard output\n";
 
 static const char *const kind_names[] = {"INS: canonical mesh once, reposed per frame",
@@ -232,7 +234,7 @@ static ins_status write_report(const ins_baseline_folder *folder, method *ms, in
 {
     char path[4200];
     json_t *root = json_object(), *methods = json_object(), *ext = json_object(), *frames = json_array();
-    json_t *empty = json_object(), *unplaced = json_object(), *skin = json_object();
+    json_t *empty = json_object(), *unplaced = json_object(), *skin = json_object(), *why = json_object();
     for (int f = 0; f < cc->nf; f++) json_array_append_new(frames, json_integer(cc->fl[f]));
     for (int i = 0; i < nm; i++) {
         json_t *o = json_object();
@@ -243,6 +245,8 @@ static ins_status write_report(const ins_baseline_folder *folder, method *ms, in
         if (ms[i].info.kind == INS_METRICS_METHOD_INS) json_object_set_new(ext, ms[i].name, num(ms[i].info.extract_seconds));
         json_object_set_new(unplaced, ms[i].name, json_integer(ms[i].r.total_corr_unplaced));
         if (isfinite(ms[i].skin)) json_object_set_new(skin, ms[i].name, json_real(ms[i].skin));
+        if (!isfinite(ms[i].r.mean_corr_error))
+            json_object_set_new(why, ms[i].name, json_string(ms[i].r.corr_missing ? ms[i].r.corr_missing : "not measured"));
     }
     json_object_set_new(root, "methods", methods);
     json_object_set_new(root, "frames", frames);
@@ -252,6 +256,7 @@ static ins_status write_report(const ins_baseline_folder *folder, method *ms, in
     json_object_set_new(root, "corr_unplaced", unplaced);
     json_object_set_new(root, "corr_pairs", json_integer((json_int_t)ms[0].r.corr_vertices * cc->nf));
     json_object_set_new(root, "skin_agreement", skin);
+    json_object_set_new(root, "corr_error_reason", why); /* why a method's corr_error is null */
     char *text = json_dumps(root, JSON_PRESERVE_ORDER | JSON_INDENT(2) | JSON_REAL_PRECISION(6));
     ins_status s = text ? INS_OK : ins_fail(INS_ERR_NOMEM, "out of memory");
     if (!s && !ins_baseline_folder_file(folder, "report.json", path, sizeof path)) s = ins_fail(INS_ERR_INVALID, "--out path is too long");
@@ -435,12 +440,12 @@ int cmd_compare(int argc, char **argv)
     int rc = 0;
     if ((s = ins_dataset_open(&cc.d, data))) rc = cli_status_error("compare", s);
     if (!rc && (s = cli_frame_list(cc.d, frames, &cc.fl, &cc.nf))) rc = cli_status_error("compare", s);
-    if (!rc && !ins_dataset_has_correspondence(cc.d))
-        rc = cli_usage_error("compare", "%s is not in correspondence (every frame the same vertices): corr_error and jitter need it", data);
-    /* The rest mesh: colours (by texture or by position in its box), the LBS method. */
-    float *rest = NULL, *rw = NULL;
+    /* Without correspondence corr_error and jitter are null, with the reason (metrics/). */
+    /* The rest mesh: colours (by texture or by position in its box); the lbs method reads
+     * the skin weights itself, so only it needs them. */
+    float *rest = NULL;
     int nrest = 0;
-    if (!rc && (s = ins_dataset_rest_skin(cc.d, &rest, &rw, &nrest))) rc = cli_status_error("compare", s);
+    if (!rc && (s = ins_dataset_rest_points(cc.d, &rest, &nrest))) rc = cli_status_error("compare", s);
     if (!rc) {
         ins_baseline_rest_box(rest, nrest, cc.clo, cc.chi);
         if ((s = ins_baseline_texture_from_dataset(&cc.tex, data))) rc = cli_status_error("compare", s);
@@ -501,7 +506,7 @@ int cmd_compare(int argc, char **argv)
     json_decref(report);
     free(sh.image.pixels);
     for (int i = 0; i < nm; i++) method_free(&ms[i]);
-    free(rest), free(rw), free(cc.fl);
+    free(rest), free(cc.fl);
     ins_baseline_texture_free(cc.tex);
     ins_dataset_free(cc.d);
     return rc;

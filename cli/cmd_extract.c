@@ -64,14 +64,13 @@ static ins_status dataset_box(const char *dir, float *lo, float *hi)
     ins_dataset *d;
     ins_status s = ins_dataset_open(&d, dir);
     if (s) return s;
-    float *p, *w;
+    float *p;
     int n;
-    s = ins_dataset_rest_skin(d, &p, &w, &n);
+    s = ins_dataset_rest_points(d, &p, &n);
     ins_dataset_free(d);
     if (s) return s;
     ins_baseline_rest_box(p, n, lo, hi);
     free(p);
-    free(w);
     return INS_OK;
 }
 

@@ -48,9 +48,9 @@ static ins_status canonical_box(const ins_model *m, const char *data, float *lo,
     ins_dataset *d;
     ins_status s = ins_dataset_open(&d, data);
     if (s) return s;
-    float *p, *w;
+    float *p;
     int n;
-    s = ins_dataset_rest_skin(d, &p, &w, &n);
+    s = ins_dataset_rest_points(d, &p, &n);
     ins_dataset_free(d);
     if (s) {
         ins_baseline_skeleton_box(m, lo, hi);
@@ -58,7 +58,6 @@ static ins_status canonical_box(const ins_model *m, const char *data, float *lo,
     }
     ins_baseline_rest_box(p, n, lo, hi);
     free(p);
-    free(w);
     return INS_OK;
 }
 

@@ -160,6 +160,26 @@ void ins_dataset_frame_path(const ins_dataset *d, int frame, char *buf, size_t s
     snprintf(buf, size, "%s/frames/%06d.ply", d->dir, frame);
 }
 
+ins_status ins_dataset_rest_points(const ins_dataset *d, float **points, int *n)
+{
+    *points = NULL;
+    *n = 0;
+    char path[4096];
+    snprintf(path, sizeof path, "%s/rest/mesh.ply", d->dir);
+    ins_io_mesh mesh = {0};
+    if (ins_io_mesh_read(path, &mesh))
+        return ins_fail(INS_ERR_IO, "the dataset has no readable rest mesh: %s", ins_io_last_error());
+    if (mesh.num_vertices == 0) {
+        ins_io_mesh_free(&mesh);
+        return ins_fail(INS_ERR_FORMAT, "%s has no vertices", path);
+    }
+    *points = mesh.positions; /* handed over */
+    *n = (int)mesh.num_vertices;
+    mesh.positions = NULL;
+    ins_io_mesh_free(&mesh);
+    return INS_OK;
+}
+
 ins_status ins_dataset_rest_skin(const ins_dataset *d, float **points, float **weights, int *n)
 {
     *points = *weights = NULL;

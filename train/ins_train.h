@@ -27,6 +27,10 @@ void ins_dataset_frame_path(const ins_dataset *d, int frame, char *buf, size_t s
  * rest/skin.safetensors), malloc'd; an error when the dataset has none. */
 ins_status ins_dataset_rest_skin(const ins_dataset *d, float **points, float **weights, int *n);
 
+/* The rest mesh's vertices [n,3] alone (rest/mesh.ply; skin weights are optional),
+ * malloc'd; an error when the dataset has no rest mesh. */
+ins_status ins_dataset_rest_points(const ins_dataset *d, float **points, int *n);
+
 /* The body's size in dataset units: the largest side of the rest mesh's bounding box
  * (rest/mesh.ply), or of the first frame's mesh when there is no rest mesh. */
 ins_status ins_dataset_body_size(const ins_dataset *d, double *size);

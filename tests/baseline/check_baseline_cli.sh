@@ -69,4 +69,24 @@ assert png[:8] == b"\x89PNG\r\n\x1a\n" and w == 120 + 3 * 200 and h == 28 + 4 * 
 print("compare:", json.dumps(rep["methods"]))
 PY
 grep -q "| lbs |" "$tmp/cmp/report.md" || { echo "report.md lacks the table"; exit 1; }
+
+# a dataset of scans: no skin weights, not in correspondence; extract --data and compare work,
+# corr_error is null with its reason
+cp -r "$tmp/data" "$tmp/scans"
+rm -f "$tmp/scans/rest/skin.safetensors"
+/usr/bin/python3 - "$tmp/scans/dataset.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1])); d["correspondence"] = False; json.dump(d, open(sys.argv[1], "w"))
+PY
+"$ins" extract --model "$tmp/ins.safetensors" --data "$tmp/scans" --res 16 --out "$tmp/scan-canon.ply" > /dev/null
+"$ins" compare --data "$tmp/scans" --models "ins=$tmp/ins.safetensors" --frames 0,1 --res 16 --points 5000 \
+  --out "$tmp/cmp-scans" --json > "$tmp/cs.json"
+/usr/bin/python3 - "$tmp/cs.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+m = r["methods"]["ins"]
+assert m["corr_error"] is None and m["jitter"] is None, m
+assert "correspondence" in r["corr_error_reason"]["ins"], r["corr_error_reason"]
+assert 0 <= m["iou_bbox"] <= 1, m
+PY
 echo "baseline cli: ok"
