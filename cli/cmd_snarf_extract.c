@@ -35,10 +35,12 @@ static const char *help =
     "                 default: --data DIR's rest mesh with its texture, else colours by position\n"
     "  --data DIR     the dataset (poses for --motion data, joint names, the canonical box)\n"
     "  --json         one JSON object on standard output: frames, seconds, seconds_per_frame,\n"
-    "                 vertices_per_frame (mean), field_evaluations\n";
+    "                 vertices_per_frame (mean over frames with a surface), field_evaluations,\n"
+    "                 empty_frames (frames with no surface: warned about, no file written;\n"
+    "                 an error only when every frame is empty)\n";
 
 /* The canonical box: the dataset's rest mesh grown by 5% (as ins extract --data), else the
- * rest skeleton's generous box. */
+ * rest skeleton's box grown by the body's reach (ins_baseline_skeleton_box). */
 static ins_status canonical_box(const ins_model *m, const char *data, float *lo, float *hi)
 {
     if (!data) {
@@ -135,6 +137,7 @@ int cmd_snarf_extract(int argc, char **argv)
     int nf = mo ? ins_texprop_motion_num_frames(mo) : 0, J = m ? ins_model_config(m)->n_bones : 0;
     double t0 = now_seconds(), vertex_sum = 0;
     int64_t evals = 0;
+    json_t *empty = json_array(); /* frames without a surface: no file, counted (as compare does) */
     for (int f = 0; !rc && f < nf; f++) {
         float bones[INS_MAX_BONES * 12];
         ins_real b[INS_MAX_BONES * 12];
@@ -158,9 +161,10 @@ int cmd_snarf_extract(int argc, char **argv)
             break;
         }
         if (fr.num_faces == 0) {
-            rc = cli_usage_error("snarf-extract", "frame %d: the model has no surface in the frame's box (train longer?)", f);
+            json_array_append_new(empty, json_integer(f));
+            evals += fr.field_evaluations;
             ins_baseline_frame_free(&fr);
-            break;
+            continue;
         }
         float *colors = malloc(sizeof(float) * 3 * fr.num_vertices);
         if (!colors) {
@@ -189,11 +193,19 @@ int cmd_snarf_extract(int argc, char **argv)
     }
     if (progress && nf) fputc('\n', stderr);
     double secs = now_seconds() - t0;
+    size_t n_empty = json_array_size(empty);
+    if (!rc && nf && n_empty == (size_t)nf)
+        rc = cli_usage_error("snarf-extract", "the model has no surface in any frame's box (train longer?)");
+    else if (!rc && n_empty)
+        fprintf(stderr, "ins snarf-extract: warning: %zu of %d frames have no surface (no file written for them; listed in --json's empty_frames)\n",
+                n_empty, nf);
     if (!rc && (s = ins_baseline_folder_commit(&folder))) rc = cli_status_error("snarf-extract", s);
     if (rc) ins_baseline_folder_abort(&folder);
     if (!rc) {
-        json_t *o = json_pack("{sisfsfsfsI}", "frames", nf, "seconds", secs, "seconds_per_frame", nf ? secs / nf : 0.0,
-                              "vertices_per_frame", nf ? vertex_sum / nf : 0.0, "field_evaluations", (json_int_t)evals);
+        int nonempty = nf - (int)n_empty;
+        json_t *o = json_pack("{sisfsfsfsIsO}", "frames", nf, "seconds", secs, "seconds_per_frame", nf ? secs / nf : 0.0,
+                              "vertices_per_frame", nonempty ? vertex_sum / nonempty : 0.0, "field_evaluations",
+                              (json_int_t)evals, "empty_frames", empty);
         if (json) {
             char *t = json_dumps(o, JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(6));
             puts(t);
@@ -204,6 +216,7 @@ int cmd_snarf_extract(int argc, char **argv)
         }
         json_decref(o);
     }
+    json_decref(empty);
     ins_baseline_texture_free(tex);
     ins_texprop_motion_free(mo);
     ins_model_free(m);
