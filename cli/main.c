@@ -51,7 +51,9 @@ int cli_usage_error(const char *cmd, const char *fmt, ...)
 int cli_status_error(const char *cmd, ins_status s)
 {
     fprintf(stderr, "ins %s: %s\n", cmd, ins_last_error());
-    return s == INS_ERR_NOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+    /* CLI.md: what a user can get wrong is 2, an internal failure 1 (out of memory, a
+     * computation that went NaN: a diverged training, a mesher failure) */
+    return s == INS_ERR_NOMEM || s == INS_ERR_NUMERIC ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
 }
 
 int cli_has_ext(const char *path, const char *ext)
