@@ -29,7 +29,7 @@ function(ins_add_check_test name)
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
   set_tests_properties(${name} PROPERTIES
     ENVIRONMENT "INS_SHARED_DATA=${INS_SHARED_DATA_DIR};CK_DEFAULT_TIMEOUT=${ins_check_timeout}"
-    TIMEOUT 1200)
+    TIMEOUT 1200 SKIP_RETURN_CODE 77)
 endfunction()
 
 foreach(dir IN ITEMS io libins mesher train sample synth reference draw curves atlas texprop export baseline metrics bad-input faults)

@@ -9,17 +9,32 @@
 #include <string.h>
 #include <unistd.h>
 
+#define SKIP_MARK_ENV "INS_TEST_SKIP_MARK"
+
+void ins_test_skip(const char *why)
+{
+    printf("SKIP: %s\n", why);
+    fflush(stdout);
+    /* a forked case cannot tell its parent through memory: a file the parent named */
+    const char *mark = getenv(SKIP_MARK_ENV);
+    FILE *f = mark && mark[0] ? fopen(mark, "w") : NULL;
+    if (f) fclose(f);
+}
+
 const char *ins_test_data_path(const char *name)
 {
     static char path[4096];
+    char why[4200];
     const char *dir = getenv("INS_SHARED_DATA");
     if (!dir || !dir[0]) {
-        printf("SKIP: %s: INS_SHARED_DATA is not set\n", name);
+        snprintf(why, sizeof why, "%s: INS_SHARED_DATA is not set", name);
+        ins_test_skip(why);
         return NULL;
     }
     snprintf(path, sizeof path, "%s/%s", dir, name);
     if (access(path, R_OK) != 0) {
-        printf("SKIP: %s not found (shared data is absent from a fresh clone)\n", path);
+        snprintf(why, sizeof why, "%s not found (shared data is absent from a fresh clone)", path);
+        ins_test_skip(why);
         return NULL;
     }
     return path;
@@ -92,11 +107,20 @@ int ins_test_count_entries(const char *dir)
 
 int ins_test_run_suite(Suite *suite)
 {
+    const char *tmp = getenv("TMPDIR");
+    char mark[4200];
+    snprintf(mark, sizeof mark, "%s/ins-test-skip-%ld", tmp && tmp[0] ? tmp : "/tmp", (long)getpid());
+    remove(mark);
+    setenv(SKIP_MARK_ENV, mark, 1);
     SRunner *runner = srunner_create(suite);
     srunner_run_all(runner, CK_NORMAL);
     int failed = srunner_ntests_failed(runner);
     srunner_free(runner);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    int skipped = access(mark, F_OK) == 0;
+    remove(mark);
+    if (failed) return EXIT_FAILURE;
+    if (skipped) printf("some cases were skipped (SKIP lines above): reported as a skip, not a pass\n");
+    return skipped ? 77 : EXIT_SUCCESS;
 }
 
 /* Largest deviation of the bones' linear parts from a rotation: |R^T R - I| and

@@ -11,6 +11,11 @@
  *     if (!glb) return;  // skipped: data absent (a fresh clone has none)  */
 const char *ins_test_data_path(const char *name);
 
+/* Prints "SKIP: why" and marks the suite so that ins_test_run_suite reports a skip (exit
+ * 77, ctest's SKIP_RETURN_CODE) rather than a pass when every case that ran passed: a case
+ * that could not check what it is for has not passed. Works with Check's forked cases. */
+void ins_test_skip(const char *why);
+
 /* Makes a new empty directory under $TMPDIR (or /tmp) and returns its path, which
  * ins_test_temp_dir_remove() deletes with everything in it and frees. Fails the
  * current test if the directory cannot be made. */
@@ -38,7 +43,8 @@ int ins_test_light(void);
 /* `full`, or `light` under ins_test_light(). */
 int ins_test_repeats(int full, int light);
 
-/* Runs `suite` and returns the process exit status: 0 when every case passed. */
+/* Runs `suite` and returns the process exit status: 0 when every case passed, 77 when
+ * none failed but one was skipped (ins_test_skip), 1 when one failed. */
 int ins_test_run_suite(Suite *suite);
 
 #endif /* INS_TEST_H */

@@ -3,7 +3,7 @@ add_executable(make_export_fixture make_export_fixture.c)
 target_link_libraries(make_export_fixture PRIVATE ins_export_fixture ins_io)
 add_test(NAME cli_export COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_export.sh $<TARGET_FILE:ins_cli>
                                  $<TARGET_FILE:make_export_fixture> ${PROJECT_SOURCE_DIR}/tools/validator)
-set_tests_properties(cli_export PROPERTIES TIMEOUT 600)
+set_tests_properties(cli_export PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 add_test(NAME cli_export_viewer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_viewer.sh $<TARGET_FILE:ins_cli>
                                         $<TARGET_FILE:make_export_fixture>)
 set_tests_properties(cli_export_viewer PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)

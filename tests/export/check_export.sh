@@ -43,7 +43,7 @@ if [ -n "$validator" ] && [ -f "$validator/node_modules/gltf-validator/package.j
   node "$validator/validate.js" "$tmp/walk.glb" "$tmp/out-glb-seq/frame_000003.glb" "$tmp/draco/frame_000003.glb" \
     "$tmp/out-vat/vat.glb" > "$tmp/validator.txt" 2>&1 || fail "glTF validator: $(cat "$tmp/validator.txt")"
 else
-  echo "check_export: glTF validator not installed (scripts/install-deps.sh): not validating"
+  not_validated=1 # every other check still runs; the test then reports a skip, not a pass
 fi
 [ -z "$(find "$tmp" -name '*.tmp*')" ] || fail "temporary files left: $(find "$tmp" -name '*.tmp*')"
 
@@ -114,4 +114,8 @@ kill_mid_export "$tmp/killed"
 "$ins" export $base --format ply --out "$tmp/killed"
 kill_mid_export "$tmp/killed"
 [ "$(ls "$tmp/killed" | wc -l)" -eq 2 ] || fail "a killed export changed the old export in $tmp/killed"
+if [ -n "${not_validated:-}" ]; then
+  echo "check_export: skipped: the glTF validator is not installed (scripts/install-deps.sh); every other check passed"
+  exit 77
+fi
 echo "check_export: all passed"

@@ -14,15 +14,17 @@
 static const char *bvh_clip(const char *name)
 {
     static char path[4096];
+    char why[4300];
     const char *dir = getenv("INS_BVH_DIR");
     if (!dir || !dir[0]) {
-        printf("SKIP: %s: INS_BVH_DIR is not set\n", name);
+        snprintf(why, sizeof why, "%s: INS_BVH_DIR is not set", name);
+        ins_test_skip(why);
         return NULL;
     }
     snprintf(path, sizeof path, "%s/%s", dir, name);
     if (access(path, R_OK) != 0) {
-        printf("SKIP: %s not found (install Debian's assimp-testmodels: "
-               "scripts/install-deps.sh)\n", path);
+        snprintf(why, sizeof why, "%s not found (install Debian's assimp-testmodels: scripts/install-deps.sh)", path);
+        ins_test_skip(why);
         return NULL;
     }
     return path;
