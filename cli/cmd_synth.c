@@ -24,8 +24,8 @@ static const char *help =
     "                 spread over [MIN, MAX] degrees, default 0:90, placed by --seed; e.g.\n"
     "                 train on bend:0:60 and test on bend:60:90 or on another seed), a .bvh\n"
     "                 file with the character's joint names, or anim:NAME_OR_INDEX (glTF);\n"
-    "                 several joined by '+' (walk+squat+arms, bend:0:45+random) play one\n"
-    "                 after the other\n"
+    "                 several joined by '+' (walk+squat+arms, bend:0:45+random,\n"
+    "                 anim:0+random) play one after the other\n"
     "  --frames N     number of frames, per motion when several are joined (a BVH clip is\n"
     "                 sampled at N evenly spaced frames)\n"
     "  --seed S       seed of the random and bend motions (default 1)\n"
@@ -92,11 +92,12 @@ int cmd_synth(int argc, char **argv)
     ins_synth_cloth cloth_kind;
     if ((s = ins_synth_cloth_parse(cloth, &cloth_kind))) return cli_status_error("synth", s);
     int procedural = !strcmp(character, "procedural"), limb = !strcmp(character, "limb");
-    int anim = !strncmp(motion, "anim:", 5);
+    /* one glTF animation alone comes with the character; joined ones ("anim:0+random") part by part */
+    int anim = !strncmp(motion, "anim:", 5) && !strchr(motion, '+'), any_anim = strstr(motion, "anim:") != NULL;
     if (!procedural && cloth_kind != INS_SYNTH_CLOTH_NONE)
         return cli_usage_error("synth", "--cloth %s needs --character procedural (%s)", cloth,
                                limb ? "the limb has no clothes" : "a glTF character keeps its own mesh");
-    if ((procedural || limb) && anim)
+    if ((procedural || limb) && any_anim)
         return cli_usage_error("synth", "--motion %s needs a glTF --character (the %s one has no animations)", motion,
                                character);
 
@@ -109,7 +110,8 @@ int cmd_synth(int argc, char **argv)
     else if (limb) s = ins_synth_character_limb(&ch, &po);
     else s = ins_synth_character_gltf(&ch, anim ? &m : NULL, character, anim ? motion + 5 : NULL, (int)frames);
     if (s) return cli_status_error("synth", s);
-    if (!anim && (s = ins_synth_motion(&m, &ch.skeleton, motion, (int)frames, (uint64_t)seed))) {
+    if (!anim && (s = ins_synth_motion_gltf(&m, &ch.skeleton, motion, (int)frames, (uint64_t)seed,
+                                            procedural || limb ? NULL : character))) {
         ins_synth_character_free(&ch);
         return cli_status_error("synth", s);
     }

@@ -163,6 +163,13 @@ ins_status ins_synth_bones_from_local(float *bones, const ins_io_skeleton *skele
 ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
                             const char *spec, int num_frames, uint64_t seed);
 
+/* The same, where a part may also be "anim:NAME": the animation NAME (or index) of the
+ * glTF character at gltf_path (whose skeleton `skeleton` is), as ins_synth_character_gltf
+ * samples it ("anim:0+random": its first animation, then random poses). gltf_path NULL:
+ * an anim part is INS_ERR_INVALID. */
+ins_status ins_synth_motion_gltf(ins_io_motion *out, const ins_io_skeleton *skeleton, const char *spec,
+                                 int num_frames, uint64_t seed, const char *gltf_path);
+
 /* ------------------------------------------------------------------- dataset */
 
 typedef struct ins_synth_dataset_options {

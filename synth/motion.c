@@ -502,13 +502,32 @@ static ins_status motion_one(ins_io_motion *out, const ins_io_skeleton *skeleton
 /* "walk+squat": each part's frames one after the other, num_frames each. A training set of
  * several motions is then one dataset; "+" never occurs in the motion names and a BVH path
  * containing one is taken whole when it exists as a single file. */
+/* One part: a glTF animation, or what motion_one knows. */
+static ins_status motion_part(ins_io_motion *out, const ins_io_skeleton *skeleton, const char *spec,
+                              int num_frames, uint64_t seed, const char *gltf_path)
+{
+    if (strncmp(spec, "anim:", 5)) return motion_one(out, skeleton, spec, num_frames, seed);
+    if (!gltf_path) return ins_fail(INS_ERR_INVALID, "motion '%s' needs a glTF character (anim:NAME is its animation)", spec);
+    ins_synth_character ch;
+    ins_status s = ins_synth_character_gltf(&ch, out, gltf_path, spec + 5, num_frames);
+    if (!s) ins_synth_character_free(&ch);
+    return s;
+}
+
 ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
                             const char *spec, int num_frames, uint64_t seed)
+{
+    return ins_synth_motion_gltf(out, skeleton, spec, num_frames, seed, NULL);
+}
+
+ins_status ins_synth_motion_gltf(ins_io_motion *out, const ins_io_skeleton *skeleton, const char *spec,
+                                 int num_frames, uint64_t seed, const char *gltf_path)
 {
     SYNTH_ASSERT(out && skeleton && spec);
     memset(out, 0, sizeof *out);
     if (num_frames < 1) return ins_fail(INS_ERR_INVALID, "the number of frames must be at least 1, not %d", num_frames);
-    if (!strchr(spec, '+') || access(spec, F_OK) == 0) return motion_one(out, skeleton, spec, num_frames, seed);
+    if (!strchr(spec, '+') || access(spec, F_OK) == 0)
+        return motion_part(out, skeleton, spec, num_frames, seed, gltf_path);
 
     size_t J = (size_t)skeleton->num_joints, per = J * 12;
     char *copy = strdup(spec);
@@ -517,7 +536,7 @@ ins_status ins_synth_motion(ins_io_motion *out, const ins_io_skeleton *skeleton,
     char *save = NULL;
     for (char *part = strtok_r(copy, "+", &save); part && !s; part = strtok_r(NULL, "+", &save)) {
         ins_io_motion m;
-        if ((s = motion_one(&m, skeleton, part, num_frames, seed))) break;
+        if ((s = motion_part(&m, skeleton, part, num_frames, seed, gltf_path))) break;
         float *grown = realloc(out->local, sizeof(float) * per * (size_t)(out->num_frames + m.num_frames));
         if (!grown) {
             s = ins_fail(INS_ERR_NOMEM, "out of memory");

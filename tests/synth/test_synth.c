@@ -587,6 +587,19 @@ START_TEST(random_motion_on_gltf_skeleton)
     ck_assert_int_eq(a.num_joints, J);
     ck_assert(!memcmp(a.local, b.local, (size_t)F * J * 12 * sizeof(float)));
     ck_assert(memcmp(a.local, c.local, (size_t)F * J * 12 * sizeof(float)));
+    /* "anim:0+random": the character's own animation, then these random poses */
+    ins_io_motion joined, anim;
+    ins_synth_character g2;
+    ck_assert_msg(ins_synth_motion_gltf(&joined, sk, "anim:0+random", F, 3, glb) == INS_OK, "%s", ins_last_error());
+    ck_assert_int_eq(ins_synth_character_gltf(&g2, &anim, glb, "0", F), INS_OK);
+    ck_assert_int_eq(joined.num_frames, anim.num_frames + F);
+    size_t per = (size_t)J * 12;
+    ck_assert(!memcmp(joined.local, anim.local, (size_t)anim.num_frames * per * sizeof(float)));
+    ck_assert(!memcmp(joined.local + (size_t)anim.num_frames * per, a.local, (size_t)F * per * sizeof(float)));
+    ins_io_motion_free(&joined);
+    ck_assert_int_eq(ins_synth_motion(&joined, sk, "anim:0+random", F, 3), INS_ERR_INVALID); /* no glTF given */
+    ins_io_motion_free(&anim);
+    ins_synth_character_free(&g2);
     /* Rigid bones; the root stays; the rest moves, by at most 35 degrees per axis per joint. */
     float *bones = malloc(12 * (size_t)J * sizeof *bones);
     double moved = 0;
