@@ -15,7 +15,7 @@
 #include "ins_io.h"
 #include "ins_mesher.h"
 
-#define CELLS 96           /* grid cells along the box's longest side */
+#define CELLS 128          /* grid cells along the box's longest side */
 #define OUTSIDE_LOGIT -20  /* given to the box's faces, so the mesh always closes */
 
 typedef struct {
