@@ -474,7 +474,7 @@ size_t ins_io_weld_positions(uint32_t *map, const float *positions, size_t num_v
 
 /* The most joints (ROOT and JOINT entries; End Sites are not joints) a BVH file may
  * have; more gives INS_IO_STATUS_BAD_FILE. */
-#define INS_IO_BVH_MAX_JOINTS 64
+#define INS_IO_BVH_MAX_JOINTS 256
 
 /* The largest magnitude accepted for any number in a BVH file (an OFFSET, a root
  * position, an angle in degrees); beyond it the file is rejected as corrupt. */

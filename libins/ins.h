@@ -21,7 +21,7 @@ typedef double ins_real;
 typedef float ins_real;
 #endif
 
-#define INS_MAX_BONES 64
+#define INS_MAX_BONES 256 /* rigs with fingers and face joints; arrays sized by it are small */
 #define INS_MAX_PIN_LAYERS 32
 #define INS_MAX_MLP_LAYERS 12
 

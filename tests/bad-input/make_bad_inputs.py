@@ -260,10 +260,10 @@ def make_cases(work, base):
                  edit_json(lambda j: j["skeleton"].update(parents=[-1, 1])))
     dataset_case("json_joint_counts", "mismatched joint counts", r"2 joints but 3 parents",
                  edit_json(lambda j: j["skeleton"].update(parents=[-1, 0, 1])))
-    dataset_case("json_too_many_joints", "absurd count", r"joints \(1 to 64",
-                 edit_json(lambda j: j["skeleton"].update(joints=["j%d" % i for i in range(65)],
-                                                          parents=[-1] + list(range(64)),
-                                                          rest=[[0, 0, 0]] * 65)))
+    dataset_case("json_too_many_joints", "absurd count", r"joints \(1 to 256",
+                 edit_json(lambda j: j["skeleton"].update(joints=["j%d" % i for i in range(257)],
+                                                          parents=[-1] + list(range(256)),
+                                                          rest=[[0, 0, 0]] * 257)))
     dataset_case("json_rest_inf", "NaN and Inf values", r"dataset\.json:\d+|not finite",
                  lambda d: open(os.path.join(d, "dataset.json"), "w").write(
                      open(os.path.join(data, "dataset.json")).read().replace("-0.2", "1e999", 1)))

@@ -309,29 +309,34 @@ START_TEST(malformed_hierarchy_is_named)
 }
 END_TEST
 
-START_TEST(more_than_64_joints_is_refused)
+START_TEST(more_than_max_joints_is_refused)
 {
-    /* A chain of 65 joints. */
-    size_t cap = 65 * 160 + 256, n = 0;
+    /* A chain of one joint more than the limit. */
+    const int M = INS_IO_BVH_MAX_JOINTS;
+    char line[32], msg[64], cutname[32];
+    size_t cap = (size_t)(M + 1) * 160 + 256, n = 0;
     char *text = malloc(cap);
     ck_assert_ptr_nonnull(text);
     n += (size_t)snprintf(text + n, cap - n, "HIERARCHY\n");
-    for (int j = 0; j < 65; j++) {
+    for (int j = 0; j <= M; j++) {
         n += (size_t)snprintf(text + n, cap - n,
                               "%s J%d\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n",
                               j ? "JOINT" : "ROOT", j);
     }
-    for (int j = 0; j < 65; j++) {
+    for (int j = 0; j <= M; j++) {
         n += (size_t)snprintf(text + n, cap - n, "}\n");
     }
     snprintf(text + n, cap - n, "MOTION\nFrames: 0\nFrame Time: 0.1\n");
-    /* Joint 64 (the 65th) is declared on line 2 + 64 * 4. */
-    expect_error(text, ":258:", "more than 64 joints");
-    /* 64 are fine. */
-    char *cut = strstr(text, "JOINT J64");
+    /* Joint M (the one too many) is declared on line 2 + M * 4. */
+    snprintf(line, sizeof line, ":%d:", 2 + M * 4);
+    snprintf(msg, sizeof msg, "more than %d joints", M);
+    expect_error(text, line, msg);
+    /* M are fine. */
+    snprintf(cutname, sizeof cutname, "JOINT J%d", M);
+    char *cut = strstr(text, cutname);
     ck_assert_ptr_nonnull(cut);
     n = (size_t)(cut - text);
-    for (int j = 0; j < 64; j++) {
+    for (int j = 0; j < M; j++) {
         n += (size_t)snprintf(text + n, cap - n, "}\n");
     }
     snprintf(text + n, cap - n, "MOTION\nFrames: 0\nFrame Time: 0.1\n");
@@ -341,7 +346,7 @@ START_TEST(more_than_64_joints_is_refused)
     ins_io_motion m;
     ck_assert_msg(ins_io_bvh_read(path, NULL, &s, &m) == INS_IO_STATUS_OK, "%s",
                   ins_io_last_error());
-    ck_assert_int_eq(s.num_joints, 64);
+    ck_assert_int_eq(s.num_joints, M);
     ck_assert_int_eq(m.num_frames, 0);
     ins_io_skeleton_free(&s);
     ins_io_motion_free(&m);
@@ -464,7 +469,7 @@ static Suite *bvh_suite(void)
     TCase *small = tcase_create("small");
     tcase_add_test(small, channels_apply_in_listed_order_and_positions_replace_offsets);
     tcase_add_test(small, malformed_hierarchy_is_named);
-    tcase_add_test(small, more_than_64_joints_is_refused);
+    tcase_add_test(small, more_than_max_joints_is_refused);
     tcase_add_test(small, malformed_motion_is_named);
     tcase_add_test(small, missing_file_is_an_io_error);
     suite_add_tcase(s, small);

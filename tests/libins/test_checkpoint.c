@@ -80,6 +80,43 @@ START_TEST(round_trip_bit_exact)
 }
 END_TEST
 
+/* Rigs with fingers and face joints have more than 64 (a typical auto-rigged humanoid 65):
+ * a 100-joint chain builds, poses, queries, and round-trips. */
+START_TEST(many_joints)
+{
+    enum { NJ = 100 };
+    float joints[3 * NJ];
+    int parents[NJ];
+    for (int j = 0; j < NJ; j++) {
+        joints[3 * j] = 0.01f * (j % 7), joints[3 * j + 1] = 0.02f * j, joints[3 * j + 2] = 0;
+        parents[j] = j - 1;
+    }
+    ins_config cfg;
+    ck_assert_int_eq(ins_config_preset(&cfg, INS_PRESET_TINY, INS_VARIANT_INS, NJ), INS_OK);
+    ins_model *m;
+    ck_assert_msg(ins_model_create(&m, &cfg, 5, joints, parents) == INS_OK, "%s", ins_last_error());
+    ins_real bones[NJ * 12] = {0}, x[3 * 8], logit[8];
+    for (int j = 0; j < NJ; j++) bones[12 * j] = bones[12 * j + 5] = bones[12 * j + 10] = 1;
+    for (int i = 0; i < 3 * 8; i++) x[i] = (ins_real)(0.05 * (i % 5));
+    ins_pose pose;
+    ck_assert_int_eq(ins_pose_prepare(&pose, m, bones), INS_OK);
+    ins_query_out out = {.logit = logit};
+    ck_assert_msg(ins_query(m, &pose, x, 8, NULL, &out, NULL) == INS_OK, "%s", ins_last_error());
+    for (int i = 0; i < 8; i++) ck_assert(isfinite(logit[i]));
+    ins_pose_free(&pose);
+    char p[300];
+    path_in(p, "many.safetensors");
+    ck_assert_int_eq(ins_checkpoint_save(m, p), INS_OK);
+    ins_model *l;
+    ck_assert_msg(ins_checkpoint_load(&l, p) == INS_OK, "%s", ins_last_error());
+    ck_assert_int_eq(ins_model_config(l)->n_bones, NJ);
+    ck_assert(memcmp(ins_model_parents(l), parents, sizeof parents) == 0);
+    ins_model_free(l);
+    ins_model_free(m);
+    ck_assert_int_eq(ins_config_preset(&cfg, INS_PRESET_TINY, INS_VARIANT_INS, INS_MAX_BONES + 1), INS_ERR_INVALID);
+}
+END_TEST
+
 /* Damage a valid file in one way and expect a refusal naming the problem. */
 static void expect_refused(const unsigned char *good, long len, long cut, long flip_at,
                            const char *needle)
@@ -164,6 +201,7 @@ int main(void)
     tcase_add_checked_fixture(tc, setup, NULL);
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, round_trip_bit_exact);
+    tcase_add_test(tc, many_joints);
     tcase_add_test(tc, damage_refused);
     tcase_add_test(tc, save_is_atomic);
     suite_add_tcase(s, tc);
