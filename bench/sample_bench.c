@@ -85,7 +85,7 @@ int main(int argc, char **argv)
     uint8_t *labels = malloc(points);
     if (!v || !f || !surface || !labels) return 1;
     make_mesh(v, f);
-    ins_sample_status s = ins_sample_mesh_check(v, nv, f, nf);
+    ins_sample_status s = ins_sample_mesh_check(NULL, v, nv, f, nf);
     if (s != INS_SAMPLE_STATUS_OK) die("mesh check", s);
 
     printf(
@@ -105,7 +105,7 @@ int main(int argc, char **argv)
         for (int r = 0; r < reps; r++) {
             double t0 = now();
             ins_sample_tree *tree = NULL;
-            s = ins_sample_mesh_check(v, nv, f, nf);
+            s = ins_sample_mesh_check(NULL, v, nv, f, nf);
             if (s == INS_SAMPLE_STATUS_OK) s = ins_sample_tree_build(&tree, v, nv, f, nf);
             if (s != INS_SAMPLE_STATUS_OK) die("tree", s);
             double t1 = now();

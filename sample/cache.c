@@ -364,13 +364,15 @@ ins_sample_status ins_sample_cache_frame(ins_sample_set *out, const char *cache_
                                          const char *mesh_path, const float *vertices,
                                          size_t num_vertices, const uint32_t *faces,
                                          size_t num_faces, const ins_sample_options *options,
-                                         int *regenerated)
+                                         int *regenerated, ins_sample_mesh_report *report)
 {
     INS_SAMPLE_ASSERT(out && cache_path && mesh_path);
     memset(out, 0, sizeof *out);
     if (regenerated) *regenerated = 0;
     uint64_t hash, size;
-    ins_sample_status s = ins_sample_file_hash(mesh_path, &hash, &size);
+    ins_sample_status s = ins_sample_mesh_check(report, vertices, num_vertices, faces, num_faces);
+    if (s != INS_SAMPLE_STATUS_OK) return s;
+    s = ins_sample_file_hash(mesh_path, &hash, &size);
     if (s != INS_SAMPLE_STATUS_OK) return s;
     s = ins_sample_cache_read(out, cache_path, hash, size, options);
     if (s == INS_SAMPLE_STATUS_OK) return s;

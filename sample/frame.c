@@ -57,7 +57,7 @@ ins_sample_status ins_sample_frame(ins_sample_set *out, const float *vertices, s
     sample_params p;
     ins_sample_status s = sample_params_resolve(&p, options);
     if (s != INS_SAMPLE_STATUS_OK) return s;
-    s = ins_sample_mesh_check(vertices, num_vertices, faces, num_faces);
+    s = ins_sample_mesh_check(NULL, vertices, num_vertices, faces, num_faces);
     if (s != INS_SAMPLE_STATUS_OK) return s;
 
     ins_sample_tree *tree = NULL;

@@ -2,7 +2,9 @@
  * and the IoU metric over them (SPEC 5).
  *
  * Pieces, usable on their own:
- *   - ins_sample_mesh_check: is a triangle mesh closed and consistently oriented?
+ *   - ins_sample_mesh_check: can a triangle mesh be labelled? Closed meshes can, and open
+ *     ones (holes, small non-manifold or flipped parts) whose holes are small enough; the
+ *     report counts what is open.
  *   - ins_sample_tree: an AABB tree (BVH) over the mesh, built once, then queried from
  *     any number of threads: closest points, generalized winding numbers, labels.
  *   - ins_sample_poisson_surface: Poisson-disk points on the surface.
@@ -16,7 +18,7 @@
  * faces uint32 [F, 3] vertex indices, counter-clockwise seen from outside (an inside-out
  * mesh, every face reversed, is labelled the same; see ins_sample_tree_winding).
  *
- * Errors: anything a user's data can cause (an open mesh, NaN vertices, a bad option, a
+ * Errors: anything a user's data can cause (a mesh with large holes, NaN vertices, a bad option, a
  * corrupt cache file) returns an ins_sample_status and leaves a one-line message in
  * ins_sample_last_error() (per thread). Passing NULL where a pointer is required is a
  * programming error and aborts with the file and line (so does a count larger than its
@@ -47,8 +49,9 @@ typedef enum ins_sample_status {
     INS_SAMPLE_STATUS_OK = 0,
     INS_SAMPLE_STATUS_INVALID,        /* a bad value a user can cause: NaN vertex, index out
                                          of range, empty mesh, zero area, bad option */
-    INS_SAMPLE_STATUS_NOT_WATERTIGHT, /* an edge not in exactly two faces, or two faces
-                                         that disagree on orientation */
+    INS_SAMPLE_STATUS_TOO_OPEN,       /* the mesh's holes (boundary, non-manifold or
+                                         flipped edges) span more than
+                                         INS_SAMPLE_MAX_HOLE_FRACTION of its area */
     INS_SAMPLE_STATUS_IO_ERROR,       /* the OS refused to open, read, write or rename */
     INS_SAMPLE_STATUS_BAD_FILE,       /* a cache file that is truncated, corrupt or another
                                          format */
@@ -57,12 +60,11 @@ typedef enum ins_sample_status {
     INS_SAMPLE_STATUS_NO_MEMORY,
 } ins_sample_status;
 
-/* A fixed name for a status ("mesh is not watertight"); never NULL. */
+/* A fixed name for a status ("mesh has holes too large to label"); never NULL. */
 const char *ins_sample_status_str(ins_sample_status status);
 
 /* The one-line message of the last failure on the calling thread ("" if none), e.g.
- * "mesh is not watertight: 3 boundary, 0 non-manifold, 0 inconsistently oriented edges;
- * first: edge (17, 42) of face 5 is in 1 face (a hole or open boundary)". Successful calls
+ * "face 12 uses vertex 900; the mesh has 642 vertices". Successful calls
  * leave it unchanged. Valid until the next failing call on that thread. */
 const char *ins_sample_last_error(void);
 
@@ -98,16 +100,52 @@ typedef struct ins_sample_options {
 
 /* ----------------------------------------------------------------- mesh */
 
-/* Checks that a mesh can be labelled exactly: every index < num_vertices, no face repeats
- * a vertex, every vertex finite, and watertight: each undirected edge is used by exactly
- * two faces, which traverse it in opposite directions (so orientation is consistent).
- * Returns OK, INS_SAMPLE_STATUS_INVALID (indices, NaN, empty) or
- * INS_SAMPLE_STATUS_NOT_WATERTIGHT, with a message naming the first offending edge and
- * whether it is a hole (1 face), non-manifold (3 or more) or a flipped face.
- * vertices: [num_vertices, 3]; faces: [num_faces, 3]. Sorts a list of the edges:
- * O(F log F) time, 48 F bytes. Callers use it to refuse meshes before training. */
-ins_sample_status ins_sample_mesh_check(const float *vertices, size_t num_vertices,
-                                        const uint32_t *faces, size_t num_faces);
+/* Labels stay reliable on a mesh whose holes, measured as ins_sample_mesh_report's
+ * hole_fraction, span at most this share of its surface area; ins_sample_mesh_check refuses
+ * more. Measured in sample/README.md ("Open meshes"): at this bound, labels of the closed
+ * mesh's 200K points agreed with the closed mesh's on >= 99.6% in every trial. */
+#define INS_SAMPLE_MAX_HOLE_FRACTION 0.01
+
+/* What ins_sample_mesh_inspect finds. Edges are keyed by vertex position, so vertices at
+ * the same coordinates (a seam of duplicated vertices) count as one. */
+typedef struct ins_sample_mesh_report {
+    size_t boundary_edges;    /* edges in one face: holes, open borders */
+    size_t nonmanifold_edges; /* edges in three or more faces */
+    size_t flipped_edges;     /* edges in two faces that traverse them the same way */
+    int watertight;           /* 1 iff all three counts are 0 */
+    size_t open_edges;  /* edges whose faces' directions do not cancel (uses one way minus
+                           uses the other not 0): the surface's boundary as the winding
+                           number sees it. 0 for a watertight mesh, also for closed pieces
+                           that touch along an edge (non-manifold, yet labelled exactly) */
+    size_t loops;       /* connected pieces of the open edges */
+    double area;        /* surface area */
+    double boundary_length; /* summed length of the open edges, each times |net| */
+    double hole_area;   /* the holes' area as seen from their borders: per loop |1/2 sum of
+                           net x_a x x_b| (the area of its flattest spanning patch; every
+                           surface bounded by the loop has at least this area), summed */
+    double hole_fraction; /* hole_area / (area + hole_area): the holes' share of the surface
+                             closed by those patches; 0 when closed, < 1 */
+    char first[192];    /* the first offending edge ("edge (17, 42) of face 5 is in 1 face
+                           (a hole or open boundary)"), "" when watertight */
+} ins_sample_mesh_report;
+
+/* Validates a mesh (every index < num_vertices, no face repeating a vertex, every vertex
+ * finite, not empty: else INS_SAMPLE_STATUS_INVALID) and fills *report (overwritten; zeroed
+ * on failure). Refuses nothing for being open. vertices: [num_vertices, 3]; faces:
+ * [num_faces, 3]. Sorts the vertices and a list of the edges: O((V + F) log F) time, about
+ * 16 V + 48 F bytes. */
+ins_sample_status ins_sample_mesh_inspect(ins_sample_mesh_report *report, const float *vertices,
+                                          size_t num_vertices, const uint32_t *faces,
+                                          size_t num_faces);
+
+/* ins_sample_mesh_inspect, then INS_SAMPLE_STATUS_TOO_OPEN when hole_fraction exceeds
+ * INS_SAMPLE_MAX_HOLE_FRACTION, with a one-line message that counts the edges and names the
+ * first. An open mesh under the bound returns OK: labels by winding number stay reliable
+ * (the caller may warn with the report's counts; this library prints nothing). report may
+ * be NULL. Callers use it to refuse meshes before training. */
+ins_sample_status ins_sample_mesh_check(ins_sample_mesh_report *report, const float *vertices,
+                                        size_t num_vertices, const uint32_t *faces,
+                                        size_t num_faces);
 
 /* ------------------------------------------------------------------ tree */
 
@@ -116,8 +154,9 @@ typedef struct ins_sample_tree ins_sample_tree;
 
 /* Builds the tree (median splits on the longest axis, leaves of up to 4 triangles) over a
  * copy of the mesh. Validates indices and finiteness (INS_SAMPLE_STATUS_INVALID) but not
- * watertightness: closest points work on any mesh, labels are exact only on watertight
- * ones (check with ins_sample_mesh_check). *out is NULL on failure. */
+ * watertightness: closest points and winding numbers work on any mesh; labels are exact on
+ * watertight ones and reliable on ones ins_sample_mesh_check accepts. *out is NULL on
+ * failure. */
 ins_sample_status ins_sample_tree_build(ins_sample_tree **out, const float *vertices,
                                         size_t num_vertices, const uint32_t *faces,
                                         size_t num_faces);
@@ -142,7 +181,9 @@ void ins_sample_tree_closest(const ins_sample_tree *tree, float *distances, floa
  * area vectors at its area centroid), nearer triangles exactly (Van Oosterom and
  * Strackee's formula, in double). For a watertight mesh w is 1 inside and 0 outside (-1
  * inside an inside-out mesh), up to the dipoles' error: 0.06 at most at beta 2 on a sphere
- * of 20K faces (tests/sample checks < 0.1). out: [n] (overwritten); points: [n, 3];
+ * of 20K faces (tests/sample checks < 0.1; the dipoles need no closed mesh, and on open
+ * ones the error is as small). For an open mesh w is fractional near the holes, about 1/2
+ * across the flattest patch that would close them. out: [n] (overwritten); points: [n, 3];
  * beta 0: INS_SAMPLE_DEFAULT_WINDING_BETA; otherwise beta >= 1 (a smaller one aborts);
  * beta = INFINITY gives the exact sum (O(F) per point). */
 void ins_sample_tree_winding(const ins_sample_tree *tree, double *out, const float *points,
@@ -152,7 +193,9 @@ void ins_sample_tree_winding(const ins_sample_tree *tree, double *out, const flo
  * hierarchical w is not within 0.2 of an integer is recomputed with the exact sum, so the
  * expansion never decides a label; for a watertight mesh the label is then exact except
  * for points within rounding error (~1e-12 of the size) of the surface, which still get
- * one deterministic answer. Uses options->winding_beta and ->num_threads (NULL: defaults).
+ * one deterministic answer. On an open mesh a hole is closed, in effect, by the surface
+ * where |w| = 1/2 (flat across a flat hole); the recomputations are more (every point near
+ * a hole) and so is the time. Uses options->winding_beta and ->num_threads (NULL: defaults).
  * labels: [n] (overwritten); points: [n, 3]. Returns INS_SAMPLE_STATUS_INVALID for a bad
  * option. */
 ins_sample_status ins_sample_tree_label(const ins_sample_tree *tree, uint8_t *labels,
@@ -202,8 +245,9 @@ typedef struct ins_sample_set {
 /* Releases the arrays and zeroes the set; a zeroed set is a no-op. */
 void ins_sample_set_free(ins_sample_set *set);
 
-/* SPEC 4's points for one frame: checks the mesh (ins_sample_mesh_check: an open mesh is
- * refused with INS_SAMPLE_STATUS_NOT_WATERTIGHT), builds a tree, takes N/2 Poisson-disk
+/* SPEC 4's points for one frame: checks the mesh (ins_sample_mesh_check: one with holes
+ * past the bound is refused with INS_SAMPLE_STATUS_TOO_OPEN; call it yourself for the
+ * counts of a smaller opening, which is accepted), builds a tree, takes N/2 Poisson-disk
  * surface points moved by isotropic Gaussian noise of std sigma, and N - N/2 points
  * uniform in the bounding box scaled by box_scale about its centre, and labels them all.
  * `out` is overwritten (not freed first) and zeroed on failure. Deterministic for a seed,
@@ -272,15 +316,17 @@ ins_sample_status ins_sample_cache_write(const char *path, const ins_sample_set 
 /* The frame's points from the cache at `cache_path` when it matches the bytes of
  * `mesh_path` and the options, else made by ins_sample_frame from the mesh given (the mesh
  * read from mesh_path by the caller) and written to the cache, creating the cache file's
- * directory when missing (one level). *regenerated (may be NULL) says which happened. A
- * stale or corrupt cache file is remade, not reported; other failures (the mesh file or
- * the cache cannot be read or written, an open mesh) are returned, and nothing is written.
+ * directory when missing (one level). *regenerated (may be NULL) says which happened. The
+ * mesh is checked first either way (ins_sample_mesh_check, into *report, which may be
+ * NULL), so a cached frame is refused too once its mesh is past the bound. A stale or
+ * corrupt cache file is remade, not reported; other failures (the mesh file or the cache
+ * cannot be read or written, holes too large) are returned, and nothing is written.
  * `out` as in ins_sample_frame. */
 ins_sample_status ins_sample_cache_frame(ins_sample_set *out, const char *cache_path,
                                          const char *mesh_path, const float *vertices,
                                          size_t num_vertices, const uint32_t *faces,
                                          size_t num_faces, const ins_sample_options *options,
-                                         int *regenerated);
+                                         int *regenerated, ins_sample_mesh_report *report);
 
 #ifdef __cplusplus
 }

@@ -11,7 +11,7 @@ const char *ins_sample_status_str(ins_sample_status status)
     switch (status) {
     case INS_SAMPLE_STATUS_OK: return "ok";
     case INS_SAMPLE_STATUS_INVALID: return "invalid input";
-    case INS_SAMPLE_STATUS_NOT_WATERTIGHT: return "mesh is not watertight";
+    case INS_SAMPLE_STATUS_TOO_OPEN: return "mesh has holes too large to label";
     case INS_SAMPLE_STATUS_IO_ERROR: return "input/output error";
     case INS_SAMPLE_STATUS_BAD_FILE: return "bad cache file";
     case INS_SAMPLE_STATUS_STALE: return "cache is stale";

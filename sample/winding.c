@@ -11,8 +11,10 @@
  * rounding and for the far-field expansion; only points within rounding error of the
  * surface can come out either way, and they come out the same way every time (the sum is
  * evaluated in a fixed order, independent of threads). For an open mesh it degrades
- * gracefully (a fractional value) rather than flipping whole lines of points, although
- * callers refuse open meshes anyway (ins_sample_mesh_check).
+ * gracefully (a fractional value) rather than flipping whole lines of points: the 1/2 level
+ * closes each hole by about its flattest patch, so labels stay right away from the holes
+ * and near small ones. ins_sample_mesh_check refuses meshes whose holes are too large for
+ * that (sample/README.md, "Open meshes").
  *
  * Cost: the tree's clusters that are far (distance > beta * radius) count as one dipole
  * each (after Barill et al. 2018), the rest exactly: O(log F) per point far from the

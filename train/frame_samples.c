@@ -20,6 +20,10 @@ struct ins_frame_samples {
     ins_sample_options opts;
     int progress;
     frame_entry *frames;
+    ins_open_mesh_fn on_open;
+    void *on_open_ctx;
+    int open_frames, first_open;
+    ins_sample_mesh_report first_report;
 };
 
 ins_status ins_frame_samples_open(ins_frame_samples **out, const ins_dataset *d, uint64_t seed,
@@ -35,6 +39,7 @@ ins_status ins_frame_samples_open(ins_frame_samples **out, const ins_dataset *d,
     fs->opts.seed = seed;
     fs->opts.num_points = points;
     fs->progress = progress;
+    fs->first_open = -1;
     *out = fs;
     return INS_OK;
 }
@@ -51,9 +56,10 @@ static ins_status load(ins_frame_samples *fs, int frame)
     if (ins_io_mesh_read(mesh_path, &mesh))
         return ins_fail(INS_ERR_IO, "frame %d: %s", frame, ins_io_last_error());
     int regenerated = 0;
+    ins_sample_mesh_report report;
     ins_sample_status ss = ins_sample_cache_frame(&e->set, cache_path, mesh_path, mesh.positions,
                                                   mesh.num_vertices, mesh.faces, mesh.num_faces,
-                                                  &fs->opts, &regenerated);
+                                                  &fs->opts, &regenerated, &report);
     ins_io_mesh_free(&mesh);
     if (ss == INS_SAMPLE_STATUS_NO_MEMORY) return ins_fail(INS_ERR_NOMEM, "out of memory sampling frame %d", frame);
     if (ss == INS_SAMPLE_STATUS_IO_ERROR) return ins_fail(INS_ERR_IO, "frame %d: %s", frame, ins_sample_last_error());
@@ -62,6 +68,11 @@ static ins_status load(ins_frame_samples *fs, int frame)
     if (!e->labels) return ins_fail(INS_ERR_NOMEM, "out of memory");
     for (size_t i = 0; i < e->set.num_points; i++) e->labels[i] = e->set.labels[i] ? 1.0f : 0.0f;
     e->loaded = 1;
+    if (!report.watertight && fs->open_frames++ == 0) {
+        fs->first_open = frame;
+        fs->first_report = report;
+        if (fs->on_open) fs->on_open(fs->on_open_ctx, frame, mesh_path, &report);
+    }
     if (fs->progress && regenerated) fprintf(stderr, "  sampled frame %d (%zu points)\n", frame, e->set.num_points);
     return INS_OK;
 }
@@ -88,6 +99,23 @@ ins_status ins_frame_samples_set(ins_frame_samples *fs, int frame, const float *
     const ins_sample_set *set = &fs->frames[frame].set;
     *points = set->points, *labels = set->labels, *kinds = set->kinds, *n = set->num_points;
     return INS_OK;
+}
+
+void ins_frame_samples_on_open_mesh(ins_frame_samples *fs, ins_open_mesh_fn fn, void *ctx)
+{
+    fs->on_open = fn;
+    fs->on_open_ctx = ctx;
+}
+
+int ins_frame_samples_open_meshes(const ins_frame_samples *fs, int *first,
+                                  ins_sample_mesh_report *report)
+{
+    if (first) *first = fs->first_open;
+    if (report) {
+        if (fs->open_frames) *report = fs->first_report;
+        else memset(report, 0, sizeof *report);
+    }
+    return fs->open_frames;
 }
 
 void ins_frame_samples_free(ins_frame_samples *fs)

@@ -181,6 +181,45 @@ void test_mesh_remove_face(test_mesh *m, size_t f)
     m->num_faces--;
 }
 
+size_t test_mesh_cut(test_mesh *m, const float dir[3], float above)
+{
+    size_t kept = 0;
+    for (size_t f = 0; f < m->num_faces; f++) {
+        const uint32_t *t = m->faces + 3 * f;
+        double c = 0;
+        for (int k = 0; k < 3; k++) {
+            for (int j = 0; j < 3; j++) c += (double)dir[j] * m->vertices[3 * (size_t)t[k] + j];
+        }
+        if (c / 3 > above) continue;
+        memmove(m->faces + 3 * kept, t, 3 * sizeof *t);
+        kept++;
+    }
+    size_t dropped = m->num_faces - kept;
+    m->num_faces = kept;
+    return dropped;
+}
+
+size_t test_mesh_cut_ball(test_mesh *m, const float c[3], float radius)
+{
+    size_t kept = 0;
+    for (size_t f = 0; f < m->num_faces; f++) {
+        const uint32_t *t = m->faces + 3 * f;
+        int near = 0;
+        for (int k = 0; k < 3 && !near; k++) {
+            const float *p = m->vertices + 3 * (size_t)t[k];
+            double d2 = 0;
+            for (int j = 0; j < 3; j++) d2 += ((double)p[j] - c[j]) * ((double)p[j] - c[j]);
+            near = d2 < (double)radius * radius;
+        }
+        if (near) continue;
+        memmove(m->faces + 3 * kept, t, 3 * sizeof *t);
+        kept++;
+    }
+    size_t dropped = m->num_faces - kept;
+    m->num_faces = kept;
+    return dropped;
+}
+
 void test_mesh_flip(test_mesh *m, size_t f)
 {
     for (size_t i = 0; i < m->num_faces; i++) {

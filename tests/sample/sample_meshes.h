@@ -1,4 +1,5 @@
-/* Closed test meshes made in code (no files): an icosphere, a subdivided box, a torus. */
+/* Closed test meshes made in code (no files): an icosphere, a subdivided box, a torus; and
+ * ways to open them (a face, a cap, a round hole). */
 #ifndef SAMPLE_MESHES_H
 #define SAMPLE_MESHES_H
 
@@ -27,6 +28,14 @@ void test_mesh_free(test_mesh *m);
 
 /* Drops face f (making a hole). */
 void test_mesh_remove_face(test_mesh *m, size_t f);
+
+/* Drops every face whose centroid c has c . dir > above (a cap, for a unit dir); returns
+ * how many were dropped. */
+size_t test_mesh_cut(test_mesh *m, const float dir[3], float above);
+
+/* Drops every face with a corner within `radius` of c [3] (a round hole where c is on the
+ * surface); returns how many were dropped. */
+size_t test_mesh_cut_ball(test_mesh *m, const float c[3], float radius);
 
 /* Reverses the corner order of face f, or of every face when f == SIZE_MAX. */
 void test_mesh_flip(test_mesh *m, size_t f);

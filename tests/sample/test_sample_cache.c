@@ -124,7 +124,7 @@ START_TEST(cache_frame_makes_reuses_and_remakes)
     ins_sample_set a, b;
     int made = -1;
     ck_assert_int_eq(ins_sample_cache_frame(&a, cache_path, mesh_path, m.vertices, m.num_vertices,
-                                            m.faces, m.num_faces, &small, &made),
+                                            m.faces, m.num_faces, &small, &made, NULL),
                      INS_SAMPLE_STATUS_OK);
     ck_assert_int_eq(made, 1);
     char *cache_dir = ins_test_path_join(dir, "cache");
@@ -132,7 +132,7 @@ START_TEST(cache_frame_makes_reuses_and_remakes)
 
     /* Unchanged mesh file and options: read back, the same bits. */
     ck_assert_int_eq(ins_sample_cache_frame(&b, cache_path, mesh_path, m.vertices, m.num_vertices,
-                                            m.faces, m.num_faces, &small, &made),
+                                            m.faces, m.num_faces, &small, &made, NULL),
                      INS_SAMPLE_STATUS_OK);
     ck_assert_int_eq(made, 0);
     assert_same_set(&a, &b);
@@ -143,14 +143,14 @@ START_TEST(cache_frame_makes_reuses_and_remakes)
     write_mesh_file(mesh_path, &bigger);
     ck_assert_int_eq(ins_sample_cache_frame(&b, cache_path, mesh_path, bigger.vertices,
                                             bigger.num_vertices, bigger.faces, bigger.num_faces,
-                                            &small, &made),
+                                            &small, &made, NULL),
                      INS_SAMPLE_STATUS_OK);
     ck_assert_int_eq(made, 1);
     ck_assert_float_gt(b.box_max[0], 2.1f);
     ins_sample_set_free(&b);
     ck_assert_int_eq(ins_sample_cache_frame(&b, cache_path, mesh_path, bigger.vertices,
                                             bigger.num_vertices, bigger.faces, bigger.num_faces,
-                                            &small, &made),
+                                            &small, &made, NULL),
                      INS_SAMPLE_STATUS_OK);
     ck_assert_int_eq(made, 0);
     ins_sample_set_free(&b);
@@ -160,7 +160,7 @@ START_TEST(cache_frame_makes_reuses_and_remakes)
     other.seed = 99;
     ck_assert_int_eq(ins_sample_cache_frame(&b, cache_path, mesh_path, bigger.vertices,
                                             bigger.num_vertices, bigger.faces, bigger.num_faces,
-                                            &other, &made),
+                                            &other, &made, NULL),
                      INS_SAMPLE_STATUS_OK);
     ck_assert_int_eq(made, 1);
     ins_sample_set_free(&b);
@@ -169,19 +169,42 @@ START_TEST(cache_frame_makes_reuses_and_remakes)
     ins_test_write_file(cache_path, "garbage", 7);
     ck_assert_int_eq(ins_sample_cache_frame(&b, cache_path, mesh_path, bigger.vertices,
                                             bigger.num_vertices, bigger.faces, bigger.num_faces,
-                                            &other, &made),
+                                            &other, &made, NULL),
                      INS_SAMPLE_STATUS_OK);
     ck_assert_int_eq(made, 1);
     ck_assert_int_eq(ins_test_count_entries(cache_dir), 1);
     ins_sample_set_free(&b);
 
-    /* An open mesh is refused, and no cache is written for it. */
+    /* A small hole is accepted, and the report counts its edges. */
     test_mesh_remove_face(&bigger, 0);
     ins_test_write_file(mesh_path, "changed", 7);
+    ins_sample_mesh_report rep;
     ck_assert_int_eq(ins_sample_cache_frame(&b, cache_path, mesh_path, bigger.vertices,
                                             bigger.num_vertices, bigger.faces, bigger.num_faces,
-                                            &other, &made),
-                     INS_SAMPLE_STATUS_NOT_WATERTIGHT);
+                                            &other, &made, &rep),
+                     INS_SAMPLE_STATUS_OK);
+    ck_assert_int_eq(made, 1);
+    ck_assert_uint_eq(rep.boundary_edges, 3);
+    ck_assert_int_eq(rep.watertight, 0);
+    ins_sample_set_free(&b);
+    /* The cache of it is read back, and the mesh is still checked: the report again. */
+    memset(&rep, 0, sizeof rep);
+    ck_assert_int_eq(ins_sample_cache_frame(&b, cache_path, mesh_path, bigger.vertices,
+                                            bigger.num_vertices, bigger.faces, bigger.num_faces,
+                                            &other, &made, &rep),
+                     INS_SAMPLE_STATUS_OK);
+    ck_assert_int_eq(made, 0);
+    ck_assert_uint_eq(rep.boundary_edges, 3);
+    ins_sample_set_free(&b);
+
+    /* Holes too large are refused, and no cache is written for them. */
+    const float up[3] = {0, 0, 1};
+    ck_assert_uint_gt(test_mesh_cut(&bigger, up, 1.0f), 0); /* the cap z > r / 2: 1/4 of it */
+    ins_test_write_file(mesh_path, "changed again", 13);
+    ck_assert_int_eq(ins_sample_cache_frame(&b, cache_path, mesh_path, bigger.vertices,
+                                            bigger.num_vertices, bigger.faces, bigger.num_faces,
+                                            &other, &made, NULL),
+                     INS_SAMPLE_STATUS_TOO_OPEN);
     ck_assert_int_eq(made, 0);
     ck_assert_ptr_null(b.points);
 
