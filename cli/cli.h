@@ -23,6 +23,18 @@ int cmd_curves(int argc, char **argv);
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Map a library status to an exit code, printing its message. */
 int cli_status_error(const char *cmd, ins_status s);
+struct ins_sample_mesh_report;
+/* The one warning line for an accepted open mesh, on stderr: "ins CMD: warning: WHAT is
+ * not closed (N boundary, N non-manifold, N inconsistently oriented edges; holes about X%
+ * of the surface): inside/outside labels come from winding numbers (meshes with holes
+ * above 1% are refused)AFTER". after may be NULL. */
+void cli_warn_open_mesh(const char *cmd, const char *what, const struct ins_sample_mesh_report *r,
+                        const char *after);
+struct ins_dataset;
+/* The same for a dataset's frames: once, naming the first open frame and counting the
+ * others (nothing when open_frames is 0). */
+void cli_warn_open_frames(const char *cmd, const struct ins_dataset *d, int open_frames, int frame,
+                          const struct ins_sample_mesh_report *r);
 /* 1 when path ends in ext (".glb"), ignoring case, and has more before it. */
 int cli_has_ext(const char *path, const char *ext);
 /* Parse a whole decimal integer in [lo, hi]; 0 on failure. */

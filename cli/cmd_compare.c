@@ -486,6 +486,8 @@ int cmd_compare(int argc, char **argv)
                                     .on_frame_ctx = &sr};
         if (progress) fprintf(stderr, "  %s:\n", ms[i].name);
         if ((s = ins_metrics_eval(&ms[i].r, ms[i].mm, cc.d, cc.fl, cc.nf, &eo))) rc = cli_status_error("compare", s);
+        else if (i == 0) /* every method is measured on the same frames: one warning */
+            cli_warn_open_frames("compare", cc.d, ms[i].r.open_frames, ms[i].r.first_open_frame, &ms[i].r.first_open);
     }
     json_t *report = NULL;
     char path[4200];

@@ -143,6 +143,7 @@ int cmd_eval(int argc, char **argv)
     ins_metrics_eval_result r = {0};
     ins_metrics_eval_opts eo = {.points = (size_t)points, .progress = force_progress || isatty(2)};
     if (!rc && (s = ins_metrics_eval_model(&r, m, d, fl, nf, (int)res, &eo))) rc = cli_status_error("eval", s);
+    if (!rc) cli_warn_open_frames("eval", d, r.open_frames, r.first_open_frame, &r.first_open);
     double skin = NAN;
     if (!rc && (s = ins_metrics_model_skin_agreement(&skin, m, d))) rc = cli_status_error("eval", s);
     if (!rc && json) print_json(&r, skin);

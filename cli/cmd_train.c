@@ -105,6 +105,7 @@ typedef struct {
     const ins_dataset *data;
     int *frames, n_frames;
     long points;
+    int warned; /* about open meshes among the frames, once per run */
 } eval_ctx;
 
 static ins_status eval_model(void *p, const ins_model *m, double *iou_bbox, double *iou_surface)
@@ -113,10 +114,23 @@ static ins_status eval_model(void *p, const ins_model *m, double *iou_bbox, doub
     ins_metrics_eval_result r = {0};
     ins_metrics_eval_opts o = {.points = (size_t)e->points, .skip_meshes = 1};
     ins_status s = ins_metrics_eval_model(&r, m, e->data, e->frames, e->n_frames, 0, &o);
+    if (!s && r.open_frames && !e->warned) {
+        e->warned = 1;
+        cli_warn_open_frames("train", e->data, r.open_frames, r.first_open_frame, &r.first_open);
+    }
     *iou_bbox = r.mean_iou_bbox;
     *iou_surface = r.mean_iou_surface;
     ins_metrics_eval_result_free(&r);
     return s;
+}
+
+/* The first open training frame loaded (frames load as training first draws them). */
+static void warn_open_frame(void *ctx, int frame, const char *mesh_path, const ins_sample_mesh_report *r)
+{
+    (void)ctx;
+    char what[4200];
+    snprintf(what, sizeof what, "frame %d (%s)", frame, mesh_path);
+    cli_warn_open_mesh("train", what, r, "; later open frames are not reported");
 }
 
 int cmd_train(int argc, char **argv)
@@ -253,6 +267,7 @@ int cmd_train(int argc, char **argv)
         if (!rc && (s = cli_frame_list(ed, NULL, &ec.frames, &ec.n_frames))) rc = cli_status_error("train", s);
     }
     if (!rc && (s = ins_frame_samples_open(&fs, d, TRAIN_SAMPLE_SEED, (size_t)frame_points, progress))) rc = cli_status_error("train", s);
+    if (!rc) ins_frame_samples_on_open_mesh(fs, warn_open_frame, NULL);
     ins_train_report rep = {0};
     if (!rc) {
         ins_train_opts o = {.out = out,

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "ins_sample.h"
 #include "ins_train.h"
 
 typedef struct {
@@ -54,6 +55,29 @@ int cli_status_error(const char *cmd, ins_status s)
     /* CLI.md: what a user can get wrong is 2, an internal failure 1 (out of memory, a
      * computation that went NaN: a diverged training, a mesher failure) */
     return s == INS_ERR_NOMEM || s == INS_ERR_NUMERIC ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+}
+
+void cli_warn_open_mesh(const char *cmd, const char *what, const ins_sample_mesh_report *r,
+                        const char *after)
+{
+    fprintf(stderr,
+            "ins %s: warning: %s is not closed (%zu boundary, %zu non-manifold, %zu inconsistently "
+            "oriented edges; holes about %.2g%% of the surface): inside/outside labels come from "
+            "winding numbers (meshes with holes above %g%% are refused)%s\n",
+            cmd, what, r->boundary_edges, r->nonmanifold_edges, r->flipped_edges,
+            100 * r->hole_fraction, 100 * INS_SAMPLE_MAX_HOLE_FRACTION, after ? after : "");
+}
+
+void cli_warn_open_frames(const char *cmd, const struct ins_dataset *d, int open_frames, int frame,
+                          const ins_sample_mesh_report *r)
+{
+    if (open_frames < 1) return;
+    char path[4096], what[4200], after[96] = "";
+    ins_dataset_frame_path(d, frame, path, sizeof path);
+    snprintf(what, sizeof what, "frame %d (%s)", frame, path);
+    if (open_frames == 2) snprintf(after, sizeof after, "; so is 1 other frame");
+    else if (open_frames > 2) snprintf(after, sizeof after, "; so are %d other frames", open_frames - 1);
+    cli_warn_open_mesh(cmd, what, r, after);
 }
 
 int cli_has_ext(const char *path, const char *ext)

@@ -129,6 +129,7 @@ ins_status ins_metrics_eval(ins_metrics_eval_result *out, const ins_metrics_meth
         if (o->progress && !s) fprintf(stderr, "\r  evaluated frame %d (%d of %d)", fl[f], f + 1, nf);
     }
     if (o->progress && !s) fputc('\n', stderr);
+    if (fs) out->open_frames = ins_frame_samples_open_meshes(fs, &out->first_open_frame, &out->first_open);
     ins_frame_samples_free(fs);
     if (!s) {
         out->mean_iou_bbox = ins_metrics_mean(out->iou_bbox, nf);

@@ -24,6 +24,7 @@
 #include <stdint.h>
 
 #include "ins.h"
+#include "ins_sample.h"
 #include "ins_train.h"
 
 #ifdef __cplusplus
@@ -240,6 +241,11 @@ typedef struct {
     /* NULL where corr_error (and jitter) were measured, else why not (a static string) */
     const char *corr_missing;
     size_t empty_frames;       /* frames whose mesh was empty */
+    /* dataset frames evaluated whose mesh is not watertight (accepted: small holes,
+     * labelled by winding number), the first of them and its mesh's report; the caller
+     * warns (this library prints no warning) */
+    int open_frames, first_open_frame;
+    ins_sample_mesh_report first_open;
 } ins_metrics_eval_result;
 
 /* Evaluates method me on dataset frames fl [nf] (nf >= 1): per frame, SPEC 5's IoUs on

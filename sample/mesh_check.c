@@ -287,11 +287,11 @@ ins_sample_status ins_sample_mesh_check(ins_sample_mesh_report *report, const fl
     if (r->hole_fraction > INS_SAMPLE_MAX_HOLE_FRACTION) {
         return ins_sample_fail(INS_SAMPLE_STATUS_TOO_OPEN,
                                "mesh has holes too large to label by winding number: %zu boundary, "
-                               "%zu non-manifold, %zu inconsistently oriented edges in %zu loops "
+                               "%zu non-manifold, %zu inconsistently oriented edges in %zu loop%s "
                                "span %.3g%% of its surface area (at most %g%%); first: %s",
                                r->boundary_edges, r->nonmanifold_edges, r->flipped_edges, r->loops,
-                               100 * r->hole_fraction, 100 * INS_SAMPLE_MAX_HOLE_FRACTION,
-                               r->first);
+                               r->loops == 1 ? "" : "s", 100 * r->hole_fraction,
+                               100 * INS_SAMPLE_MAX_HOLE_FRACTION, r->first);
     }
     return INS_SAMPLE_STATUS_OK;
 }

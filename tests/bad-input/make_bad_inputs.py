@@ -329,8 +329,10 @@ def make_cases(work, base):
     dataset_case("frame_absurd_count", "absurd count", r"000000\.ply: PLY header announces", frame_bytes(ply_bytes(verts, faces, 2 ** 31 - 1)), one)
     dataset_case("frame_index_range", "indices out of range", r"000000\.ply",
                  frame_bytes(ply_bytes(verts, [(0, 1, len(verts) + 5)] + faces[1:])), one)
-    dataset_case("frame_open_mesh", "non-watertight mesh", r"000000\.ply.*(watertight|closed|boundary|open)",
-                 frame_bytes(ply_bytes(verts, faces[:-1])), one)
+    # a few missing faces are accepted (labels by winding number, a warning); half the
+    # mesh missing is past the bound (sample/README.md, "Open meshes")
+    dataset_case("frame_large_holes", "mesh with large holes", r"000000\.ply.*holes too large.*boundary",
+                 frame_bytes(ply_bytes(verts, faces[:len(faces) // 2])), one)
     dataset_case("frame_empty", "empty mesh", r"000000\.ply.*(no triangles|empty)", frame_bytes(ply_bytes([], [])), one)
     dataset_case("frame_nan_vertex", "NaN and Inf values", r"000000\.ply.*(finite|NaN)",
                  frame_bytes(ply_bytes([(float("nan"), 0, 0)] + verts[1:], faces)), one)
