@@ -17,7 +17,8 @@ static const char *help =
     "per-part texture, or a glTF character's own).\n"
     "  --character C  procedural (the built-in humanoid on the CMU skeleton; default), limb\n"
     "                 (three bones Root, Middle, Tip in a 1 m chain along +Y, about 2000\n"
-    "                 vertices) or a skinned FILE.glb whose welded mesh is watertight\n"
+    "                 vertices) or a skinned FILE.glb; its welded mesh may have small holes\n"
+    "                 (a warning counts them; labels by winding number), not large ones\n"
     "  --motion SPEC  walk, squat, arms, twist, kick (CMU skeleton only), random (seeded\n"
     "                 random poses, any skeleton), bend[:MIN:MAX] (limb only: the middle\n"
     "                 joint about Z and the tip joint about X, each frame's two angles\n"
@@ -110,6 +111,11 @@ int cmd_synth(int argc, char **argv)
     else if (limb) s = ins_synth_character_limb(&ch, &po);
     else s = ins_synth_character_gltf(&ch, anim ? &m : NULL, character, anim ? motion + 5 : NULL, (int)frames);
     if (s) return cli_status_error("synth", s);
+    if (ch.mesh_open) {
+        char what[4200];
+        snprintf(what, sizeof what, "%s: the welded mesh", character);
+        cli_warn_open_mesh("synth", what, &ch.mesh_report, NULL);
+    }
     if (!anim && (s = ins_synth_motion_gltf(&m, &ch.skeleton, motion, (int)frames, (uint64_t)seed,
                                             procedural || limb ? NULL : character))) {
         ins_synth_character_free(&ch);

@@ -2,4 +2,4 @@
 add_library(ins_synth STATIC character.c cloth.c dataset_write.c gltf_character.c limb.c motion.c skin.c
             texture.c)
 target_include_directories(ins_synth PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ins_synth PUBLIC ins ins_io PRIVATE ins_mesher ins_draw ins::jansson m)
+target_link_libraries(ins_synth PUBLIC ins ins_io ins_sample PRIVATE ins_mesher ins_draw ins::jansson m)

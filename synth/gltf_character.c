@@ -2,7 +2,7 @@
  * and optionally one of its animations resampled to N frames. */
 #include "synth_impl.h"
 
-#include "ins_mesher.h"
+#include "ins_sample.h"
 
 #include <math.h>
 #include <string.h>
@@ -30,17 +30,16 @@ ins_status ins_synth_character_gltf(ins_synth_character *out, ins_io_motion *mot
     ins_io_status is = ins_io_gltf_character_read(path, &go, &g);
     if (is) return synth_io_fail(is);
     ins_status s = INS_OK;
-    ins_mc_edge_report rep;
-    int64_t comps = 0;
+    ins_sample_mesh_report rep;
+    ins_sample_status ss;
     if (g.skeleton.num_joints > INS_MAX_BONES)
         s = ins_fail(INS_ERR_INVALID, "%s: %d joints, at most %d supported", path, g.skeleton.num_joints, INS_MAX_BONES);
-    else if (ins_mc_check_watertight(&rep, g.welded.faces, g.welded.num_faces, g.welded.num_vertices) ||
-             ins_mc_count_components(&comps, g.welded.faces, g.welded.num_faces, g.welded.num_vertices))
-        s = ins_fail(INS_ERR_NOMEM, "out of memory");
-    else if (!rep.watertight)
-        s = ins_fail(INS_ERR_INVALID, "%s: the welded mesh is not watertight (%lld boundary, %lld non-manifold edges); "
-                     "datasets need closed meshes", path, (long long)rep.n_boundary_edges,
-                     (long long)rep.n_nonmanifold_edges);
+    else if ((ss = ins_sample_mesh_check(&rep, g.welded.positions, g.welded.num_vertices, g.welded.faces,
+                                         g.welded.num_faces)))
+        /* holes too large for labels by winding number, or an empty welded mesh */
+        s = ins_fail(ss == INS_SAMPLE_STATUS_NO_MEMORY ? INS_ERR_NOMEM : INS_ERR_INVALID,
+                     ss == INS_SAMPLE_STATUS_TOO_OPEN ? "%s: the welded %s" : "%s: the welded mesh: %s", path,
+                     ins_sample_last_error());
     if (!s && motion && animation && g.motion.num_frames < 1)
         s = ins_fail(INS_ERR_INVALID, "%s has no animation '%s'", path, animation);
     if (!s && motion) {
@@ -66,6 +65,8 @@ ins_status ins_synth_character_gltf(ins_synth_character *out, ins_io_motion *mot
         memset(&g.skeleton, 0, sizeof g.skeleton);
         out->mesh = g.welded;
         memset(&g.welded, 0, sizeof g.welded);
+        out->mesh_open = !rep.watertight;
+        out->mesh_report = rep;
         out->joints = g.welded_joints;
         out->weights = g.welded_weights;
         g.welded_joints = NULL;

@@ -22,6 +22,7 @@
 
 #include "ins.h"
 #include "ins_io.h"
+#include "ins_sample.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -58,14 +59,20 @@ typedef struct ins_synth_skirt {
 /* A skinned character in its rest pose. */
 typedef struct ins_synth_character {
     ins_io_skeleton skeleton; /* J joints, parents first; rest_* filled */
-    ins_io_mesh mesh;         /* the rest mesh: watertight, one component; uvs [V, 2] in [0, 1]
-                               * (v = 0 the texture's top row, glTF's convention) or NULL */
+    ins_io_mesh mesh;         /* the rest mesh: watertight and one component for the built-in
+                               * characters, a glTF one's may have small holes (mesh_open);
+                               * uvs [V, 2] in [0, 1] (v = 0 the texture's top row, glTF's
+                               * convention) or NULL */
     uint16_t *joints;         /* [V, 4] joint indices of the influences */
     float *weights;           /* [V, 4] their weights, largest first, summing to 1 */
     double height;            /* Y extent of the rest mesh (metres) */
     ins_synth_skirt skirt;    /* cloth; skirt.weight NULL when none */
     ins_io_image8 texture;    /* base colour (sRGB, 3 or 4 channels) for mesh.uvs; pixels
                                * NULL when none */
+    int mesh_open;            /* 1 when the rest mesh is not watertight (accepted: its holes
+                               * under INS_SAMPLE_MAX_HOLE_FRACTION, so frames are labelled by
+                               * winding number); the caller may warn with mesh_report */
+    ins_sample_mesh_report mesh_report; /* ins_sample_mesh_check's, for glTF characters */
 } ins_synth_character;
 
 /* All zero means defaults. */
@@ -96,12 +103,15 @@ ins_status ins_synth_character_procedural(ins_synth_character *out,
  * opt->cloth must be none. Errors as for ins_synth_character_procedural. */
 ins_status ins_synth_character_limb(ins_synth_character *out, const ins_synth_procedural_options *opt);
 
-/* A skinned glTF character (ins_io_gltf_character_read): its welded mesh, which must be
- * watertight (INS_ERR_INVALID otherwise), skin and skeleton (the bind pose as rest).
+/* A skinned glTF character (ins_io_gltf_character_read): its welded mesh, skin and
+ * skeleton (the bind pose as rest). The welded mesh may be open where
+ * ins_sample_mesh_check accepts it (small holes, a few non-manifold or flipped faces: then
+ * mesh_open is 1 and mesh_report counts them; nothing is printed); holes past
+ * INS_SAMPLE_MAX_HOLE_FRACTION give INS_ERR_INVALID.
  * When `motion` is not NULL, it gets `animation` (a name, or a 0-based index in digits)
  * sampled at num_frames evenly spaced frames (at most the animation's frame count at
  * 30 fps). Both outputs are overwritten (zeroed on failure). The connected-component count
- * is not checked: a character in several closed pieces is accepted. */
+ * is not checked: a character in several pieces is accepted. */
 ins_status ins_synth_character_gltf(ins_synth_character *out, ins_io_motion *motion,
                                     const char *path, const char *animation, int num_frames);
 

@@ -5,3 +5,9 @@ add_test(NAME cli_train COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_train_cli.sh $
 add_test(NAME learning_limb COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_learning.sh $<TARGET_FILE:ins_cli>)
 # Units: centimetres train as metres do.
 add_test(NAME train_units COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_units.sh $<TARGET_FILE:ins_cli>)
+# Open meshes: a dataset missing faces trains with one warning; a glTF character with a few
+# triangles missing synthesises and trains with one, half of it missing is refused.
+add_test(NAME open_meshes_dataset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_open_meshes.sh $<TARGET_FILE:ins_cli> dataset)
+add_test(NAME open_meshes_gltf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_open_meshes.sh $<TARGET_FILE:ins_cli> gltf
+         ${INS_SHARED_DATA_DIR}/CesiumMan.glb)
+set_tests_properties(open_meshes_gltf PROPERTIES SKIP_RETURN_CODE 77)
