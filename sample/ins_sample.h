@@ -101,9 +101,12 @@ typedef struct ins_sample_options {
 /* ----------------------------------------------------------------- mesh */
 
 /* Labels stay reliable on a mesh whose holes, measured as ins_sample_mesh_report's
- * hole_fraction, span at most this share of its surface area; ins_sample_mesh_check refuses
- * more. Measured in sample/README.md ("Open meshes"): at this bound, labels of the closed
- * mesh's 200K points agreed with the closed mesh's on >= 99.6% in every trial. */
+ * hole_fraction, span at most this share of the surface; ins_sample_mesh_check refuses
+ * more. Measured in sample/README.md ("Open meshes", bench/open_mesh_bench): holes cut into
+ * two characters cost about 0.2 points of label agreement per percent of area removed;
+ * under this bound, every trial whose holes were disk-like (area removed at most 1.5 times
+ * hole_fraction) kept >= 99.85% of the closed mesh's 200K labels, and every trial that
+ * removed at most 3% of the area kept >= 99.28%. */
 #define INS_SAMPLE_MAX_HOLE_FRACTION 0.01
 
 /* What ins_sample_mesh_inspect finds. Edges are keyed by vertex position, so vertices at

@@ -147,7 +147,7 @@ END_TEST
 START_TEST(holes_past_the_bound_are_refused_in_one_line)
 {
     test_mesh m = test_mesh_torus(1.0f, 0.3f, 160, 64);
-    torus_holes(&m, 6, 0.18f); /* about 2.5% of the surface */
+    torus_holes(&m, 6, 0.09f); /* about 1.9% of the surface */
     ins_sample_mesh_report r;
     ck_assert_int_eq(ins_sample_mesh_check(&r, m.vertices, m.num_vertices, m.faces, m.num_faces),
                      INS_SAMPLE_STATUS_TOO_OPEN);
