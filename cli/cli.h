@@ -25,8 +25,8 @@ int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format
 int cli_status_error(const char *cmd, ins_status s);
 struct ins_sample_mesh_report;
 /* The one warning line for an accepted open mesh, on stderr: "ins CMD: warning: WHAT is
- * not closed (N boundary, N non-manifold, N inconsistently oriented edges; holes about X%
- * of the surface): inside/outside labels come from winding numbers (meshes with holes
+ * not watertight (N boundary, N non-manifold, N inconsistently oriented edges; holes about
+ * X% of the surface): inside/outside labels come from winding numbers (meshes with holes
  * above 1% are refused)AFTER". after may be NULL. */
 void cli_warn_open_mesh(const char *cmd, const char *what, const struct ins_sample_mesh_report *r,
                         const char *after);

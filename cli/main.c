@@ -61,9 +61,9 @@ void cli_warn_open_mesh(const char *cmd, const char *what, const ins_sample_mesh
                         const char *after)
 {
     fprintf(stderr,
-            "ins %s: warning: %s is not closed (%zu boundary, %zu non-manifold, %zu inconsistently "
-            "oriented edges; holes about %.2g%% of the surface): inside/outside labels come from "
-            "winding numbers (meshes with holes above %g%% are refused)%s\n",
+            "ins %s: warning: %s is not watertight (%zu boundary, %zu non-manifold, %zu "
+            "inconsistently oriented edges; holes about %.2g%% of the surface): inside/outside "
+            "labels come from winding numbers (meshes with holes above %g%% are refused)%s\n",
             cmd, what, r->boundary_edges, r->nonmanifold_edges, r->flipped_edges,
             100 * r->hole_fraction, 100 * INS_SAMPLE_MAX_HOLE_FRACTION, after ? after : "");
 }

@@ -11,7 +11,8 @@
  * A = 1/2 sum over the loop of x_a x x_b, the same for every surface bounded by the loop,
  * so |A| is the area of the flattest patch that would close it and a lower bound of the
  * area missing. The summed |A| over the loops, as a share of the surface closed by those
- * patches (mesh area + summed |A|), is what the refusal threshold compares (sample/README.md has the measurements behind it). */
+ * patches (mesh area + summed |A|), is what the refusal bound compares (sample/README.md,
+ * "Open meshes", has the measurements behind it). */
 #include "ins_sample_impl.h"
 
 #include <string.h>

@@ -25,7 +25,7 @@ if [ "$mode" = dataset ]; then
   "$ins" train --data "$tmp/data" --preset tiny --steps 3 --frame-points 4000 --out "$tmp/m.safetensors" 2> "$tmp/train.err" ||
     { cat "$tmp/train.err"; echo "ins train refused a dataset with one face missing per frame"; exit 1; }
   one_warning "$tmp/train.err" \
-    '^ins train: warning: frame [0-2] \(.*frames/00000[0-2]\.ply\) is not closed \(3 boundary, 0 non-manifold, 0 inconsistently oriented edges; holes about [0-9.e-]+% of the surface\).*later open frames are not reported$'
+    '^ins train: warning: frame [0-2] \(.*frames/00000[0-2]\.ply\) is not watertight \(3 boundary, 0 non-manifold, 0 inconsistently oriented edges; holes about [0-9.e-]+% of the surface\).*later open frames are not reported$'
   "$ins" eval --model "$tmp/m.safetensors" --data "$tmp/data" --points 2000 --json > "$tmp/eval.json" 2> "$tmp/eval.err" ||
     { cat "$tmp/eval.err"; echo "ins eval refused the dataset"; exit 1; }
   one_warning "$tmp/eval.err" '^ins eval: warning: frame 0 .*3 boundary.*; so are 2 other frames$'
@@ -41,7 +41,7 @@ fi
 /usr/bin/python3 "$here/open_mesh_inputs.py" glb "$glb" "$tmp/half.glb" half
 "$ins" synth --character "$tmp/few.glb" --motion anim:0 --frames 2 --out "$tmp/few" 2> "$tmp/synth.err" ||
   { cat "$tmp/synth.err"; echo "ins synth refused a character with 18 boundary edges"; exit 1; }
-one_warning "$tmp/synth.err" '^ins synth: warning: .*few\.glb: the welded mesh is not closed \(18 boundary, 0 non-manifold'
+one_warning "$tmp/synth.err" '^ins synth: warning: .*few\.glb: the welded mesh is not watertight \(18 boundary, 0 non-manifold'
 "$ins" train --data "$tmp/few" --preset tiny --steps 2 --frame-points 4000 --out "$tmp/few.safetensors" 2> "$tmp/train.err" ||
   { cat "$tmp/train.err"; echo "ins train refused the open character's dataset"; exit 1; }
 one_warning "$tmp/train.err" '^ins train: warning: frame [01] .*18 boundary'
