@@ -239,25 +239,6 @@ static ins_status body_mesh(const ins_dataset *d, ins_io_mesh *mesh, float *join
     return INS_OK;
 }
 
-ins_status ins_dataset_body_size(const ins_dataset *d, double *size)
-{
-    char path[4096];
-    float joints[INS_MAX_BONES * 3];
-    ins_io_mesh mesh = {0};
-    ins_status s = body_mesh(d, &mesh, joints, path, sizeof path);
-    if (s) return s;
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (size_t i = 0; i < mesh.num_vertices; i++)
-        for (int a = 0; a < 3; a++) {
-            lo[a] = fmin(lo[a], mesh.positions[3 * i + a]);
-            hi[a] = fmax(hi[a], mesh.positions[3 * i + a]);
-        }
-    ins_io_mesh_free(&mesh);
-    *size = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
-    if (!(*size > 0) || !isfinite(*size)) return ins_fail(INS_ERR_FORMAT, "%s has no extent", path);
-    return INS_OK;
-}
-
 static double segment_dist2(const float *p, const float *a, const float *b)
 {
     double ab[3], ap[3], t = 0, len2 = 0, d2 = 0;
@@ -267,37 +248,47 @@ static double segment_dist2(const float *p, const float *a, const float *b)
     return d2;
 }
 
-ins_status ins_dataset_reach(const ins_dataset *d, double *reach)
+/* The body's size (largest side of its box) and reach (farthest vertex from its nearest
+ * bone segment), from one read of the mesh. */
+static ins_status measure_body(const ins_dataset *d, double *size, double *reach)
 {
     char path[4096];
     float joints[INS_MAX_BONES * 3];
     ins_io_mesh mesh = {0};
     ins_status s = body_mesh(d, &mesh, joints, path, sizeof path);
     if (s) return s;
-    double worst = 0;
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, worst = 0;
     for (size_t i = 0; i < mesh.num_vertices; i++) {
         const float *p = mesh.positions + 3 * i;
+        for (int a = 0; a < 3; a++) lo[a] = fmin(lo[a], p[a]), hi[a] = fmax(hi[a], p[a]);
         double best = INFINITY;
-        for (int j = 0; j < d->n_bones; j++) {
+        for (int j = 0; reach && j < d->n_bones; j++) {
             int q = d->parents[j] >= 0 ? d->parents[j] : j;
             best = fmin(best, segment_dist2(p, joints + 3 * q, joints + 3 * j));
         }
-        worst = fmax(worst, best);
+        if (reach) worst = fmax(worst, best);
     }
     ins_io_mesh_free(&mesh);
-    *reach = sqrt(worst);
-    if (!isfinite(*reach)) return ins_fail(INS_ERR_FORMAT, "%s: the body's reach is not finite", path);
+    *size = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
+    if (!(*size > 0) || !isfinite(*size)) return ins_fail(INS_ERR_FORMAT, "%s has no extent", path);
+    if (reach) *reach = sqrt(worst);
+    if (reach && !isfinite(*reach)) return ins_fail(INS_ERR_FORMAT, "%s: the body's reach is not finite", path);
     return INS_OK;
+}
+
+ins_status ins_dataset_body_size(const ins_dataset *d, double *size) { return measure_body(d, size, NULL); }
+
+ins_status ins_dataset_reach(const ins_dataset *d, double *reach)
+{
+    double size;
+    return measure_body(d, &size, reach);
 }
 
 ins_status ins_dataset_normalize_model(ins_model *m, const ins_dataset *d)
 {
-    double size;
-    ins_status s = ins_dataset_body_size(d, &size);
-    if (s) return s;
-    double reach;
+    double size, reach;
+    ins_status s = measure_body(d, &size, &reach);
     if (!s) s = ins_model_set_normalization(m, ins_dataset_rest_joints(d), (float)(INS_BODY_SIZE / size));
-    if (!s) s = ins_dataset_reach(d, &reach);
     if (!s) s = ins_model_set_reach(m, (float)reach);
     return s;
 }
