@@ -38,6 +38,9 @@ static const char *help =
     "  --lr-decay F          cosine decay of the learning rates to F times their value at the\n"
     "                        end of the run (--steps, or --time-limit when that ends it first);\n"
     "                        default: none, constant after the warm-up as in the paper\n"
+    "  --lr-pins LR          the PINs' learning rate (default 1e-4, the paper's; the rest 1e-3)\n"
+    "  --warmup-steps N      linear warm-up from 0.2 of the rates (default: tiny 20, small 200,\n"
+    "                        paper 2400; snarf and snarf-nc none)\n"
     "  --surface-fraction F  share of near-surface points in a batch, the rest uniform in the\n"
     "                        box (default 0.5); fixed when the model is created\n"
     "  --frame-points N      labelled points sampled (and cached) per training frame, half near\n"
@@ -150,6 +153,8 @@ int cmd_train(int argc, char **argv)
                                          {"bootstrap-steps", required_argument, 0, 'B'},
                                          {"bootstrap-rule", required_argument, 0, 'R'},
                                          {"lr-decay", required_argument, 0, 'D'},
+                                         {"lr-pins", required_argument, 0, 'I'},
+                                         {"warmup-steps", required_argument, 0, 'W'},
                                          {"time-limit", required_argument, 0, 'T'},
                                          {"surface-fraction", required_argument, 0, 'F'},
                                          {"frame-points", required_argument, 0, 'N'},
@@ -161,7 +166,8 @@ int cmd_train(int argc, char **argv)
     const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
     const char *eval_data = NULL, *rule = NULL;
     long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000, frame_points = 0;
-    double time_limit = 0, surface_fraction = -1, lr_final = -1;
+    double time_limit = 0, surface_fraction = -1, lr_final = -1, lr_pins = -1;
+    long warmup = -1;
     int resume = 0, progress = isatty(2), json = 0, init_lbs = 0, c;
     optind = 1;
     opterr = 0;
@@ -196,6 +202,12 @@ int cmd_train(int argc, char **argv)
         case 'D':
             if (!cli_parse_double(optarg, 1e-6, 1, &lr_final))
                 return cli_usage_error("train", "--lr-decay must be a factor in (0, 1]");
+            break;
+        case 'I':
+            if (!cli_parse_double(optarg, 1e-8, 1, &lr_pins)) return cli_usage_error("train", "--lr-pins must be a learning rate in (0, 1]");
+            break;
+        case 'W':
+            if (!cli_parse_int(optarg, 0, 100000000, &warmup)) return cli_usage_error("train", "--warmup-steps must be a non-negative integer");
             break;
         case 'T':
             if (!cli_parse_double(optarg, 1e-3, INFINITY, &time_limit))
@@ -240,8 +252,8 @@ int cmd_train(int argc, char **argv)
     if (!rc && resume && exists) {
         if ((s = ins_checkpoint_load(&m, out))) rc = cli_status_error("train", s);
         else rc = check_resumable(m, d, preset, variant, out);
-        if (!rc && (boot >= 0 || surface_fraction >= 0 || rule || lr_final >= 0))
-            rc = cli_usage_error("train", "--bootstrap-steps, --bootstrap-rule, --lr-decay and --surface-fraction are fixed when a model is created, not on --resume");
+        if (!rc && (boot >= 0 || surface_fraction >= 0 || rule || lr_final >= 0 || lr_pins >= 0 || warmup >= 0))
+            rc = cli_usage_error("train", "--bootstrap-steps, --bootstrap-rule, --lr-decay, --lr-pins, --warmup-steps and --surface-fraction are fixed when a model is created, not on --resume");
         if (!rc) p = ins_model_config(m)->preset;
     } else if (!rc) {
         ins_config cfg;
@@ -249,6 +261,8 @@ int cmd_train(int argc, char **argv)
         if (!rc && boot >= 0) cfg.bootstrap_steps = (int)boot;
         if (!rc && rule) cfg.bootstrap_nearest = !strcmp(rule, "nearest");
         if (!rc && lr_final >= 0) cfg.lr_final = (float)lr_final;
+        if (!rc && lr_pins >= 0) cfg.lr_pin = (float)lr_pins;
+        if (!rc && warmup >= 0) cfg.warmup_steps = (int)warmup;
         if (!rc && surface_fraction >= 0) cfg.surface_fraction = (float)surface_fraction;
         if (!rc && ((s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))) ||
                     (s = ins_dataset_normalize_model(m, d))))
