@@ -106,6 +106,9 @@ static inline size_t sample_chunk_end(long c, size_t n)
 /* ---- mesh -------------------------------------------------------------------------- */
 
 /* Indices in range, no face repeating a vertex, finite vertices, V > 0, F > 0. */
+/* Area of the triangle a, b, c (double arithmetic; poisson.c). */
+double sample_triangle_area(const float *a, const float *b, const float *c);
+
 ins_sample_status sample_mesh_validate(const float *vertices, size_t num_vertices,
                                        const uint32_t *faces, size_t num_faces);
 

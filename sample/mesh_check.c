@@ -134,18 +134,6 @@ typedef struct open_edge {
     int32_t net;
 } open_edge;
 
-static double triangle_area(const float *a, const float *b, const float *c)
-{
-    double e1[3], e2[3];
-    for (int k = 0; k < 3; k++) {
-        e1[k] = (double)b[k] - a[k];
-        e2[k] = (double)c[k] - a[k];
-    }
-    double n0 = e1[1] * e2[2] - e1[2] * e2[1], n1 = e1[2] * e2[0] - e1[0] * e2[2],
-           n2 = e1[0] * e2[1] - e1[1] * e2[0];
-    return 0.5 * sqrt(n0 * n0 + n1 * n1 + n2 * n2);
-}
-
 /* Loops, length and vector areas of the open edges oe[n]: fills those fields of r.
  * Returns 0 when out of memory. */
 static int measure_boundary(ins_sample_mesh_report *r, const open_edge *oe, size_t n,
@@ -214,7 +202,7 @@ ins_sample_status ins_sample_mesh_inspect(ins_sample_mesh_report *report, const 
     size_t m = 0;
     for (size_t f = 0; f < num_faces; f++) {
         const uint32_t *t = faces + 3 * f;
-        r->area += triangle_area(vertices + 3 * (size_t)t[0], vertices + 3 * (size_t)t[1],
+        r->area += sample_triangle_area(vertices + 3 * (size_t)t[0], vertices + 3 * (size_t)t[1],
                                  vertices + 3 * (size_t)t[2]);
         for (int k = 0; k < 3; k++) {
             uint32_t a = canon[t[k]], b = canon[t[(k + 1) % 3]];

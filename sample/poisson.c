@@ -275,14 +275,7 @@ ins_sample_status ins_sample_poisson_surface(float *points, size_t n, double *sp
         const float *a = vertices + 3 * (size_t)faces[3 * f],
                     *b = vertices + 3 * (size_t)faces[3 * f + 1],
                     *c = vertices + 3 * (size_t)faces[3 * f + 2];
-        double e1[3], e2[3];
-        for (int k = 0; k < 3; k++) {
-            e1[k] = (double)b[k] - a[k];
-            e2[k] = (double)c[k] - a[k];
-        }
-        double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2],
-               z = e1[0] * e2[1] - e1[1] * e2[0];
-        area += 0.5 * sqrt(x * x + y * y + z * z);
+        area += sample_triangle_area(a, b, c);
         cdf[f] = area;
     }
     if (!(area > 0) || !isfinite(area)) {
@@ -341,4 +334,16 @@ done:
     free(g.cell);
     free(g.start);
     return status;
+}
+
+double sample_triangle_area(const float *a, const float *b, const float *c)
+{
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)b[k] - a[k];
+        e2[k] = (double)c[k] - a[k];
+    }
+    double n0 = e1[1] * e2[2] - e1[2] * e2[1], n1 = e1[2] * e2[0] - e1[0] * e2[2],
+           n2 = e1[0] * e2[1] - e1[1] * e2[0];
+    return 0.5 * sqrt(n0 * n0 + n1 * n1 + n2 * n2);
 }

@@ -278,12 +278,6 @@ static ins_status measure_body(const ins_dataset *d, double *size, double *reach
 
 ins_status ins_dataset_body_size(const ins_dataset *d, double *size) { return measure_body(d, size, NULL); }
 
-ins_status ins_dataset_reach(const ins_dataset *d, double *reach)
-{
-    double size;
-    return measure_body(d, &size, reach);
-}
-
 ins_status ins_dataset_normalize_model(ins_model *m, const ins_dataset *d)
 {
     double size, reach;

@@ -40,11 +40,9 @@ ins_status ins_dataset_body_size(const ins_dataset *d, double *size);
  * networks and initialisation were made for (SMPL in metres). */
 #define INS_BODY_SIZE 1.7
 ins_status ins_dataset_normalize_model(ins_model *m, const ins_dataset *d);
+/* It also sets the model's reach (ins_model_set_reach): the largest distance of a vertex
+ * of the same mesh from its nearest bone segment, the skeleton in that mesh's pose. */
 
-/* The body's reach (ins_model_set_reach), from the same mesh as its size and the skeleton
- * in that mesh's pose: the largest distance of a vertex from its nearest bone segment
- * (dataset units). ins_dataset_normalize_model sets it. */
-ins_status ins_dataset_reach(const ins_dataset *d, double *reach);
 
 /* "0-7,12,20-30" -> sorted distinct frame indices, each < n_frames. *out is malloc'd. */
 ins_status ins_frames_parse(const char *list, int n_frames, int **out, int *count);
