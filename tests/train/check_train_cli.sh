@@ -88,7 +88,11 @@ assert o["atlas"]["charts"] >= 1 and o["atlas"]["flipped_faces"] == 0 and 0 < o[
 assert o["texture_png"].endswith("c.texture.png") and o["texture_exr"].endswith("c.texture.exr"), o
 ' "$tmp/g.json"
 [ -s "$tmp/c.texture.png" ] && [ -s "$tmp/c.texture.exr" ] || { echo "extract wrote no texture images"; exit 1; }
-node "$here/../../tools/validator/validate.js" "$tmp/c.glb"
+if [ -f "$here/../../tools/validator/node_modules/gltf-validator/package.json" ]; then
+  node "$here/../../tools/validator/validate.js" "$tmp/c.glb"
+else
+  not_validated=1 # every other check still runs; the test then reports a skip
+fi
 # decimation keeps the surface closed and in one piece
 "$ins" extract --model "$tmp/c.safetensors" --res 48 --data "$tmp/data" --decimate 300 --out "$tmp/d.ply" --json > "$tmp/d.json"
 /usr/bin/python3 -c '
@@ -122,4 +126,8 @@ for args in "--out $tmp" "--fast"; do
   [ "$rc" = 2 ] && [ "$(printf '%s\n' "$msg" | wc -l)" = 1 ] || { echo "demo $args: exit $rc: $msg"; exit 1; }
   echo "ok: $msg"
 done
+if [ -n "${not_validated:-}" ]; then
+  echo "train cli: skipped: the glTF validator is not installed (scripts/install-deps.sh); every other check passed"
+  exit 77
+fi
 echo "train cli: ok"
