@@ -33,7 +33,7 @@ include(cmake/ins_dependencies.cmake)
 enable_testing()
 
 # Each part of the tree is added once it has its own CMakeLists.txt.
-foreach(dir IN ITEMS libins sample io mesher train synth draw atlas texprop baseline metrics cli tests bench examples fuzz)
+foreach(dir IN ITEMS util libins sample io mesher train synth draw atlas texprop baseline metrics cli tests bench examples fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

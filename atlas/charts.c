@@ -4,6 +4,7 @@
 #include "atlas_impl.h"
 
 #include <string.h>
+#include "union_find.h"
 
 /* ---------------------------------------------------------------- geometry */
 
@@ -388,24 +389,6 @@ int atlas_segment(const atlas_geom *g, double cos_max, int iterations, atlas_cha
 
 /* ---------------------------------------------------------------- topology */
 
-static uint32_t uf_find(uint32_t *parent, uint32_t x)
-{
-    while (parent[x] != x) {
-        parent[x] = parent[parent[x]];
-        x = parent[x];
-    }
-    return x;
-}
-
-static void uf_union(uint32_t *parent, uint32_t a, uint32_t b)
-{
-    a = uf_find(parent, a);
-    b = uf_find(parent, b);
-    if (a != b) {
-        parent[a > b ? a : b] = a < b ? a : b;
-    }
-}
-
 static int cmp_u32(const void *a, const void *b)
 {
     uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
@@ -459,10 +442,10 @@ int atlas_chart_is_disc(const atlas_geom *g, const atlas_chart *c)
         ne++;
         if (j - i == 1) {
             boundary++;
-            uf_union(parent, (uint32_t)index_of(verts, nv, (uint32_t)(edges[i].key >> 32)),
-                     (uint32_t)index_of(verts, nv, (uint32_t)edges[i].key));
+            ins_uf_union(parent, (uint32_t)index_of(verts, nv, (uint32_t)(edges[i].key >> 32)),
+                         (uint32_t)index_of(verts, nv, (uint32_t)edges[i].key));
         } else if (j - i == 2) {
-            uf_union(fparent, (uint32_t)(edges[i].corner / 3), (uint32_t)(edges[i + 1].corner / 3));
+            ins_uf_union(fparent, (uint32_t)(edges[i].corner / 3), (uint32_t)(edges[i + 1].corner / 3));
         } else {
             bad++;
         }
@@ -489,10 +472,10 @@ int atlas_chart_is_disc(const atlas_geom *g, const atlas_chart *c)
         i = j;
     }
     for (size_t i = 0; i < nv; i++) {
-        loops += on_boundary[i] && uf_find(parent, (uint32_t)i) == i;
+        loops += on_boundary[i] && ins_uf_find(parent, (uint32_t)i) == i;
     }
     for (size_t i = 0; i < n; i++) {
-        pieces += uf_find(fparent, (uint32_t)i) == i;
+        pieces += ins_uf_find(fparent, (uint32_t)i) == i;
     }
     long long chi = (long long)nv - (long long)ne + (long long)n;
     free(verts), free(edges), free(parent), free(fparent), free(on_boundary);
@@ -588,7 +571,7 @@ int atlas_chart_split(const atlas_geom *g, const atlas_chart *c, atlas_chart_lis
             int64_t nb = g->adj[3 * (size_t)sorted[i] + k];
             size_t j = nb >= 0 ? index_of(sorted, n, (uint32_t)nb) : SIZE_MAX;
             if (j != SIZE_MAX && side[j] == side[i]) {
-                uf_union(parent, (uint32_t)i, (uint32_t)j);
+                ins_uf_union(parent, (uint32_t)i, (uint32_t)j);
             }
         }
     }
@@ -596,10 +579,10 @@ int atlas_chart_split(const atlas_geom *g, const atlas_chart *c, atlas_chart_lis
     size_t first = out->count;
     int ok = 1;
     for (size_t i = 0; ok && i < n; i++) {
-        if (uf_find(parent, (uint32_t)i) == i) {
+        if (ins_uf_find(parent, (uint32_t)i) == i) {
             size_t size = 0;
             for (size_t j = i; j < n; j++) {
-                size += uf_find(parent, (uint32_t)j) == i;
+                size += ins_uf_find(parent, (uint32_t)j) == i;
             }
             uint32_t *faces = malloc(size * sizeof *faces);
             ok = faces && atlas_chart_list_push(out, faces, 0, c->axis);
@@ -607,7 +590,7 @@ int atlas_chart_split(const atlas_geom *g, const atlas_chart *c, atlas_chart_lis
         }
     }
     for (size_t i = 0; ok && i < n; i++) {
-        atlas_chart *piece = &out->charts[slot[uf_find(parent, (uint32_t)i)]];
+        atlas_chart *piece = &out->charts[slot[ins_uf_find(parent, (uint32_t)i)]];
         piece->faces[piece->num_faces++] = sorted[i];
     }
     (void)first;

@@ -26,6 +26,7 @@ set_target_properties(ins_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # tinygltf's symbols; the first library on the link line wins). gltf_probe.cpp
 # checks this at run time.
 target_link_libraries(ins_io PRIVATE
+  ins_util
   ins::openmesh
   ins::openexr
   ins::jansson

@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include "union_find.h"
 
 typedef struct weld_entry {
     double cell[3]; /* floor(p / tolerance), or p itself for tolerance 0 */
@@ -40,26 +41,6 @@ static size_t lower_bound(const weld_entry *entries, size_t n, const double cell
         }
     }
     return lo;
-}
-
-static uint32_t find_root(uint32_t *parent, uint32_t v)
-{
-    while (parent[v] != v) {
-        parent[v] = parent[parent[v]]; /* path halving */
-        v = parent[v];
-    }
-    return v;
-}
-
-static void unite(uint32_t *parent, uint32_t a, uint32_t b)
-{
-    a = find_root(parent, a);
-    b = find_root(parent, b);
-    if (a < b) {
-        parent[b] = a;
-    } else if (b < a) {
-        parent[a] = b;
-    }
 }
 
 size_t ins_io_weld_positions(uint32_t *map, const float *positions, size_t num_vertices,
@@ -109,7 +90,7 @@ size_t ins_io_weld_positions(uint32_t *map, const float *positions, size_t num_v
                         double d0 = (double)p[0] - q[0], d1 = (double)p[1] - q[1],
                                d2 = (double)p[2] - q[2];
                         if (d0 * d0 + d1 * d1 + d2 * d2 <= tol2) {
-                            unite(map, u, v);
+                            ins_uf_union(map, u, v);
                         }
                     }
                 }

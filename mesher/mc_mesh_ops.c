@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <string.h>
+#include "union_find.h"
 
 /* A directed edge as its undirected key (low index * n_vertices + high index) and whether
  * it runs from low to high. Sorted by key with an LSD radix sort (16-bit digits, as many
@@ -128,15 +129,6 @@ ins_mc_status ins_mc_euler_characteristic(int64_t *chi, const uint32_t *triangle
     return st;
 }
 
-static uint32_t find_root(uint32_t *parent, uint32_t x)
-{
-    while (parent[x] != x) {
-        parent[x] = parent[parent[x]];
-        x = parent[x];
-    }
-    return x;
-}
-
 ins_mc_status ins_mc_count_components(int64_t *n_components, const uint32_t *triangles,
                                       size_t n_triangles, size_t n_vertices)
 {
@@ -160,14 +152,12 @@ ins_mc_status ins_mc_count_components(int64_t *n_components, const uint32_t *tri
         }
         used[v[0]] = used[v[1]] = used[v[2]] = 1;
         for (int k = 1; k < 3; k++) {
-            uint32_t a = find_root(parent, v[0]), b = find_root(parent, v[k]);
-            if (a != b)
-                parent[a < b ? b : a] = a < b ? a : b;
+            ins_uf_union(parent, v[0], v[k]);
         }
     }
     int64_t n = 0;
     for (size_t i = 0; i < n_vertices; i++)
-        n += used[i] && find_root(parent, (uint32_t)i) == i;
+        n += used[i] && ins_uf_find(parent, (uint32_t)i) == i;
     *n_components = n;
     free(parent);
     free(used);

@@ -11,6 +11,6 @@ add_library(ins_sample STATIC
   cache.c
 )
 target_include_directories(ins_sample PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ins_sample PUBLIC ins::openmp m PRIVATE ins_io)
+target_link_libraries(ins_sample PUBLIC ins::openmp m PRIVATE ins_io ins_util)
 set_target_properties(ins_sample PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(ins::sample ALIAS ins_sample)

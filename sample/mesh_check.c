@@ -16,6 +16,7 @@
 #include "ins_sample_impl.h"
 
 #include <string.h>
+#include "union_find.h"
 
 ins_sample_status sample_mesh_validate(const float *vertices, size_t num_vertices,
                                        const uint32_t *faces, size_t num_faces)
@@ -110,23 +111,6 @@ static int weld_by_position(uint32_t *canon, const float *vertices, size_t nv)
     return 1;
 }
 
-/* Union-find over vertex indices, with path halving. */
-static uint32_t find_root(uint32_t *parent, uint32_t v)
-{
-    while (parent[v] != v) {
-        parent[v] = parent[parent[v]];
-        v = parent[v];
-    }
-    return v;
-}
-
-static void join(uint32_t *parent, uint32_t a, uint32_t b)
-{
-    a = find_root(parent, a);
-    b = find_root(parent, b);
-    if (a != b) parent[a < b ? b : a] = a < b ? a : b; /* the lower index is the root */
-}
-
 /* An edge of the surface's boundary: welded endpoints lo < hi and net direction (uses
  * lo -> hi minus uses hi -> lo, not 0). */
 typedef struct open_edge {
@@ -153,10 +137,10 @@ static int measure_boundary(ins_sample_mesh_report *r, const open_edge *oe, size
         parent[v] = (uint32_t)v;
         slot[v] = UINT32_MAX;
     }
-    for (size_t i = 0; i < n; i++) join(parent, oe[i].lo, oe[i].hi);
+    for (size_t i = 0; i < n; i++) ins_uf_union(parent, oe[i].lo, oe[i].hi);
     size_t loops = 0;
     for (size_t i = 0; i < n; i++) {
-        uint32_t root = find_root(parent, oe[i].lo);
+        uint32_t root = ins_uf_find(parent, oe[i].lo);
         if (slot[root] == UINT32_MAX) slot[root] = (uint32_t)loops++;
         double *x = acc + 3 * (size_t)slot[root];
         /* Relative to a vertex of the loop: a loop is a closed chain, so its vector area
