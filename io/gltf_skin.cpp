@@ -6,10 +6,13 @@
 // copy of its symbols, so ins::gltf must precede ins::draco on the link line;
 // check_linkage() refuses to run otherwise.
 //
-// Spaces: the glTF spec skins a mesh with inverse(G_mesh) G_joint IBM (G: global node
-// transforms), so everything here is expressed in the skinned mesh node's space: a
-// root joint's local transform is inverse(G_mesh) times the node transforms above it,
-// and the bind pose in that space is G'_joint = IBM^-1.
+// Spaces: the glTF spec places a skinned vertex v at G_joint IBM v in the scene (G: global
+// node transforms; the skinned mesh node's own transform is ignored), and the scene is in
+// metres with +Y up. Everything here is in scene space, so a character exported with its
+// armature scaled or turned to Y-up stands at its true size: the mesh is bound at
+// M v, where M = G_root IBM_root maps the file's bind space into the scene by the skeleton
+// root's default pose; a joint's rest transform is then M IBM^-1 and its scene-space
+// inverse bind matrix IBM M^-1, so B = G(t) IBM M^-1 takes a rest point M v to G(t) IBM v.
 //
 // Errors inside the loader throw gltf_error after ins_io_fail has recorded the
 // message; the extern "C" function catches it (and everything else) at the boundary.
@@ -372,7 +375,7 @@ struct loader {
     std::vector<int> joint_parent; // [J] skeleton order
     std::vector<int> skin_to_skel; // [J] skin index -> skeleton index
     std::vector<affine> ibm;       // [J] skeleton order
-    affine mesh_global{}, mesh_global_inv{};
+    affine bind_to_scene{}, scene_to_bind{}; // M and M^-1 (see the top of the file)
 
     void find_mesh_node()
     {
@@ -390,11 +393,6 @@ struct loader {
         if ((size_t)node.mesh >= model.meshes.size() || (size_t)node.skin >= model.skins.size()) {
             fail(INS_IO_STATUS_BAD_FILE, "%s: node %d refers to mesh %d and skin %d, which do "
                  "not exist", path, mesh_node, node.mesh, node.skin);
-        }
-        mesh_global = global_default(mesh_node);
-        if (!ins_io_affine_invert(mesh_global_inv.m, mesh_global.m)) {
-            fail(INS_IO_STATUS_BAD_FILE, "%s: the skinned mesh node %d has a singular transform",
-                 path, mesh_node);
         }
     }
 
@@ -467,11 +465,17 @@ struct loader {
                     from_column_major(m.data() + 16 * k, "inverse bind matrix", (int)k);
             }
         }
+        // Skeleton joint 0 is a root (parents come first).
+        bind_to_scene = global_default(joint_node[0]) * ibm[0];
+        if (!ins_io_affine_invert(scene_to_bind.m, bind_to_scene.m)) {
+            fail(INS_IO_STATUS_BAD_FILE, "%s: the root joint's default transform times its "
+                 "inverse bind matrix is singular", path);
+        }
     }
 
     // The joint's local transform in the skeleton from node-local transforms: the
     // nodes from the joint up to (not including) its parent joint's node; for a
-    // root, every node above it and then inverse(G_mesh).
+    // root, every node above it (scene space).
     affine joint_local(size_t j, const std::vector<affine> &node_local) const
     {
         int stop = joint_parent[j] >= 0 ? joint_node[(size_t)joint_parent[j]] : -1;
@@ -479,7 +483,7 @@ struct loader {
         for (int a = parent[(size_t)joint_node[j]]; a != stop; a = parent[(size_t)a]) {
             l = node_local[(size_t)a] * l;
         }
-        return stop < 0 ? mesh_global_inv * l : l;
+        return l;
     }
 
     void make_skeleton(ins_io_gltf_character *out)
@@ -491,10 +495,12 @@ struct loader {
         }
         std::vector<affine> rest(num);
         for (size_t j = 0; j < num; j++) {
-            if (!ins_io_affine_invert(rest[j].m, ibm[j].m)) {
+            affine bind{};
+            if (!ins_io_affine_invert(bind.m, ibm[j].m)) {
                 fail(INS_IO_STATUS_BAD_FILE, "%s: joint node %d has a singular inverse bind "
                      "matrix", path, joint_node[j]);
             }
+            rest[j] = bind_to_scene * bind;
         }
         for (size_t j = 0; j < num; j++) {
             const std::string &name = model.nodes[(size_t)joint_node[j]].name;
@@ -520,9 +526,9 @@ struct loader {
         out->inverse_bind = alloc<float>(12 * num);
         for (size_t j = 0; j < num; j++) {
             out->joint_nodes[j] = joint_node[j];
-            ins_io_affine_to_float(out->inverse_bind + 12 * j, ibm[j].m);
+            ins_io_affine_to_float(out->inverse_bind + 12 * j, (ibm[j] * scene_to_bind).m);
         }
-        ins_io_affine_to_float(out->mesh_to_world, mesh_global.m);
+        ins_io_affine_to_float(out->bind_to_scene, bind_to_scene.m);
     }
 
     template <class T> static T *alloc(size_t n)
@@ -734,8 +740,37 @@ struct loader {
         }
     }
 
+    // Positions to M v, normals to M^-T n renormalised (M may scale unevenly).
+    void mesh_to_scene()
+    {
+        const double *m = bind_to_scene.m, *n = scene_to_bind.m;
+        for (size_t v = 0; v < positions.size() / 3; v++) {
+            float *p = &positions[3 * v];
+            double q[3];
+            for (int r = 0; r < 3; r++) {
+                q[r] = m[4 * r] * p[0] + m[4 * r + 1] * p[1] + m[4 * r + 2] * p[2] + m[4 * r + 3];
+            }
+            for (int r = 0; r < 3; r++) {
+                p[r] = (float)q[r];
+            }
+        }
+        for (size_t v = 0; v < normals.size() / 3; v++) {
+            float *p = &normals[3 * v];
+            double q[3], len = 0;
+            for (int r = 0; r < 3; r++) {
+                q[r] = n[r] * p[0] + n[4 + r] * p[1] + n[8 + r] * p[2]; // (M^-1)^T
+                len += q[r] * q[r];
+            }
+            len = std::sqrt(len);
+            for (int r = 0; r < 3; r++) {
+                p[r] = len > 0 ? (float)(q[r] / len) : 0.0f; // a zero normal stays zero
+            }
+        }
+    }
+
     void make_mesh(ins_io_gltf_character *out)
     {
+        mesh_to_scene();
         size_t nv = positions.size() / 3, nf = faces.size() / 3;
         if (ins_io_mesh_alloc(&out->mesh, nv, nf, any_uvs) != INS_IO_STATUS_OK) {
             throw std::bad_alloc();

@@ -536,9 +536,10 @@ typedef struct ins_io_gltf_options {
 } ins_io_gltf_options;
 
 /* A skinned character from a glTF 2.0 file: the first node (in node order) that has
- * both a mesh and a skin. Everything is in that mesh node's space, where the mesh's
- * vertices are stored (the glTF spec ignores the skinned mesh node's own transform;
- * mesh_to_world gives its default global transform for placing the result). */
+ * both a mesh and a skin. Everything is in scene space (glTF: metres, +Y up), as a
+ * viewer shows it: the mesh bound where the skeleton root's default pose puts it
+ * (bind_to_scene, applied to the file's vertices); the skinned mesh node's own
+ * transform is ignored, as the glTF spec says. */
 typedef struct ins_io_gltf_character {
     /* The mesh as the file has it: the primitives (TRIANGLES) concatenated,
      * vertices split along UV seams. uvs (TEXCOORD_0) NULL when none has them. */
@@ -564,8 +565,10 @@ typedef struct ins_io_gltf_character {
      * the mesh is bound, and B = G(t) IBM from ins_io_motion_bones. */
     ins_io_skeleton skeleton;
     int *joint_nodes;          /* [J] the glTF node of each skeleton joint */
-    float *inverse_bind;       /* [J,3,4] the skin's inverse bind matrices, skeleton order */
-    float mesh_to_world[12];   /* [3,4] the mesh node's global transform, default pose */
+    float *inverse_bind;       /* [J,3,4] the inverse bind matrices in scene space, skeleton
+                                * order: the file's times bind_to_scene^-1 */
+    float bind_to_scene[12];   /* [3,4] M = G_root IBM_root (default pose): the file's
+                                * bind space to the scene */
 
     /* The nodes' own (un-animated) transforms as a one-frame motion (fps 0): the
      * pose the file shows without animation, usually but not necessarily the bind

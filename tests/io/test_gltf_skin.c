@@ -199,10 +199,18 @@ START_TEST(cesium_man_loads_and_welds_watertight)
         ck_assert_int_ge(c.skeleton.parents[j], 0);
         ck_assert_int_lt(c.skeleton.parents[j], j);
     }
-    /* Mesh space is Z-up (the file's Z_UP node turns it): the root joint is at the
-     * hips, 0.68 m up, inside the mesh's bounding box (0 .. 1.51 in z). */
-    ck_assert_float_eq_tol(c.skeleton.rest_joints[2], 0.679f, 2e-3f);
-    ck_assert_float_eq_tol(c.mesh_to_world[4 * 1 + 2], 1.0f, 1e-6f); /* z -> world y */
+    /* The file's vertices are Z-up; its Z_UP node turns them, so in scene space the
+     * character stands along +Y: the root joint at the hips, 0.68 m up, and the mesh
+     * from the soles (y = 0) to the top of the head (1.51). */
+    ck_assert_float_eq_tol(c.skeleton.rest_joints[1], 0.679f, 2e-3f);
+    ck_assert_float_eq_tol(c.bind_to_scene[4 * 1 + 2], 1.0f, 1e-6f); /* file z -> scene y */
+    float lo = INFINITY, hi = -INFINITY;
+    for (size_t v = 0; v < c.mesh.num_vertices; v++) {
+        lo = fminf(lo, c.mesh.positions[3 * v + 1]);
+        hi = fmaxf(hi, c.mesh.positions[3 * v + 1]);
+    }
+    ck_assert_float_eq_tol(lo, 0.0f, 0.02f);
+    ck_assert_float_eq_tol(hi, 1.51f, 0.02f);
 
     ck_assert_int_eq(c.num_animations, 1);
     ck_assert_int_eq(c.animation, 0);
@@ -237,8 +245,8 @@ START_TEST(cesium_man_bind_pose_reproduces_the_mesh)
     ck_assert_ptr_null(c.texture.pixels);
     int nj = c.skeleton.num_joints;
     float bones[19 * 12];
-    /* The nodes' own transforms are the bind configuration: joint matrices
-     * inverse(G_mesh) G_joint IBM are identities, and skinning gives back the mesh. */
+    /* The nodes' own transforms are the bind configuration: every joint's G_joint IBM is
+     * the same M, so the scene-space bones are identities and skinning gives back the mesh. */
     ck_assert_int_eq(c.node_pose.num_frames, 1);
     ck_assert_int_eq(ins_io_motion_bones(&c.skeleton, &c.node_pose, 0, bones), INS_IO_STATUS_OK);
     double err = skinning_error(&c, bones);
@@ -515,12 +523,16 @@ START_TEST(built_character_has_the_worked_answers)
     ck_assert_int_eq(c.skeleton.parents[1], 0);
     ck_assert_int_eq(c.joint_nodes[0], 1);
     ck_assert_int_eq(c.joint_nodes[1], 4);
-    float rest[6] = {0, 1, -5, 0, 3, -5};
+    /* Scene space: M = G_hip IBM_hip moves the file's vertices by (1, 0, 5), where the
+     * mesh node is; the joints stand where the node pose puts them. */
+    float rest[6] = {1, 1, 0, 1, 3, 0};
     for (int i = 0; i < 6; i++) {
         ck_assert_float_eq_tol(c.skeleton.rest_joints[i], rest[i], 1e-6f);
     }
-    ck_assert_float_eq(c.mesh_to_world[11], 5.0f);
-    ck_assert_float_eq(c.mesh_to_world[3], 1.0f);
+    ck_assert_float_eq(c.bind_to_scene[11], 5.0f);
+    ck_assert_float_eq(c.bind_to_scene[3], 1.0f);
+    ck_assert_float_eq(c.mesh.positions[3 * 1 + 0], 2.0f); /* file vertex (1, 0, 0) */
+    ck_assert_float_eq(c.mesh.positions[3 * 1 + 2], 5.0f);
     /* Joints remapped to skeleton order: vertex 0 is the hip's (file index 1). */
     ck_assert_uint_eq(c.joints[0], 0);
     ck_assert_uint_eq(c.joints[4 * 1], 0);
@@ -551,19 +563,19 @@ START_TEST(built_character_has_the_worked_answers)
     ck_assert_int_eq(c.motion.num_frames, 3);
     /* t = 0.5: root at (1, 0, 1.5) (Hermite: the midpoint plus (u^3 - 2u^2 + u) = 1/8
      * of the out-tangent (0, 0, 4)), hip still (0, 1, 0) (STEP), tip turned 45
-     * degrees (slerp). In mesh space G'_hip = T(-1, 0, -5) T(1, 0, 1.5) T(0, 1, 0) =
-     * T(0, 1, -3.5), so B_hip = T(0, 0, 1.5); G'_tip = [Rz45 | (0, 3, -3.5)], B_tip =
-     * [Rz45 | Rz45 (0, -3, 5) + (0, 3, -3.5)]. */
+     * degrees (slerp). In scene space G_hip = T(1, 0, 1.5) T(0, 1, 0) = T(1, 1, 1.5),
+     * so B_hip = G_hip T(1, 1, 0)^-1 = T(0, 0, 1.5); G_tip = [Rz45 | (1, 3, 1.5)], B_tip =
+     * [Rz45 | Rz45 (-1, -3, 0) + (1, 3, 1.5)]. */
     const float c45 = 0.70710678f;
     const float hip_half[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1.5f};
-    const float tip_half[12] = {c45, -c45, 0, 3 * c45, c45, c45, 0, 3 - 3 * c45, 0, 0, 1, 1.5f};
+    const float tip_half[12] = {c45, -c45, 0, 1 + 2 * c45, c45, c45, 0, 3 - 4 * c45, 0, 0, 1, 1.5f};
     ck_assert_int_eq(ins_io_motion_bones(&c.skeleton, &c.motion, 1, bones), INS_IO_STATUS_OK);
     check_bone(bones, hip_half);
     check_bone(bones + 12, tip_half);
     /* t = 1: root (1, 0, 2), hip (0, 3, 0), tip 90 degrees: B_hip = T(0, 2, 2),
-     * G'_tip = [Rz90 | (0, 5, -3)], B_tip = [Rz90 | (3, 0, 5) + (0, 5, -3)]. */
+     * G_tip = [Rz90 | (1, 5, 2)], B_tip = [Rz90 | Rz90 (-1, -3, 0) + (1, 5, 2)]. */
     const float hip_end[12] = {1, 0, 0, 0, 0, 1, 0, 2, 0, 0, 1, 2};
-    const float tip_end[12] = {0, -1, 0, 3, 1, 0, 0, 5, 0, 0, 1, 2};
+    const float tip_end[12] = {0, -1, 0, 4, 1, 0, 0, 4, 0, 0, 1, 2};
     ck_assert_int_eq(ins_io_motion_bones(&c.skeleton, &c.motion, 2, bones), INS_IO_STATUS_OK);
     check_bone(bones, hip_end);
     check_bone(bones + 12, tip_end);
