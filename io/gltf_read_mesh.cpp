@@ -173,6 +173,20 @@ struct draco_glb {
             if (!out->texture) throw std::bad_alloc();
             std::memcpy(out->texture, bytes, size);
             out->texture_size = size;
+        } else if (texture_image && json_is_string(json_object_get(texture_image, "uri"))) {
+            // A file beside the .glb (a glb-seq frame's shared texture.png), as tinygltf
+            // resolves it for the frames it reads itself; data: URIs are not read here.
+            std::string uri = json_string_value(json_object_get(texture_image, "uri"));
+            std::string file = path, dir = file.substr(0, file.find_last_of('/') + 1);
+            if (uri.compare(0, 5, "data:") != 0 && uri.find("..") == std::string::npos) {
+                ins_io_buffer b = {};
+                ins_io_status st = ins_io_file_read(&b, (dir + uri).c_str());
+                if (st != INS_IO_STATUS_OK) throw read_error{st};
+                const char *mime = ins_gltf::sniff_image_mime(b.data, b.size);
+                std::snprintf(out->texture_mime, sizeof out->texture_mime, "%s", mime ? mime : "");
+                out->texture = b.data;
+                out->texture_size = b.size;
+            }
         }
         return true;
     }

@@ -53,7 +53,7 @@ static size_t align4(size_t n)
 typedef enum piece_kind {
     PIECE_MEMORY,  /* `data`, `size` bytes */
     PIECE_FILE,    /* `size` bytes of `file` from its start */
-    PIECE_ONE_HOT, /* [frames, frames] floats, row k one-hot at k */
+    PIECE_ONE_HOT, /* [frames + 1, frames] floats, row k one-hot at min(k, frames - 1) */
 } piece_kind;
 
 typedef struct piece {
@@ -235,11 +235,12 @@ static int write_piece(FILE *f, const piece *p, uint8_t *chunk)
             done += n;
         }
     } else {
-        /* One row at a time in `chunk`: frames floats (<= COPY_CHUNK bytes, checked). */
+        /* One row at a time in `chunk`: frames floats (<= COPY_CHUNK bytes, checked). The
+         * last row, the clip's closing key, holds the last frame. */
         float *row = (float *)chunk;
-        for (int k = 0; ok && k < p->frames; k++) {
+        for (int k = 0; ok && k <= p->frames; k++) {
             memset(row, 0, (size_t)p->frames * sizeof(float));
-            row[k] = 1.0f;
+            row[k < p->frames ? k : p->frames - 1] = 1.0f;
             ok = write_all(f, row, (size_t)p->frames * sizeof(float));
         }
     }
@@ -360,7 +361,17 @@ static ins_io_status check_mesh(const ins_io_glb_mesh *m, const char *path)
                                i / 3, (unsigned)m->faces[i], nv);
         }
     }
-    if (m->texture_png) {
+    if (m->texture_uri) {
+        json_t *uri = json_string(m->texture_uri);
+        json_decref(uri);
+        if (!uri || !m->texture_uri[0]) {
+            return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: the texture URI must be non-empty UTF-8",
+                               path);
+        }
+        if (!m->uvs) {
+            return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: a texture needs uvs", path);
+        }
+    } else if (m->texture_png) {
         static const uint8_t signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
         if (m->texture_png_size < 8 || memcmp(m->texture_png, signature, 8) != 0) {
             return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: the texture is not PNG data", path);
@@ -477,11 +488,14 @@ static void add_material(glb *g, const ins_io_glb_mesh *m)
     json_t *pbr = json_object();
     set(g, pbr, "metallicFactor", json_real(0.0));
     set(g, pbr, "roughnessFactor", json_real(1.0));
-    if (m->texture_png) {
-        size_t offset = glb_memory(g, m->texture_png, m->texture_png_size);
-        size_t view = glb_view(g, offset, m->texture_png_size, 0);
+    if (m->texture_png || m->texture_uri) {
         json_t *image = json_object();
-        set(g, image, "bufferView", integer(view));
+        if (m->texture_uri) {
+            set(g, image, "uri", json_string(m->texture_uri));
+        } else {
+            size_t offset = glb_memory(g, m->texture_png, m->texture_png_size);
+            set(g, image, "bufferView", integer(glb_view(g, offset, m->texture_png_size, 0)));
+        }
         set(g, image, "mimeType", json_string("image/png"));
         json_t *images = json_array();
         append(g, images, image);
@@ -690,6 +704,25 @@ ins_io_status ins_io_glb_draco_write(const char *path, const ins_io_glb_mesh *me
     return status;
 }
 
+ins_io_status ins_io_vat_layout_make(ins_io_vat_layout *out, size_t num_vertices, int num_frames)
+{
+    INS_IO_ASSERT(out && num_vertices >= 1 && num_frames >= 1);
+    memset(out, 0, sizeof *out);
+    size_t width = num_vertices < INS_IO_VAT_MAX_WIDTH ? num_vertices : INS_IO_VAT_MAX_WIDTH;
+    size_t rows = (num_vertices + width - 1) / width;
+    if (rows * (size_t)num_frames > INS_IO_VAT_MAX_HEIGHT) {
+        return ins_io_fail(INS_IO_STATUS_BAD_INPUT,
+                           "a vertex-animation texture of %zu vertices and %d frames needs %zu rows, "
+                           "more than the %d a GPU takes: export at most %zu frames",
+                           num_vertices, num_frames, rows * (size_t)num_frames,
+                           INS_IO_VAT_MAX_HEIGHT, INS_IO_VAT_MAX_HEIGHT / rows);
+    }
+    out->width = (int)width;
+    out->rows_per_frame = (int)rows;
+    out->height = (int)rows * num_frames;
+    return INS_IO_STATUS_OK;
+}
+
 ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh, int num_frames,
                                    float fps, const char *positions_exr, const char *normals_exr)
 {
@@ -703,6 +736,12 @@ ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh
                            "%s: a vertex animation needs frames >= 1 and fps > 0 (got %d, %g)",
                            path, num_frames, (double)fps);
     }
+    ins_io_vat_layout layout;
+    if ((status = ins_io_vat_layout_make(&layout, mesh->num_vertices, num_frames)) != INS_IO_STATUS_OK) {
+        char why[512];
+        snprintf(why, sizeof why, "%s", ins_io_last_error());
+        return ins_io_fail(status, "%s: %s", path, why);
+    }
     json_t *positions = json_string(positions_exr), *normals = json_string(normals_exr);
     if (!positions || !normals || !positions_exr[0] || !normals_exr[0]) {
         json_decref(positions);
@@ -710,8 +749,10 @@ ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh
         return ins_io_fail(INS_IO_STATUS_BAD_INPUT,
                            "%s: the EXR file names must be non-empty UTF-8", path);
     }
-    json_t *vat = json_pack("{s:o,s:o,s:i,s:f,s:i}", "positions", positions, "normals", normals,
-                            "frames", num_frames, "fps", (double)fps, "uv_set", mesh->uvs ? 1 : 0);
+    json_t *vat = json_pack("{s:o,s:o,s:i,s:f,s:i,s:i,s:i,s:i}", "positions", positions, "normals",
+                            normals, "frames", num_frames, "fps", (double)fps, "uv_set",
+                            mesh->uvs ? 1 : 0, "width", layout.width, "rows_per_frame",
+                            layout.rows_per_frame, "height", layout.height);
     json_t *extras = vat ? json_pack("{s:o}", "ins_vat", vat) : NULL;
     size_t nv = mesh->num_vertices;
     float *uv1 = malloc(nv * 2 * sizeof(float));
@@ -721,8 +762,8 @@ ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh
         return ins_io_fail(INS_IO_STATUS_NO_MEMORY, "%s: out of memory", path);
     }
     for (size_t v = 0; v < nv; v++) {
-        uv1[2 * v] = (float)((v + 0.5) / (double)nv);
-        uv1[2 * v + 1] = 0.5f;
+        uv1[2 * v] = (float)(((double)(v % (size_t)layout.width) + 0.5) / layout.width);
+        uv1[2 * v + 1] = (float)(((double)(v / (size_t)layout.width) + 0.5) / layout.height);
     }
     status = write_static(path, mesh, uv1, extras);
     free(uv1);
@@ -772,6 +813,7 @@ void ins_io_anim_glb_abort(ins_io_anim_glb *w)
     free((void *)w->mesh.colors);
     free((void *)w->mesh.faces);
     free((void *)w->mesh.texture_png);
+    free((void *)w->mesh.texture_uri);
     free(w->base_normals);
     free(w->scratch);
     free(w->normal_scratch);
@@ -813,6 +855,9 @@ ins_io_status ins_io_anim_glb_open(ins_io_anim_glb **out, const char *path,
     w->mesh.colors = copy_of(canonical->colors, nv * 3 * sizeof(float));
     w->mesh.faces = copy_of(canonical->faces, nf * 3 * sizeof(uint32_t));
     w->mesh.texture_png = copy_of(canonical->texture_png, canonical->texture_png_size);
+    w->mesh.texture_uri = canonical->texture_uri
+                              ? copy_of(canonical->texture_uri, strlen(canonical->texture_uri) + 1)
+                              : NULL;
     w->base_normals = malloc(nv * 3 * sizeof(float));
     w->scratch = malloc(nv * 6 * sizeof(float));
     w->normal_scratch = malloc(nv * 3 * sizeof(float));
@@ -822,7 +867,8 @@ ins_io_status ins_io_anim_glb_open(ins_io_anim_glb **out, const char *path,
     w->linear = options && options->linear;
     if (!w->path || !w->mesh.positions || (canonical->uvs && !w->mesh.uvs) ||
         (canonical->colors && !w->mesh.colors) || !w->mesh.faces ||
-        (canonical->texture_png && !w->mesh.texture_png) || !w->base_normals || !w->scratch ||
+        (canonical->texture_png && !w->mesh.texture_png) ||
+        (canonical->texture_uri && !w->mesh.texture_uri) || !w->base_normals || !w->scratch ||
         !w->normal_scratch || !w->bounds) {
         ins_io_anim_glb_abort(w);
         return ins_io_fail(INS_IO_STATUS_NO_MEMORY, "%s: out of memory", path);
@@ -958,7 +1004,7 @@ ins_io_status ins_io_anim_glb_commit(ins_io_anim_glb *w)
     glb g;
     glb_init(&g);
     prepared p;
-    float *times = glb_own(&g, malloc(nt * sizeof(float)));
+    float *times = glb_own(&g, malloc((nt + 1) * sizeof(float)));
     status = times ? prepare(&g, m, &p, w->path)
                    : ins_io_fail(INS_IO_STATUS_NO_MEMORY, "%s: out of memory", w->path);
     if (status == INS_IO_STATUS_OK) {
@@ -968,7 +1014,7 @@ ins_io_status ins_io_anim_glb_commit(ins_io_anim_glb *w)
         size_t base = glb_piece(&g, (piece){.kind = PIECE_FILE,
                                             .file = w->frames,
                                             .size = 2 * frame_bytes * nt});
-        json_t *targets = json_array(), *weights = json_array();
+        json_t *targets = json_array(), *weights = json_array(), *names = json_array();
         for (size_t k = 0; k < nt; k++) {
             size_t at = base + 2 * frame_bytes * k;
             size_t pv = glb_view(&g, at, frame_bytes, GL_ARRAY_BUFFER);
@@ -980,23 +1026,34 @@ ins_io_status ins_io_anim_glb_commit(ins_io_anim_glb *w)
             set(&g, target, "NORMAL",
                 integer(glb_accessor(&g, (long)nvw, GL_FLOAT, nv, "VEC3", NULL, NULL, 3)));
             append(&g, targets, target);
-            append(&g, weights, json_real(0.0));
+            /* Frame 0 by default: a viewer that does not play shows a pose of the motion,
+             * not the canonical one, which never occurs in it. */
+            append(&g, weights, json_real(k == 0 ? 1.0 : 0.0));
+            char name[32];
+            snprintf(name, sizeof name, "frame_%06zu", k);
+            append(&g, names, json_string(name));
         }
         set(&g, primitive, "targets", targets);
         json_t *mesh = mesh_with(&g, primitive);
         set(&g, mesh, "weights", weights);
+        json_t *extras = json_object();
+        set(&g, extras, "targetNames", names); /* the convention three.js and Blender read */
+        set(&g, mesh, "extras", extras);
         add_material(&g, m);
         add_scene(&g, mesh);
 
-        for (size_t k = 0; k < nt; k++) {
+        /* Keys at k / fps and a closing key at frames / fps holding the last frame: players
+         * take a clip's length from its last key, so without it a loop would last
+         * (frames - 1) / fps and show the last frame for no time (DESIGN.md). */
+        for (size_t k = 0; k <= nt; k++) {
             times[k] = (float)((double)k / w->fps);
         }
-        size_t input = glb_float_accessor(&g, times, nt, 1, "SCALAR", 1, 0);
-        size_t weights_size = nt * nt * sizeof(float);
+        size_t input = glb_float_accessor(&g, times, nt + 1, 1, "SCALAR", 1, 0);
+        size_t weights_size = (nt + 1) * nt * sizeof(float);
         size_t wo = glb_piece(&g, (piece){.kind = PIECE_ONE_HOT, .size = weights_size,
                                           .frames = w->num_frames});
         size_t output = glb_accessor(&g, (long)glb_view(&g, wo, weights_size, 0), GL_FLOAT,
-                                     nt * nt, "SCALAR", NULL, NULL, 0);
+                                     (nt + 1) * nt, "SCALAR", NULL, NULL, 0);
         json_t *animation = json_pack(
             "{s:s,s:[{s:i,s:{s:i,s:s}}],s:[{s:I,s:s,s:I}]}", "name", "ins", "channels",
             "sampler", 0, "target", "node", 0, "path", "weights", "samplers", "input",

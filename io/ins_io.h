@@ -181,8 +181,8 @@ typedef struct ins_io_image {
 void ins_io_image_free(ins_io_image *image);
 
 /* Writes `image` as a scanline OpenEXR file, float32, ZIP compression (lossless).
- * channel_names[c] names channel c ("R", "G", "B", "A"; or "X", "Y", "Z" for
- * vertex-animation textures); names must be distinct. */
+ * channel_names[c] names channel c ("R", "G", "B", "A" for what viewers should read as
+ * a colour image, vertex-animation textures included); names must be distinct. */
 ins_io_status ins_io_exr_write(const char *path, const ins_io_image *image,
                                const char *const *channel_names);
 
@@ -329,6 +329,10 @@ typedef struct ins_io_glb_mesh {
     size_t num_faces;
     const uint8_t *texture_png; /* encoded PNG (base colour, sRGB), or NULL: none */
     size_t texture_png_size;
+    const char *texture_uri;    /* or NULL; when set, the base colour image is this URI
+                                 * reference (a PNG the caller writes, e.g. "texture.png"
+                                 * beside the .glb; non-empty UTF-8) instead of texture_png,
+                                 * which is then ignored: a sequence shares one texture */
 } ins_io_glb_mesh;
 
 /* One static mesh: POSITION (with min/max), NORMAL, TEXCOORD_0 when uvs, COLOR_0 when
@@ -348,9 +352,12 @@ ins_io_status ins_io_glb_draco_write(const char *path, const ins_io_glb_mesh *me
 
 /* An animated mesh written frame by frame: the canonical mesh plus one morph target per
  * frame (POSITION and NORMAL deltas from the canonical mesh, POSITION with min/max),
- * mesh weights all 0, and one animation whose sampler's input is the frame times k / fps
- * and output the weights, one-hot per frame ([num_frames, num_frames] floats), driving
- * the node's "weights". Memory stays O(V + F + num_frames): each frame's deltas go to
+ * named frame_000000, ... in the mesh's extras.targetNames, mesh weights those of frame 0
+ * (1, 0, ..., 0: a viewer that does not play shows the motion's first pose), and one
+ * animation whose sampler's input is the frame times k / fps, k = 0 .. num_frames, and
+ * output the weights, one-hot per frame ([num_frames + 1, num_frames] floats; the closing
+ * key at num_frames / fps holds the last frame, so the clip lasts num_frames / fps),
+ * driving the node's "weights". Memory stays O(V + F + num_frames): each frame's deltas go to
  * an unlinked temporary file beside `path` as they come, and the .glb is assembled
  * at commit. */
 typedef struct ins_io_anim_glb ins_io_anim_glb;
@@ -383,13 +390,33 @@ ins_io_status ins_io_anim_glb_commit(ins_io_anim_glb *w);
 /* Frees `w`, leaving no output (any old file intact); NULL is a no-op. */
 void ins_io_anim_glb_abort(ins_io_anim_glb *w);
 
+/* The texel layout of a vertex-animation texture (VAT) of V vertices and F frames: the
+ * image is `width` = min(V, INS_IO_VAT_MAX_WIDTH) texels wide; vertex i of frame f is
+ * texel (i mod width, f * rows_per_frame + i div width), rows_per_frame = ceil(V / width),
+ * so the image is width x F * rows_per_frame (row 0 at the top). */
+#define INS_IO_VAT_MAX_WIDTH 4096
+/* The most rows a VAT may have: the texture size every WebGL 2 / desktop GPU takes. */
+#define INS_IO_VAT_MAX_HEIGHT 16384
+
+typedef struct ins_io_vat_layout {
+    int width, rows_per_frame, height;
+} ins_io_vat_layout;
+
+/* The layout of V >= 1 vertices and F >= 1 frames; INS_IO_STATUS_BAD_INPUT (with a
+ * message naming the most frames that fit) when the height would pass
+ * INS_IO_VAT_MAX_HEIGHT. */
+ins_io_status ins_io_vat_layout_make(ins_io_vat_layout *out, size_t num_vertices, int num_frames);
+
 /* The canonical mesh for a vertex-animation-texture player: as ins_io_glb_write plus
- * TEXCOORD_1 = ((i + 0.5) / V, 0.5) for vertex i (the texel column of the vertex in
- * the EXR textures, one row per frame; TEXCOORD_0 when the mesh has no UVs, since glTF
- * allows no gap in the sets), and the mesh's extras
+ * TEXCOORD_1 = the centre of vertex i's texel in frame 0 of the layout above,
+ * ((i mod width + 0.5) / width, (i div width + 0.5) / height) (TEXCOORD_0 when the mesh
+ * has no UVs, since glTF allows no gap in the sets); frame f's texel is that plus
+ * (0, f / F). The mesh's extras hold
  * {"ins_vat": {"positions": positions_exr, "normals": normals_exr, "frames": num_frames,
- * "fps": fps, "uv_set": 1 or 0}}. The EXR names are stored as given (relative to the .glb, by convention),
- * non-empty UTF-8; num_frames >= 1, fps > 0 finite, else INS_IO_STATUS_BAD_INPUT. */
+ * "fps": fps, "uv_set": 1 or 0, "width", "rows_per_frame", "height"}}; the EXR images'
+ * channels R, G, B are x, y, z. The EXR names are stored as given (relative to the .glb,
+ * by convention), non-empty UTF-8; num_frames >= 1, fps > 0 finite, and the layout must
+ * fit (ins_io_vat_layout_make), else INS_IO_STATUS_BAD_INPUT. */
 ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh,
                                    int num_frames, float fps, const char *positions_exr,
                                    const char *normals_exr);

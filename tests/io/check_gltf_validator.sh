@@ -3,7 +3,8 @@
 # 0 warnings (infos allowed):
 #     check_gltf_validator.sh GLTF_WRITE_SAMPLES VALIDATOR_DIR
 # GLTF_WRITE_SAMPLES writes one file of each kind (static textured, plain, 32-bit
-# indices, Draco, animated STEP/LINEAR with 60 morph targets, VAT); VALIDATOR_DIR is
+# indices, Draco, animated STEP/LINEAR with 60 morph targets, VAT narrow and wrapped into
+# rows, static and Draco frames whose texture is a URI beside them); VALIDATOR_DIR is
 # tools/validator, whose node_modules scripts/install-deps.sh installs. A broken file
 # must fail, or the check would be checking nothing.
 set -euo pipefail
@@ -26,8 +27,8 @@ trap 'rm -rf "$work"' EXIT
 
 "$samples" "$work"
 files=("$work"/*.glb)
-if ((${#files[@]} < 10)); then
-  echo "check_gltf_validator: expected 10 sample files, got ${#files[@]}" >&2
+if ((${#files[@]} < 13)); then
+  echo "check_gltf_validator: expected 13 sample files, got ${#files[@]}" >&2
   exit 1
 fi
 node "$validator/validate.js" "${files[@]}"

@@ -262,6 +262,9 @@ bool load_draco(const char *path, gltf_readback *rb)
         const char *mime =
             json_string_value(json_object_get(at(get(g, "images"), as_size(get(texture, "source"))), "mimeType"));
         std::snprintf(rb->image_mime, sizeof rb->image_mime, "%s", mime ? mime : "");
+        const char *uri =
+            json_string_value(json_object_get(at(get(g, "images"), as_size(get(texture, "source"))), "uri"));
+        std::snprintf(rb->image_uri, sizeof rb->image_uri, "%s", uri ? uri : "");
     }
     json_t *ext = get(get(prim, "extensions"), "KHR_draco_mesh_compression");
     json_t *ids = get(ext, "attributes");
@@ -350,6 +353,7 @@ void load(const char *path, gltf_readback *rb)
             const tinygltf::Texture &t = m.textures.at(rb->base_color_texture);
             const tinygltf::Image &image = m.images.at(t.source);
             std::snprintf(rb->image_mime, sizeof rb->image_mime, "%s", image.mimeType.c_str());
+            std::snprintf(rb->image_uri, sizeof rb->image_uri, "%s", image.uri.c_str());
             rb->image_width = image.width;
             rb->image_height = image.height;
             if (t.sampler >= 0) {
@@ -425,6 +429,19 @@ void load(const char *path, gltf_readback *rb)
                       vat.Get("normals").Get<std::string>().c_str());
         rb->vat_frames = vat.Get("frames").GetNumberAsInt();
         rb->vat_fps = vat.Get("fps").GetNumberAsDouble();
+        rb->vat_width = vat.Get("width").GetNumberAsInt();
+        rb->vat_rows_per_frame = vat.Get("rows_per_frame").GetNumberAsInt();
+        rb->vat_height = vat.Get("height").GetNumberAsInt();
+    }
+    if (mesh.extras.Has("targetNames")) {
+        const tinygltf::Value &names = mesh.extras.Get("targetNames");
+        rb->num_target_names = (int)names.ArrayLen();
+        if (rb->num_target_names > 0) {
+            std::snprintf(rb->target_name0, sizeof rb->target_name0, "%s",
+                          names.Get(0).Get<std::string>().c_str());
+            std::snprintf(rb->target_name_last, sizeof rb->target_name_last, "%s",
+                          names.Get(rb->num_target_names - 1).Get<std::string>().c_str());
+        }
     }
 }
 

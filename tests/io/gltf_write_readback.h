@@ -29,6 +29,7 @@ typedef struct gltf_readback {
     int num_materials;
     int base_color_texture; /* -1 when none */
     char image_mime[32];
+    char image_uri[256]; /* "" when embedded */
     int image_width, image_height; /* decoded by TinyGLTF */
     int sampler_wrap_s, sampler_mag_filter;
 
@@ -38,6 +39,8 @@ typedef struct gltf_readback {
     float *target_min, *target_max;           /* [T,3] */
     size_t num_mesh_weights;
     float *mesh_weights;
+    int num_target_names;      /* the mesh's extras.targetNames */
+    char target_name0[32], target_name_last[32];
     int num_animations;
     char interpolation[16], channel_path[16];
     int channel_node;
@@ -59,6 +62,7 @@ typedef struct gltf_readback {
     char vat_positions[256], vat_normals[256];
     int vat_frames;
     double vat_fps;
+    int vat_width, vat_rows_per_frame, vat_height; /* its texel layout */
 } gltf_readback;
 
 /* 0 on success; else a message in `error`. */

@@ -87,6 +87,24 @@ int main(int argc, char **argv)
     bad |= ins_io_vat_glb_write(join(dir, "vat_plain.glb"), &plain, 60, 24.0f, "positions.exr",
                                 "normals.exr") != INS_IO_STATUS_OK &&
            failed("vat_plain.glb");
+    /* Past 4096 vertices: the rows wrap (the layout in the extras). */
+    ins_io_glb_mesh wide_plain = big.mesh;
+    wide_plain.uvs = NULL, wide_plain.colors = NULL, wide_plain.texture_png = NULL, wide_plain.texture_png_size = 0;
+    bad |= ins_io_vat_glb_write(join(dir, "vat_wide.glb"), &wide_plain, 30, 30.0f, "positions.exr",
+                                "normals.exr") != INS_IO_STATUS_OK &&
+           failed("vat_wide.glb");
+    /* A sequence's frames share texture.png beside them (the validator opens it). */
+    FILE *png = fopen(join(dir, "texture.png"), "wb");
+    bad |= (!png || fwrite(small.png.data, 1, small.png.size, png) != small.png.size) && failed("texture.png");
+    if (png) {
+        fclose(png);
+    }
+    ins_io_glb_mesh shared = small.mesh;
+    shared.texture_uri = "texture.png";
+    bad |= ins_io_glb_write(join(dir, "static_texture_uri.glb"), &shared) != INS_IO_STATUS_OK &&
+           failed("static_texture_uri.glb");
+    bad |= ins_io_glb_draco_write(join(dir, "draco_texture_uri.glb"), &shared, NULL) != INS_IO_STATUS_OK &&
+           failed("draco_texture_uri.glb");
     gltf_fixture_free(&small);
     gltf_fixture_free(&big);
     return bad ? 1 : 0;

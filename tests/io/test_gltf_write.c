@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 enum { GL_UNSIGNED_SHORT = 5123, GL_UNSIGNED_INT = 5125, GL_REPEAT = 10497, GL_LINEAR = 9729 };
 
@@ -301,10 +302,14 @@ START_TEST(anim_has_one_target_per_frame)
     ck_assert_uint_eq(rb.num_vertices, nv);
     ck_assert_float_eq(max_error(rb.positions, f.positions, 3 * nv), 0);
     ck_assert_int_eq(rb.num_targets, frames);
+    /* The default pose (no animation playing) is frame 0; targets are named. */
     ck_assert_uint_eq(rb.num_mesh_weights, frames);
     for (int k = 0; k < frames; k++) {
-        ck_assert_float_eq(rb.mesh_weights[k], 0);
+        ck_assert_float_eq(rb.mesh_weights[k], k == 0 ? 1.0f : 0.0f);
     }
+    ck_assert_int_eq(rb.num_target_names, frames);
+    ck_assert_str_eq(rb.target_name0, "frame_000000");
+    ck_assert_str_eq(rb.target_name_last, "frame_000006");
     float *frame = malloc(nv * 3 * sizeof(float));
     float *posed = malloc(nv * 3 * sizeof(float));
     float *normal = malloc(nv * 3 * sizeof(float));
@@ -332,20 +337,22 @@ START_TEST(anim_has_one_target_per_frame)
             ck_assert_float_eq(rb.target_max[3 * k + c], hi);
         }
     }
-    /* The animation: times k / fps, one-hot weights, STEP, on node 0's weights. */
+    /* The animation: times k / fps, one-hot weights, STEP, on node 0's weights, and a
+     * closing key at frames / fps that holds the last frame. */
     ck_assert_int_eq(rb.num_animations, 1);
     ck_assert_str_eq(rb.interpolation, "STEP");
     ck_assert_str_eq(rb.channel_path, "weights");
     ck_assert_int_eq(rb.channel_node, 0);
-    ck_assert_uint_eq(rb.num_times, frames);
+    ck_assert_uint_eq(rb.num_times, frames + 1);
     ck_assert(rb.times_have_bounds);
-    for (int k = 0; k < frames; k++) {
+    for (int k = 0; k <= frames; k++) {
         ck_assert_float_eq_tol(rb.times[k], k / 24.0f, 1e-6f);
     }
-    ck_assert_uint_eq(rb.num_outputs, (size_t)frames * frames);
-    for (int k = 0; k < frames; k++) {
+    ck_assert_uint_eq(rb.num_outputs, (size_t)(frames + 1) * frames);
+    for (int k = 0; k <= frames; k++) {
         for (int t = 0; t < frames; t++) {
-            ck_assert_float_eq(rb.outputs[k * frames + t], k == t ? 1.0f : 0.0f);
+            int hot = k < frames ? k : frames - 1;
+            ck_assert_float_eq(rb.outputs[k * frames + t], t == hot ? 1.0f : 0.0f);
         }
     }
     gltf_readback_free(&rb);
@@ -357,10 +364,47 @@ START_TEST(anim_has_one_target_per_frame)
     ck_assert_str_eq(rb.interpolation, "LINEAR");
     ck_assert_int_eq(rb.num_targets, 3);
     ck_assert_float_eq_tol(rb.times[2], 2 / 30.0f, 1e-6f);
+    ck_assert_float_eq_tol(rb.times[3], 3 / 30.0f, 1e-6f);
     gltf_readback_free(&rb);
     free(frame);
     free(posed);
     free(normal);
+    free(path);
+    ins_test_temp_dir_remove(dir);
+    gltf_fixture_free(&f);
+}
+END_TEST
+
+/* A looping player's clip lasts until its last key: that must be frames / fps (a 4 s
+ * kick, 120 frames at 30 fps, lasts 4 s, not 3.967 s), and the weights a player shows
+ * at any time t in [0, frames / fps) are frame floor(t fps)'s. */
+START_TEST(anim_loop_lasts_frames_over_fps)
+{
+    gltf_fixture f;
+    make(&f, 6, 0);
+    char *dir = ins_test_temp_dir_make();
+    char *path = ins_test_path_join(dir, "kick.glb");
+    const int frames = 120;
+    ins_io_anim_glb_options opt = {.fps = 30};
+    write_anim(dir, path, &f, frames, &opt, 0);
+    gltf_readback rb;
+    read_back(path, &rb);
+    ck_assert_uint_eq(rb.num_times, frames + 1);
+    ck_assert_float_eq(rb.times[0], 0.0f);
+    ck_assert_float_eq_tol(rb.times[rb.num_times - 1], 4.0f, 1e-6f);
+    /* STEP sampling at the middle of each frame's interval picks that frame. */
+    for (int k = 0; k < frames; k++) {
+        float t = (k + 0.5f) / 30.0f;
+        size_t key = 0;
+        while (key + 1 < rb.num_times && rb.times[key + 1] <= t) {
+            key++;
+        }
+        ck_assert_float_eq(rb.outputs[key * frames + k], 1.0f);
+    }
+    /* The default pose is frame 0. */
+    ck_assert_float_eq(rb.mesh_weights[0], 1.0f);
+    ck_assert_float_eq(rb.mesh_weights[1], 0.0f);
+    gltf_readback_free(&rb);
     free(path);
     ins_test_temp_dir_remove(dir);
     gltf_fixture_free(&f);
@@ -482,10 +526,14 @@ START_TEST(vat_mesh_has_texel_uvs_and_extras)
     read_back(path, &rb);
     size_t nv = f.mesh.num_vertices;
     ck_assert_ptr_nonnull(rb.uvs1);
+    /* Under INS_IO_VAT_MAX_WIDTH vertices: one row per frame, frame 0's row first. */
     for (size_t v = 0; v < nv; v++) {
         ck_assert_float_eq_tol(rb.uvs1[2 * v], (v + 0.5) / nv, 1e-7);
-        ck_assert_float_eq(rb.uvs1[2 * v + 1], 0.5f);
+        ck_assert_float_eq_tol(rb.uvs1[2 * v + 1], 0.5 / 48, 1e-7);
     }
+    ck_assert_int_eq(rb.vat_width, (int)nv);
+    ck_assert_int_eq(rb.vat_rows_per_frame, 1);
+    ck_assert_int_eq(rb.vat_height, 48);
     ck_assert_float_eq(max_error(rb.uvs0, f.uvs, 2 * nv), 0);
     ck_assert(rb.has_vat);
     ck_assert_str_eq(rb.vat_positions, "walk_positions.exr");
@@ -506,6 +554,88 @@ START_TEST(vat_mesh_has_texel_uvs_and_extras)
     ck_assert_int_eq(rb.vat_frames, 48);
     gltf_readback_free(&rb);
     free(path);
+    ins_test_temp_dir_remove(dir);
+    gltf_fixture_free(&f);
+}
+END_TEST
+
+/* 260 x 260 = 67,600 vertices wrap into rows of 4096: 17 rows a frame; TEXCOORD_1 is the
+ * centre of vertex i's texel (i mod 4096, i div 4096) in frame 0. */
+START_TEST(vat_wide_mesh_wraps_into_rows)
+{
+    gltf_fixture f;
+    make(&f, 260, 0);
+    size_t nv = f.mesh.num_vertices;
+    ins_io_vat_layout layout;
+    ck_assert_int_eq(ins_io_vat_layout_make(&layout, nv, 6), INS_IO_STATUS_OK);
+    ck_assert_int_eq(layout.width, 4096);
+    ck_assert_int_eq(layout.rows_per_frame, 17);
+    ck_assert_int_eq(layout.height, 6 * 17);
+    char *dir = ins_test_temp_dir_make();
+    char *path = ins_test_path_join(dir, "vat.glb");
+    ck_assert_msg(ins_io_vat_glb_write(path, &f.mesh, 6, 30.0f, "p.exr", "n.exr") == INS_IO_STATUS_OK, "%s",
+                  ins_io_last_error());
+    gltf_readback rb;
+    read_back(path, &rb);
+    ck_assert_int_eq(rb.vat_width, 4096);
+    ck_assert_int_eq(rb.vat_rows_per_frame, 17);
+    ck_assert_int_eq(rb.vat_height, 102);
+    for (size_t v = 0; v < nv; v += 997) {
+        ck_assert_int_eq((int)floor(rb.uvs1[2 * v] * 4096), (int)(v % 4096));
+        ck_assert_int_eq((int)floor(rb.uvs1[2 * v + 1] * 102), (int)(v / 4096));
+    }
+    gltf_readback_free(&rb);
+    /* 16384 rows at most: 963 frames of 17 rows fit, 964 do not, and nothing is written. */
+    ck_assert_int_eq(ins_io_vat_layout_make(&layout, nv, 963), INS_IO_STATUS_OK);
+    ck_assert_int_eq(ins_io_vat_layout_make(&layout, nv, 964), INS_IO_STATUS_BAD_INPUT);
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "at most 963 frames"));
+    char *other = ins_test_path_join(dir, "long.glb");
+    ck_assert_int_eq(ins_io_vat_glb_write(other, &f.mesh, 964, 30.0f, "p.exr", "n.exr"), INS_IO_STATUS_BAD_INPUT);
+    ck_assert_int_eq(ins_test_count_entries(dir), 1);
+    free(other);
+    free(path);
+    ins_test_temp_dir_remove(dir);
+    gltf_fixture_free(&f);
+}
+END_TEST
+
+/* texture_uri: the image is a URI beside the file, not embedded; the PNG given is ignored. */
+START_TEST(texture_uri_is_referenced_not_embedded)
+{
+    gltf_fixture f;
+    make(&f, 6, 0);
+    char *dir = ins_test_temp_dir_make();
+    char *png = ins_test_path_join(dir, "texture.png");
+    ins_test_write_file(png, f.png.data, f.png.size);
+    char *embedded = ins_test_path_join(dir, "embedded.glb"), *shared = ins_test_path_join(dir, "shared.glb");
+    ck_assert(ins_io_glb_write(embedded, &f.mesh) == INS_IO_STATUS_OK);
+    ins_io_glb_mesh m = f.mesh;
+    m.texture_uri = "texture.png";
+    ck_assert_msg(ins_io_glb_write(shared, &m) == INS_IO_STATUS_OK, "%s", ins_io_last_error());
+    gltf_readback rb;
+    read_back(shared, &rb);
+    ck_assert_str_eq(rb.image_uri, "texture.png");
+    ck_assert_int_eq(rb.image_width, 8); /* TinyGLTF found and decoded it beside the file */
+    gltf_readback_free(&rb);
+    struct stat a, b;
+    ck_assert_int_eq(stat(embedded, &a), 0);
+    ck_assert_int_eq(stat(shared, &b), 0);
+    ck_assert_int_ge(a.st_size - b.st_size, (off_t)f.png.size);
+    /* Draco frames too */
+    char *draco = ins_test_path_join(dir, "draco.glb");
+    ck_assert(ins_io_glb_draco_write(draco, &m, NULL) == INS_IO_STATUS_OK);
+    read_back(draco, &rb);
+    ck_assert_str_eq(rb.image_uri, "texture.png");
+    gltf_readback_free(&rb);
+    /* a URI needs uvs, and must be non-empty UTF-8 */
+    m.uvs = NULL;
+    ck_assert_int_eq(ins_io_glb_write(shared, &m), INS_IO_STATUS_BAD_INPUT);
+    m.uvs = f.mesh.uvs;
+    m.texture_uri = "";
+    ck_assert_int_eq(ins_io_glb_write(shared, &m), INS_IO_STATUS_BAD_INPUT);
+    m.texture_uri = "\xff.png";
+    ck_assert_int_eq(ins_io_glb_write(shared, &m), INS_IO_STATUS_BAD_INPUT);
+    free(draco), free(png), free(embedded), free(shared);
     ins_test_temp_dir_remove(dir);
     gltf_fixture_free(&f);
 }
@@ -621,9 +751,12 @@ static Suite *gltf_write_suite(void)
     tcase_add_test(tc, large_meshes_use_32_bit_indices);
     tcase_add_test(tc, draco_keeps_vertex_order_within_quantisation_step);
     tcase_add_test(tc, anim_has_one_target_per_frame);
+    tcase_add_test(tc, anim_loop_lasts_frames_over_fps);
     tcase_add_test(tc, anim_given_normals_and_sixty_targets);
     tcase_add_test(tc, anim_failures_leave_no_file);
     tcase_add_test(tc, vat_mesh_has_texel_uvs_and_extras);
+    tcase_add_test(tc, vat_wide_mesh_wraps_into_rows);
+    tcase_add_test(tc, texture_uri_is_referenced_not_embedded);
     tcase_add_test(tc, bad_input_leaves_the_old_file);
     tcase_add_test(tc, colours_are_clamped_and_the_input_kept);
     suite_add_tcase(s, tc);
