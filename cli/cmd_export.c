@@ -19,7 +19,8 @@
 static const char *help =
     "usage: ins export --model MODEL.safetensors --mesh CANONICAL.glb|.ply|.obj --motion SPEC\n"
     "                  [--data DIR] [--frames N] [--fps F] --format anim-glb|glb-seq|vat|ply\n"
-    "                  [--draco] --out PATH [--viewer] [--seed S] [--linear] [--progress] [--json]\n"
+    "                  [--draco] [--embed-texture] --out PATH [--viewer] [--seed S] [--linear]\n"
+    "                  [--progress] [--json]\n"
     "Repose the canonical mesh (from `ins extract`) into every frame of a motion with the\n"
     "model's closed-form repose pass, recompute its normals, and stream the frames to PATH.\n"
     "Every frame has the canonical mesh's vertices, faces and UVs, so its texture follows.\n"
@@ -41,24 +42,33 @@ static const char *help =
     "                 Giving --data never changes where the poses come from: only 'data' reads them.\n"
     "  --frames N     frames to export (default: as above)\n"
     "  --fps F        playback rate written to the files (default: the motion's, else 30)\n"
-    "  --format F     anim-glb: one .glb, a morph target per frame, weights animation\n"
-    "                 glb-seq:  folder of frame_000000.glb ... (textured)\n"
-    "                 vat:      folder of positions.exr, normals.exr (one row per frame, vertex\n"
-    "                           index along the row, channels X,Y,Z) and vat.glb that plays them\n"
+    "  --format F     anim-glb: one .glb, a morph target per frame (frame_NNNNNN), weights\n"
+    "                           animation lasting frames / fps, frame 0 the default pose\n"
+    "                 glb-seq:  folder of frame_000000.glb ... sharing texture.png beside them,\n"
+    "                           and sequence.json (frames, fps, file names)\n"
+    "                 vat:      folder of positions.exr, normals.exr (channels R,G,B = x,y,z;\n"
+    "                           vertex i of frame f at texel (i mod W, f*R + i div W), W =\n"
+    "                           min(vertices, 4096), R = ceil(vertices / W), at most 16384\n"
+    "                           rows) and vat.glb (layout in its extras) that plays them\n"
     "                 ply:      folder of frame_000000.ply ...\n"
     "  --draco        glb-seq only: KHR_draco_mesh_compression, sequential (vertex order kept),\n"
     "                 14 position bits, UV bits for half a texel of the texture (>= 12), 10 normal bits\n"
+    "  --embed-texture  glb-seq only: the texture in every frame (self-contained files) instead\n"
+    "                 of once in texture.png\n"
     "  --out PATH     the file (anim-glb) or folder; folders are built in PATH.tmp-XXXXXX and\n"
     "                 renamed at the end, replacing an earlier export (never other files)\n"
-    "  --viewer       anim-glb only: also write viewer.html and three/ beside PATH, a three.js page\n"
-    "                 that plays it (URL hash #t=0.5 shows that fraction of the animation, paused).\n"
+    "  --viewer       glb formats: also write viewer.html and three/ beside the .glb (anim-glb) or\n"
+    "                 in the folder (glb-seq, vat): a three.js page that plays it, with orbit\n"
+    "                 controls, play/pause and a time slider (URL hash #t=0.5 shows that fraction\n"
+    "                 of the animation, paused; the title turns 'ins viewer: ready' when drawn).\n"
     "                 three.js is copied from $INS_THREE_DIR when set, else from the source tree's\n"
     "                 tools/viewer/node_modules/three (npm ci --prefix tools/viewer)\n"
     "  --seed S       seed of the random motion (default 1)\n"
     "  --linear       anim-glb: interpolate linearly between frames (default: step)\n"
     "  --progress     progress (frames, fps, ETA) on standard error even when not a terminal\n"
     "  --json         one JSON object on standard output: frames, vertices, seconds,\n"
-    "                 seconds_per_frame, bytes, failed_vertices\n"
+    "                 seconds_per_frame, bytes (the export's), failed_vertices, viewer_bytes\n"
+    "                 (the viewer and its copy of three.js, 0 without --viewer)\n"
     "Vertices whose repose comes out non-finite keep their last good position; they are\n"
     "counted (failed_vertices) and reported on standard error.\n";
 
@@ -137,6 +147,7 @@ int cmd_export(int argc, char **argv)
                                          {"fps", required_argument, 0, 'r'},
                                          {"format", required_argument, 0, 'F'},
                                          {"draco", no_argument, 0, 'D'},
+                                         {"embed-texture", no_argument, 0, 'E'},
                                          {"out", required_argument, 0, 'o'},
                                          {"viewer", no_argument, 0, 'v'},
                                          {"seed", required_argument, 0, 's'},
@@ -148,7 +159,7 @@ int cmd_export(int argc, char **argv)
     const char *model = NULL, *mesh = NULL, *motion = NULL, *data = NULL, *format = NULL, *out = NULL;
     long frames = 0, seed = 1;
     double fps = 0;
-    int draco = 0, viewer = 0, linear = 0, progress = isatty(2), json = 0, c;
+    int draco = 0, embed = 0, viewer = 0, linear = 0, progress = isatty(2), json = 0, c;
     optind = 1;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -160,6 +171,7 @@ int cmd_export(int argc, char **argv)
         case 'F': format = optarg; break;
         case 'o': out = optarg; break;
         case 'D': draco = 1; break;
+        case 'E': embed = 1; break;
         case 'v': viewer = 1; break;
         case 'l': linear = 1; break;
         case 'P': progress = 1; break;
@@ -190,7 +202,8 @@ int cmd_export(int argc, char **argv)
     ins_status s;
     if ((s = ins_texprop_format_parse(format, &fmt))) return cli_status_error("export", s);
     if (draco && fmt != INS_TEXPROP_FORMAT_GLB_SEQ) return cli_usage_error("export", "--draco is for --format glb-seq only");
-    if (viewer && fmt != INS_TEXPROP_FORMAT_ANIM_GLB) return cli_usage_error("export", "--viewer is for --format anim-glb only");
+    if (embed && fmt != INS_TEXPROP_FORMAT_GLB_SEQ) return cli_usage_error("export", "--embed-texture is for --format glb-seq only");
+    if (viewer && fmt == INS_TEXPROP_FORMAT_PLY) return cli_usage_error("export", "--viewer plays the glb formats, not ply");
     if (fmt == INS_TEXPROP_FORMAT_ANIM_GLB && !cli_has_ext(out, ".glb"))
         return cli_usage_error("export", "--format anim-glb writes one file: --out must end in .glb");
     const char *three = viewer ? ins_texprop_viewer_three_dir() : NULL;
@@ -208,21 +221,22 @@ int cmd_export(int argc, char **argv)
     progress_state ps = {now_seconds(), 0};
     if (!rc) {
         ins_texprop_export_options eo = {.format = fmt, .draco = draco, .fps = (float)fps, .linear = linear,
+                                         .embed_texture = embed, .viewer_three_dir = three,
                                          .progress = progress ? show_progress : NULL, .progress_ctx = &ps};
         s = ins_texprop_export(out, m, &cm.c, mo, &eo, &rep);
         if (s && ps.shown) fputc('\n', stderr);
         if (s) rc = cli_status_error("export", s);
     }
-    if (!rc && viewer && (s = ins_texprop_viewer_write(out, three, &rep.bytes))) rc = cli_status_error("export", s);
     if (!rc && rep.failed_vertices)
         fprintf(stderr, "ins export: warning: %zu vertex positions in %d of %d frames came out non-finite and kept "
                 "their last good position\n", rep.failed_vertices, rep.failed_frames, rep.frames);
     if (!rc) {
         double spf = rep.frames ? rep.seconds / rep.frames : 0;
         if (json) {
-            json_t *o = json_pack("{sIsIsfsfsIsI}", "frames", (json_int_t)rep.frames, "vertices", (json_int_t)rep.vertices,
+            json_t *o = json_pack("{sIsIsfsfsIsIsI}", "frames", (json_int_t)rep.frames, "vertices", (json_int_t)rep.vertices,
                                   "seconds", rep.seconds, "seconds_per_frame", spf, "bytes", (json_int_t)rep.bytes,
-                                  "failed_vertices", (json_int_t)rep.failed_vertices);
+                                  "failed_vertices", (json_int_t)rep.failed_vertices, "viewer_bytes",
+                                  (json_int_t)rep.viewer_bytes);
             char *t = json_dumps(o, JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(6));
             puts(t);
             free(t);

@@ -8,11 +8,17 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <ftw.h>
+#include <jansson.h>
 #include <math.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
+
+/* A glb-seq folder's index (frame files, frame rate) and the texture its frames share. */
+#define SEQUENCE_INDEX "sequence.json"
+#define SEQUENCE_TEXTURE "texture.png"
 
 static const char *const format_names[INS_TEXPROP_FORMAT_COUNT] = {"anim-glb", "glb-seq", "vat", "ply"};
 
@@ -59,10 +65,14 @@ static uint64_t file_size(const char *path)
 
 /* ---- folders: built beside PATH, renamed into place ------------------------------------ */
 
-/* A name this module writes into a folder: frame_NNNNNN.ply/.glb, or a VAT file. */
+/* A name this module writes into a folder: frame_NNNNNN.ply/.glb, a VAT file, a
+ * sequence's index and shared texture, or the viewer (viewer.html, the folder three/). */
 static int is_export_file(const char *name)
 {
-    if (!strcmp(name, "positions.exr") || !strcmp(name, "normals.exr") || !strcmp(name, "vat.glb")) return 1;
+    static const char *const fixed[] = {"positions.exr", "normals.exr", "vat.glb", SEQUENCE_INDEX,
+                                        SEQUENCE_TEXTURE, "viewer.html", "three"};
+    for (size_t i = 0; i < sizeof fixed / sizeof *fixed; i++)
+        if (!strcmp(name, fixed[i])) return 1;
     if (strncmp(name, "frame_", 6)) return 0;
     const char *p = name + 6;
     int digits = 0;
@@ -83,7 +93,14 @@ static int is_export_folder(const char *dir)
     return ok;
 }
 
-/* Removes a folder this module made: its export files, then itself (best effort). */
+static int remove_entry(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+    (void)st, (void)ftw;
+    return (flag == FTW_DP ? rmdir(path) : unlink(path)), 0;
+}
+
+/* Removes a folder this module made: its export files, the viewer's three/ tree, then
+ * itself (best effort; no symbolic link is followed). */
 static void remove_export_folder(const char *dir)
 {
     DIR *d = opendir(dir);
@@ -93,7 +110,8 @@ static void remove_export_folder(const char *dir)
     while ((e = readdir(d)))
         if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
             snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-            unlink(path);
+            if (!strcmp(e->d_name, "three")) nftw(path, remove_entry, 16, FTW_DEPTH | FTW_PHYS);
+            else unlink(path);
         }
     closedir(d);
     rmdir(dir);
@@ -181,15 +199,18 @@ typedef struct {
     float fps;
     size_t V;
     uint64_t bytes;
-    float *vat_pos, *vat_nrm; /* vat: [F, V, 3] */
+    float *vat_pos, *vat_nrm; /* vat: [F * rows_per_frame, width, 3] (ins_io_vat_layout) */
+    ins_io_vat_layout vat;
     ins_io_anim_glb *anim;
+    const char *texture_uri; /* glb-seq: the shared texture's name, or NULL: embedded */
 } sink;
 
 static ins_io_glb_mesh glb_mesh(const sink *k, const float *positions, const float *normals)
 {
     ins_io_glb_mesh g = {.positions = positions, .normals = normals, .uvs = k->mesh->uvs,
                          .faces = k->mesh->faces, .num_vertices = k->V, .num_faces = k->mesh->num_faces,
-                         .texture_png = k->mesh->texture_png, .texture_png_size = k->mesh->texture_png_size};
+                         .texture_png = k->mesh->texture_png, .texture_png_size = k->mesh->texture_png_size,
+                         .texture_uri = k->texture_uri};
     return g;
 }
 
@@ -227,10 +248,21 @@ static ins_status sink_open(sink *k)
 {
     ins_texprop_format f = k->opt->format;
     if (f == INS_TEXPROP_FORMAT_VAT) {
-        size_t n = (size_t)k->F * k->V * 3;
-        k->vat_pos = malloc(sizeof(float) * n);
-        k->vat_nrm = malloc(sizeof(float) * n);
-        if (!k->vat_pos || !k->vat_nrm) return ins_fail(INS_ERR_NOMEM, "out of memory for the %d x %zu vertex-animation textures", k->F, k->V);
+        ins_io_status is = ins_io_vat_layout_make(&k->vat, k->V, k->F);
+        if (is) return io_fail(is);
+        /* zeroed: the texels past the last vertex of each frame's rows */
+        size_t n = (size_t)k->vat.height * k->vat.width * 3;
+        k->vat_pos = calloc(n, sizeof(float));
+        k->vat_nrm = calloc(n, sizeof(float));
+        if (!k->vat_pos || !k->vat_nrm) return ins_fail(INS_ERR_NOMEM, "out of memory for the %d x %d vertex-animation textures", k->vat.width, k->vat.height);
+    }
+    if (f == INS_TEXPROP_FORMAT_GLB_SEQ && k->mesh->texture_png && !k->opt->embed_texture) {
+        char file[4200];
+        snprintf(file, sizeof file, "%s/" SEQUENCE_TEXTURE, k->path);
+        ins_io_status is = ins_io_atomic_write(file, k->mesh->texture_png, k->mesh->texture_png_size);
+        if (is) return io_fail(is);
+        k->bytes += k->mesh->texture_png_size;
+        k->texture_uri = SEQUENCE_TEXTURE;
     }
     if (f == INS_TEXPROP_FORMAT_ANIM_GLB) {
         ins_status s = INS_OK;
@@ -256,10 +288,13 @@ static ins_status sink_frame(sink *k, int frame, const float *positions, const f
         is = ins_io_mesh_write(file, &om);
         break;
     }
-    case INS_TEXPROP_FORMAT_VAT:
-        memcpy(k->vat_pos + (size_t)frame * k->V * 3, positions, sizeof(float) * 3 * k->V);
-        memcpy(k->vat_nrm + (size_t)frame * k->V * 3, normals, sizeof(float) * 3 * k->V);
+    case INS_TEXPROP_FORMAT_VAT: {
+        /* a frame's rows hold its vertices in order, so one copy places them all */
+        size_t at = (size_t)frame * k->vat.rows_per_frame * k->vat.width * 3;
+        memcpy(k->vat_pos + at, positions, sizeof(float) * 3 * k->V);
+        memcpy(k->vat_nrm + at, normals, sizeof(float) * 3 * k->V);
         return INS_OK;
+    }
     case INS_TEXPROP_FORMAT_GLB_SEQ: {
         snprintf(file, sizeof file, "%s/frame_%06d.glb", k->path, frame);
         ins_io_glb_mesh g = glb_mesh(k, positions, normals);
@@ -284,13 +319,41 @@ static ins_status sink_frame(sink *k, int frame, const float *positions, const f
     return INS_OK;
 }
 
+/* sequence.json: what a player needs that the frames do not say (their rate, order and
+ * the texture they share). */
+static ins_status write_sequence_index(sink *k)
+{
+    json_t *files = json_array();
+    char name[64], file[4200];
+    for (int f = 0; files && f < k->F; f++) {
+        snprintf(name, sizeof name, "frame_%06d.glb", f);
+        if (json_array_append_new(files, json_string(name))) json_decref(files), files = NULL;
+    }
+    json_t *o = files ? json_pack("{s:s,s:i,s:f,s:o,s:b,s:o}", "format", "glb-seq", "frames", k->F, "fps", (double)k->fps,
+                                  "texture", k->texture_uri ? json_string(k->texture_uri) : json_null(),
+                                  "draco", k->opt->draco, "files", files)
+                      : NULL;
+    char *text = o ? json_dumps(o, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(9)) : NULL;
+    json_decref(o);
+    if (!text) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    snprintf(file, sizeof file, "%s/" SEQUENCE_INDEX, k->path);
+    size_t n = strlen(text);
+    ins_io_status is = ins_io_atomic_write(file, text, n);
+    free(text);
+    if (is) return io_fail(is);
+    k->bytes += n;
+    return INS_OK;
+}
+
 static ins_status sink_close(sink *k)
 {
     ins_io_status is = INS_IO_STATUS_OK;
     char file[4200];
     if (k->opt->format == INS_TEXPROP_FORMAT_VAT) {
-        static const char *const xyz[3] = {"X", "Y", "Z"};
-        ins_io_image img = {k->vat_pos, (int)k->V, k->F, 3};
+        /* R, G, B = x, y, z: what Blender and three.js's EXRLoader read as a colour image
+         * (X, Y, Z came out as one grey channel) */
+        static const char *const xyz[3] = {"R", "G", "B"};
+        ins_io_image img = {k->vat_pos, k->vat.width, k->vat.height, 3};
         snprintf(file, sizeof file, "%s/positions.exr", k->path);
         if (!(is = ins_io_exr_write(file, &img, xyz))) {
             k->bytes += file_size(file);
@@ -317,6 +380,7 @@ static ins_status sink_close(sink *k)
     }
     if (is) return io_fail(is);
     if (k->opt->format == INS_TEXPROP_FORMAT_VAT) k->bytes += file_size(file);
+    if (k->opt->format == INS_TEXPROP_FORMAT_GLB_SEQ) return write_sequence_index(k);
     return INS_OK;
 }
 
@@ -341,6 +405,11 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
     if (!*path) return ins_fail(INS_ERR_INVALID, "empty output path");
     if (opt->draco && opt->format != INS_TEXPROP_FORMAT_GLB_SEQ)
         return ins_fail(INS_ERR_INVALID, "Draco compression is for glb-seq only, not %s", format_names[opt->format]);
+    if (opt->embed_texture && opt->format != INS_TEXPROP_FORMAT_GLB_SEQ)
+        return ins_fail(INS_ERR_INVALID, "embedding the texture per frame is for glb-seq only, not %s",
+                        format_names[opt->format]);
+    if (opt->viewer_three_dir && opt->format == INS_TEXPROP_FORMAT_PLY)
+        return ins_fail(INS_ERR_INVALID, "the viewer plays glb formats (anim-glb, glb-seq, vat), not ply");
     if (!(opt->fps >= 0) || !isfinite(opt->fps)) return ins_fail(INS_ERR_INVALID, "fps must be positive");
     if (ins_texprop_motion_num_bones(motion) != ins_model_config(m)->n_bones)
         return ins_fail(INS_ERR_MISMATCH, "the motion has %d bones, the model %d", ins_texprop_motion_num_bones(motion),
@@ -356,7 +425,8 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
     char tmp[4200];
     int have_tmp = 0;
     double fps = opt->fps > 0 ? opt->fps : ins_texprop_motion_fps(motion) > 0 ? ins_texprop_motion_fps(motion) : 30;
-    sink k = {mesh, opt, path, ins_texprop_motion_num_frames(motion), (float)fps, V, 0, NULL, NULL, NULL};
+    sink k = {.mesh = mesh, .opt = opt, .path = path, .F = ins_texprop_motion_num_frames(motion),
+              .fps = (float)fps, .V = V};
     if (!pos || !nrm) s = ins_fail(INS_ERR_NOMEM, "out of memory");
     if (!s && folder) {
         snprintf(tmp, sizeof tmp, "%s.tmp-XXXXXX", path);
@@ -387,9 +457,17 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
     }
     if (!s) s = sink_close(&k);
     sink_free(&k);
+    /* A folder's viewer goes in with it (one rename publishes both); anim-glb's beside it. */
+    if (!s && folder && opt->viewer_three_dir) {
+        char target[4300];
+        snprintf(target, sizeof target, "%s/%s", tmp,
+                 opt->format == INS_TEXPROP_FORMAT_VAT ? "vat.glb" : SEQUENCE_INDEX);
+        s = ins_texprop_viewer_write(target, opt->viewer_three_dir, &rep.viewer_bytes);
+    }
     if (!s && folder) {
         if (!(s = commit_folder(tmp, path))) have_tmp = 0;
     }
+    if (!s && !folder && opt->viewer_three_dir) s = ins_texprop_viewer_write(path, opt->viewer_three_dir, &rep.viewer_bytes);
     if (have_tmp) remove_export_folder(tmp);
     rep.seconds = now_seconds() - t0;
     rep.vertices = V;

@@ -122,6 +122,11 @@ typedef struct ins_texprop_export_options { /* all zero: defaults */
     int draco;           /* glb-seq only: KHR_draco_mesh_compression */
     float fps;           /* playback rate; 0: the motion's, else 30 */
     int linear;          /* anim-glb: LINEAR weights interpolation instead of STEP */
+    int embed_texture;   /* glb-seq: the texture in every frame, not once in texture.png */
+    /* Not NULL: also write the browser viewer (ins_texprop_viewer_write) with three.js
+     * from this folder: beside the .glb (anim-glb) or in the folder (glb-seq, vat); not
+     * for ply (INS_ERR_INVALID). */
+    const char *viewer_three_dir;
     /* Called after each frame is written (may be NULL). */
     void (*progress)(void *ctx, int done, int total);
     void *progress_ctx;
@@ -132,12 +137,24 @@ typedef struct ins_texprop_export_report {
     size_t vertices;
     double seconds;          /* wall time of repose + write, all frames */
     double repose_seconds;   /* of which the repose and normals */
-    uint64_t bytes;          /* size of everything written */
+    uint64_t bytes;          /* size of the export (the viewer not counted) */
+    uint64_t viewer_bytes;   /* size of the viewer and its copy of three.js, or 0 */
     size_t failed_vertices;  /* summed over frames (see ins_texprop_frame) */
     int failed_frames;       /* frames with at least one failed vertex */
 } ins_texprop_export_report;
 
-/* Writes every frame of `motion` (its bones through model m) to `path` in opt->format.
+/* Writes every frame of `motion` (its bones through model m) to `path` in opt->format:
+ *  - anim-glb: one .glb (ins_io_anim_glb_*): the clip lasts frames / fps, the default
+ *    pose is frame 0;
+ *  - glb-seq: frame_000000.glb ... (Draco with opt->draco), each frame's image the URI
+ *    texture.png written once beside them (unless opt->embed_texture), and sequence.json
+ *    {"format": "glb-seq", "frames", "fps", "texture": "texture.png" or null, "draco",
+ *    "files": [...]};
+ *  - vat: positions.exr, normals.exr (channels R, G, B = x, y, z, in the 2-D layout of
+ *    ins_io_vat_layout_make: INS_ERR_INVALID before any frame when it does not fit) and
+ *    vat.glb (ins_io_vat_glb_write);
+ *  - ply: frame_000000.ply ...
+ * texprop/README.md describes each format's files.
  * Atomic: a single file through a temporary file and rename; a folder is built in
  * PATH.tmp-XXXXXX beside it and renamed to PATH at the end, replacing an earlier export
  * there (a folder holding only files this function writes) and refusing anything else
@@ -149,10 +166,15 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
 
 /* ---- the browser viewer --------------------------------------------------------------- */
 
-/* Writes viewer.html beside the animated glb at glb_path (a three.js page that plays its
- * first animation; the URL hash #t=F, 0 <= F <= 1, shows that fraction of it, paused) and
- * copies the three.js modules it imports from three_dir (the npm package's folder) into
- * three/ beside it; each file atomically. Adds the bytes written to *bytes (may be NULL). */
+/* Writes viewer.html beside `glb_path` and copies the three.js modules it imports (with
+ * the Draco decoder) from three_dir (the npm package's folder) into three/ beside it,
+ * each file atomically. glb_path names what the page plays: an animated .glb (its first
+ * animation), a vat.glb (its extras.ins_vat textures, by the shader in the page), or a
+ * glb-seq folder's sequence.json. The page has orbit controls, play/pause and a time
+ * slider; the URL hash #t=F, 0 <= F <= 1, shows that fraction of the clip, paused; the
+ * document's title becomes "ins viewer: ready" once a frame with everything loaded is
+ * drawn ("ins viewer: error: ..." on failure). Adds the bytes written to *bytes (may be
+ * NULL). */
 ins_status ins_texprop_viewer_write(const char *glb_path, const char *three_dir, uint64_t *bytes);
 
 /* $INS_THREE_DIR when set, else this source tree's tools/viewer/node_modules/three (a

@@ -1,5 +1,5 @@
-/* The browser viewer beside an animated glb: viewer.html (tools/viewer/viewer.html, built
- * in) and the few three.js modules it imports, copied into three/. */
+/* The browser viewer beside an export: viewer.html (tools/viewer/viewer.html, built in)
+ * and the few three.js modules it imports, copied into three/. */
 #include "texprop_impl.h"
 
 #include "ins_io.h"
@@ -10,11 +10,30 @@
 
 #include "viewer_template.h" /* viewer_template[]: tools/viewer/viewer.html, NUL-terminated */
 
-/* What the page imports, relative to the three package. */
-static const char *const three_files[] = {"build/three.module.js", "examples/jsm/loaders/GLTFLoader.js",
-                                          "examples/jsm/utils/BufferGeometryUtils.js", "LICENSE"};
-static const char *const three_dirs[] = {"three", "three/build", "three/examples", "three/examples/jsm",
-                                         "three/examples/jsm/loaders", "three/examples/jsm/utils"};
+/* What the page imports, relative to the three package: the loaders (glTF, its Draco
+ * decoder in WebAssembly, OpenEXR for vertex-animation textures), the orbit controls,
+ * and the licences (Draco's is in its README). */
+static const char *const three_files[] = {"build/three.module.js",
+                                          "examples/jsm/loaders/GLTFLoader.js",
+                                          "examples/jsm/loaders/DRACOLoader.js",
+                                          "examples/jsm/loaders/EXRLoader.js",
+                                          "examples/jsm/libs/fflate.module.js",
+                                          "examples/jsm/libs/draco/README.md",
+                                          "examples/jsm/libs/draco/gltf/draco_wasm_wrapper.js",
+                                          "examples/jsm/libs/draco/gltf/draco_decoder.wasm",
+                                          "examples/jsm/controls/OrbitControls.js",
+                                          "examples/jsm/utils/BufferGeometryUtils.js",
+                                          "LICENSE"};
+static const char *const three_dirs[] = {"three",
+                                         "three/build",
+                                         "three/examples",
+                                         "three/examples/jsm",
+                                         "three/examples/jsm/loaders",
+                                         "three/examples/jsm/libs",
+                                         "three/examples/jsm/libs/draco",
+                                         "three/examples/jsm/libs/draco/gltf",
+                                         "three/examples/jsm/controls",
+                                         "three/examples/jsm/utils"};
 
 const char *ins_texprop_viewer_three_dir(void)
 {

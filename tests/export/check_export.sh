@@ -29,6 +29,16 @@ done
 [ -s "$tmp/out-ply/frame_000003.ply" ] || fail "ply: frame 3 missing"
 [ -s "$tmp/out-glb-seq/frame_000003.glb" ] || fail "glb-seq: frame 3 missing"
 for x in positions.exr normals.exr vat.glb; do [ -s "$tmp/out-vat/$x" ] || fail "vat: $x missing"; done
+# glb-seq: one texture beside the frames, an index with the frame rate; --embed-texture
+# puts it in every frame instead.
+for x in texture.png sequence.json; do [ -s "$tmp/out-glb-seq/$x" ] || fail "glb-seq: $x missing"; done
+grep -q '"fps": [1-9]' "$tmp/out-glb-seq/sequence.json" || fail "glb-seq: no frame rate: $(cat "$tmp/out-glb-seq/sequence.json")"
+"$ins" export --model "$m" --mesh "$tmp/canonical.glb" --motion walk --frames 2 --format glb-seq --embed-texture --out "$tmp/embedded"
+[ ! -e "$tmp/embedded/texture.png" ] || fail "--embed-texture: texture.png written"
+[ "$(wc -c < "$tmp/embedded/frame_000001.glb")" -gt "$(($(wc -c < "$tmp/out-glb-seq/frame_000001.glb") + $(wc -c < "$tmp/out-glb-seq/texture.png")))" ] ||
+  fail "--embed-texture: the frame does not hold the texture"
+bytes=$(sed 's/.*"bytes": \([0-9]*\).*/\1/' "$tmp/glb-seq.json")
+[ "$bytes" -eq "$(cat "$tmp"/out-glb-seq/* | wc -c)" ] || fail "glb-seq: bytes $bytes is not the folder's size"
 # bytes = what is on disk
 bytes=$(sed 's/.*"bytes": \([0-9]*\).*/\1/' "$tmp/ply.json")
 [ "$bytes" -eq "$(cat "$tmp"/out-ply/* | wc -c)" ] || fail "ply: bytes $bytes is not the folder's size"
@@ -41,7 +51,8 @@ small=$(sed 's/.*"bytes": \([0-9]*\).*/\1/' "$tmp/draco.json")
 [ -s "$tmp/arms.glb" ] || fail "anim-glb from a .ply mesh missing"
 if [ -n "$validator" ] && [ -f "$validator/node_modules/gltf-validator/package.json" ]; then
   node "$validator/validate.js" "$tmp/walk.glb" "$tmp/out-glb-seq/frame_000003.glb" "$tmp/draco/frame_000003.glb" \
-    "$tmp/out-vat/vat.glb" > "$tmp/validator.txt" 2>&1 || fail "glTF validator: $(cat "$tmp/validator.txt")"
+    "$tmp/out-vat/vat.glb" "$tmp/embedded/frame_000001.glb" > "$tmp/validator.txt" 2>&1 ||
+    fail "glTF validator: $(cat "$tmp/validator.txt")"
 else
   not_validated=1 # every other check still runs; the test then reports a skip, not a pass
 fi
@@ -66,6 +77,8 @@ base="--model $m --mesh $tmp/canonical.glb --motion walk --frames 2"
 expect2 "no --out" --model "$m" --mesh "$tmp/canonical.glb" --motion walk --format ply
 expect2 "bad format" $base --format fbx --out "$tmp/x"
 expect2 "draco for ply" $base --format ply --draco --out "$tmp/x"
+expect2 "embed-texture for vat" $base --format vat --embed-texture --out "$tmp/x"
+expect2 "viewer for ply" $base --format ply --viewer --out "$tmp/x"
 expect2 "anim-glb not .glb" $base --format anim-glb --out "$tmp/x.gltf"
 expect2 "bad frames" $base --format ply --frames 0 --out "$tmp/x"
 expect2 "bad fps" $base --format ply --fps -3 --out "$tmp/x"

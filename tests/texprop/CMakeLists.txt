@@ -4,4 +4,7 @@ add_library(ins_export_fixture STATIC export_fixture.c)
 target_include_directories(ins_export_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ins_export_fixture PUBLIC ins ins_io PRIVATE ins_synth m)
 
-ins_add_check_test(test_texprop SOURCES test_texprop.c LIBS ins_texprop ins_export_fixture ins_io)
+# exr_rgba.cpp reads the vertex-animation textures through OpenEXR's C++ RGBA interface
+# (OpenEXR::OpenEXR, from the same libopenexr-dev as the C API io/ uses).
+ins_add_check_test(test_texprop SOURCES test_texprop.c exr_rgba.cpp
+                   LIBS ins_texprop ins_export_fixture ins_io OpenEXR::OpenEXR ins::jansson)

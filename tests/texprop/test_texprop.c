@@ -3,9 +3,11 @@
  * (SPEC 2, C.1), so the repose is LBS of the canonical point, which the tests can predict. */
 #include "ins_test.h"
 
+#include "exr_rgba.h"
 #include "export_fixture.h"
 #include "ins_texprop.h"
 
+#include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -143,17 +145,29 @@ START_TEST(unknown_motions_and_formats_are_refused)
 END_TEST
 
 /* Exports `frames` frames of walk to dir/name in `format`. */
-static ins_status export_walk(const char *path, ins_texprop_format format, int draco, int frames,
-                              ins_texprop_export_report *rep)
+static ins_status export_walk_with(const char *path, const ins_texprop_canonical *c, int frames,
+                                   const ins_texprop_export_options *eo, ins_texprop_export_report *rep)
 {
     ins_texprop_motion *mo;
     ins_texprop_motion_options mopt = {.num_frames = frames};
     ck_assert_int_eq(ins_texprop_motion_open(&mo, fx.model, "walk", &mopt), INS_OK);
-    ins_texprop_canonical c = canonical(format != INS_TEXPROP_FORMAT_PLY);
-    ins_texprop_export_options eo = {.format = format, .draco = draco, .fps = 24};
-    ins_status s = ins_texprop_export(path, fx.model, &c, mo, &eo, rep);
+    ins_status s = ins_texprop_export(path, fx.model, c, mo, eo, rep);
     ins_texprop_motion_free(mo);
     return s;
+}
+
+static ins_status export_walk(const char *path, ins_texprop_format format, int draco, int frames,
+                              ins_texprop_export_report *rep)
+{
+    ins_texprop_canonical c = canonical(format != INS_TEXPROP_FORMAT_PLY);
+    ins_texprop_export_options eo = {.format = format, .draco = draco, .fps = 24};
+    return export_walk_with(path, &c, frames, &eo, rep);
+}
+
+static long file_bytes(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 ? (long)st.st_size : -1;
 }
 
 static char *frame_path(const char *dir, int f, const char *ext)
@@ -235,7 +249,7 @@ START_TEST(glb_sequence_reads_back_with_and_without_draco)
         char *out = ins_test_path_join(tmp, draco ? "draco" : "plain");
         ins_texprop_export_report rep;
         ck_assert_int_eq(export_walk(out, INS_TEXPROP_FORMAT_GLB_SEQ, draco, 3, &rep), INS_OK);
-        ck_assert_int_eq(ins_test_count_entries(out), 3);
+        ck_assert_int_eq(ins_test_count_entries(out), 5); /* 3 frames, texture.png, sequence.json */
         float *first = NULL;
         for (int f = 0; f < 3; f++) {
             char *p = frame_path(out, f, "glb");
@@ -264,32 +278,50 @@ START_TEST(glb_sequence_reads_back_with_and_without_draco)
 }
 END_TEST
 
+/* Frame f's positions as the repose pass gives them, [V, 3] malloc'd. */
+static float *reposed(const ins_texprop_canonical *c, int frames, int f)
+{
+    ins_texprop_motion *mo;
+    ins_texprop_motion_options mopt = {.num_frames = frames};
+    ck_assert_int_eq(ins_texprop_motion_open(&mo, fx.model, "walk", &mopt), INS_OK);
+    ins_texprop *t;
+    ck_assert_int_eq(ins_texprop_create(&t, fx.model, c->positions, c->num_vertices, c->faces, c->num_faces), INS_OK);
+    float *p = malloc(sizeof(float) * 3 * c->num_vertices), b[INS_MAX_BONES * 12];
+    ck_assert_int_eq(ins_texprop_motion_bones(mo, f, b), INS_OK);
+    ck_assert_int_eq(ins_texprop_frame(t, b, p, NULL, NULL), INS_OK);
+    ins_texprop_free(t);
+    ins_texprop_motion_free(mo);
+    return p;
+}
+
+/* The texel of vertex i in frame f of a VAT image (pixels [height, width, channels]). */
+static const float *vat_texel(const float *pixels, int channels, int width, int rows_per_frame, int f, size_t i)
+{
+    size_t row = (size_t)f * rows_per_frame + i / (size_t)width;
+    return pixels + channels * (row * (size_t)width + i % (size_t)width);
+}
+
 START_TEST(vat_images_have_a_row_per_frame)
 {
     char *tmp = ins_test_temp_dir_make(), *out = ins_test_path_join(tmp, "vat");
     ins_texprop_export_report rep;
     ck_assert_int_eq(export_walk(out, INS_TEXPROP_FORMAT_VAT, 0, 5, &rep), INS_OK);
     ck_assert_int_eq(ins_test_count_entries(out), 3);
-    static const char *const xyz[3] = {"X", "Y", "Z"};
+    static const char *const rgb[3] = {"R", "G", "B"};
     char *pos = ins_test_path_join(out, "positions.exr"), *nrm = ins_test_path_join(out, "normals.exr");
     char *glb = ins_test_path_join(out, "vat.glb");
     ins_io_image ip, in;
-    ck_assert_int_eq(ins_io_exr_read(pos, xyz, 3, &ip), INS_IO_STATUS_OK);
-    ck_assert_int_eq(ins_io_exr_read(nrm, xyz, 3, &in), INS_IO_STATUS_OK);
-    ck_assert_int_eq(ip.width, (int)fx.mesh.num_vertices);
+    ck_assert_int_eq(ins_io_exr_read(pos, rgb, 3, &ip), INS_IO_STATUS_OK);
+    ck_assert_int_eq(ins_io_exr_read(nrm, rgb, 3, &in), INS_IO_STATUS_OK);
+    size_t V = fx.mesh.num_vertices;
+    ck_assert_uint_lt(V, INS_IO_VAT_MAX_WIDTH); /* one row per frame */
+    ck_assert_int_eq(ip.width, (int)V);
     ck_assert_int_eq(ip.height, 5);
     ck_assert_int_eq(in.width, ip.width);
     ck_assert_int_eq(in.height, 5);
     /* row f is frame f: the same as reposing with that frame's bones */
-    ins_texprop_motion *mo;
-    ins_texprop_motion_options mopt = {.num_frames = 5};
-    ck_assert_int_eq(ins_texprop_motion_open(&mo, fx.model, "walk", &mopt), INS_OK);
-    ins_texprop *t;
-    size_t V = fx.mesh.num_vertices;
-    ck_assert_int_eq(ins_texprop_create(&t, fx.model, fx.mesh.positions, V, fx.mesh.faces, fx.mesh.num_faces), INS_OK);
-    float *p = malloc(sizeof(float) * 3 * V), b[INS_MAX_BONES * 12];
-    ck_assert_int_eq(ins_texprop_motion_bones(mo, 3, b), INS_OK);
-    ck_assert_int_eq(ins_texprop_frame(t, b, p, NULL, NULL), INS_OK);
+    ins_texprop_canonical c = canonical(1);
+    float *p = reposed(&c, 5, 3);
     ck_assert_double_lt(max_abs_diff(ip.pixels + 3 * 3 * V, p, 3 * V), 1e-6);
     for (size_t i = 0; i < V * 5; i++) {
         const float *n = in.pixels + 3 * i;
@@ -300,10 +332,163 @@ START_TEST(vat_images_have_a_row_per_frame)
     ck_assert_uint_eq(g.mesh.num_vertices, V);
     ins_io_glb_mesh_data_free(&g);
     free(p);
-    ins_texprop_free(t);
-    ins_texprop_motion_free(mo);
     ins_io_image_free(&ip), ins_io_image_free(&in);
     free(pos), free(nrm), free(glb), free(out);
+    ins_test_temp_dir_remove(tmp);
+}
+END_TEST
+
+/* Blender and three.js's EXRLoader see an EXR as a colour image through its R, G, B (A)
+ * channels: OpenEXR's RGBA interface must find exactly R, G, B (not one grey channel, as
+ * X, Y, Z gave) holding the positions, to half precision (what that interface reads). */
+START_TEST(vat_exr_reads_as_rgb_through_openexr_rgba)
+{
+    char *tmp = ins_test_temp_dir_make(), *out = ins_test_path_join(tmp, "vat");
+    ins_texprop_export_report rep;
+    ck_assert_int_eq(export_walk(out, INS_TEXPROP_FORMAT_VAT, 0, 4, &rep), INS_OK);
+    char *pos = ins_test_path_join(out, "positions.exr");
+    exr_rgba img;
+    char error[512];
+    ck_assert_msg(exr_rgba_read(pos, &img, error, sizeof error) == 0, "%s", error);
+    ck_assert(img.has_r && img.has_g && img.has_b);
+    ck_assert(!img.has_a && !img.has_y);
+    size_t V = fx.mesh.num_vertices;
+    ck_assert_int_eq(img.width, (int)V);
+    ck_assert_int_eq(img.height, 4);
+    ins_texprop_canonical c = canonical(1);
+    for (int f = 0; f < 4; f++) {
+        float *p = reposed(&c, 4, f);
+        double worst = 0;
+        for (size_t i = 0; i < V; i++) {
+            const float *t = vat_texel(img.pixels, 4, img.width, 1, f, i);
+            for (int k = 0; k < 3; k++) {
+                /* half: 11 significant bits, so within 2^-11 of the value (and 2^-14 absolute near 0) */
+                double tol = fmax(fabs(p[3 * i + k]) / 2048.0, 1.0 / 16384);
+                worst = fmax(worst, fabs(t[k] - p[3 * i + k]) / tol);
+            }
+            ck_assert_float_eq(t[3], 1.0f); /* no A channel: the interface gives 1 */
+        }
+        ck_assert_double_le(worst, 1.0);
+        free(p);
+    }
+    exr_rgba_free(&img);
+    free(pos), free(out);
+    ins_test_temp_dir_remove(tmp);
+}
+END_TEST
+
+/* A mesh past INS_IO_VAT_MAX_WIDTH vertices wraps into rows: 60,000 vertices are 4096 wide
+ * and 15 rows a frame, the layout is in vat.glb's extras, and texel (i mod 4096,
+ * f * 15 + i div 4096) is vertex i of frame f. */
+START_TEST(vat_of_60k_vertices_wraps_under_the_width_limit)
+{
+    /* The fixture mesh repeated (each copy shifted a little) to 60,000 or more vertices. */
+    size_t V0 = fx.mesh.num_vertices, F0 = fx.mesh.num_faces, copies = (60000 + V0 - 1) / V0;
+    size_t V = V0 * copies, F = F0 * copies;
+    float *pos = malloc(sizeof(float) * 3 * V), *uv = malloc(sizeof(float) * 2 * V);
+    uint32_t *faces = malloc(sizeof(uint32_t) * 3 * F);
+    for (size_t k = 0; k < copies; k++) {
+        for (size_t i = 0; i < V0; i++) {
+            for (int c = 0; c < 3; c++) pos[3 * (k * V0 + i) + c] = fx.mesh.positions[3 * i + c] + (c == 0 ? 1e-3f * k : 0);
+            memcpy(uv + 2 * (k * V0 + i), fx.mesh.uvs + 2 * i, sizeof(float) * 2);
+        }
+        for (size_t j = 0; j < 3 * F0; j++) faces[k * 3 * F0 + j] = fx.mesh.faces[j] + (uint32_t)(k * V0);
+    }
+    ck_assert_uint_ge(V, 60000);
+    ins_texprop_canonical c = {pos, uv, faces, V, F, fx.png.data, fx.png.size};
+    ins_io_vat_layout layout;
+    ck_assert_int_eq(ins_io_vat_layout_make(&layout, V, 2), INS_IO_STATUS_OK);
+    ck_assert_int_eq(layout.width, INS_IO_VAT_MAX_WIDTH);
+    ck_assert_int_eq(layout.rows_per_frame, (int)((V + 4095) / 4096));
+    ck_assert_int_eq(layout.height, 2 * layout.rows_per_frame);
+
+    char *tmp = ins_test_temp_dir_make(), *out = ins_test_path_join(tmp, "vat");
+    ins_texprop_export_options eo = {.format = INS_TEXPROP_FORMAT_VAT, .fps = 24};
+    ins_texprop_export_report rep;
+    ck_assert_int_eq(export_walk_with(out, &c, 2, &eo, &rep), INS_OK);
+    static const char *const rgb[3] = {"R", "G", "B"};
+    char *exr = ins_test_path_join(out, "positions.exr"), *glb = ins_test_path_join(out, "vat.glb");
+    ins_io_image img;
+    ck_assert_int_eq(ins_io_exr_read(exr, rgb, 3, &img), INS_IO_STATUS_OK);
+    ck_assert_int_le(img.width, INS_IO_VAT_MAX_WIDTH);
+    ck_assert_int_eq(img.width, layout.width);
+    ck_assert_int_eq(img.height, layout.height);
+    float *p = reposed(&c, 2, 1);
+    double d = 0;
+    for (size_t i = 0; i < V; i++)
+        for (int k = 0; k < 3; k++) d = fmax(d, fabs(vat_texel(img.pixels, 3, img.width, layout.rows_per_frame, 1, i)[k] - p[3 * i + k]));
+    ck_assert_double_lt(d, 1e-6);
+    /* the layout in the glb's extras */
+    json_error_t je;
+    ins_io_buffer b = {0};
+    ck_assert_int_eq(ins_io_file_read(&b, glb), INS_IO_STATUS_OK);
+    uint32_t json_len;
+    memcpy(&json_len, b.data + 12, 4);
+    json_t *root = json_loadb((const char *)b.data + 20, json_len, 0, &je);
+    ck_assert_ptr_nonnull(root);
+    json_t *vat = json_object_get(json_object_get(json_array_get(json_object_get(root, "meshes"), 0), "extras"), "ins_vat");
+    ck_assert_int_eq(json_integer_value(json_object_get(vat, "width")), layout.width);
+    ck_assert_int_eq(json_integer_value(json_object_get(vat, "rows_per_frame")), layout.rows_per_frame);
+    ck_assert_int_eq(json_integer_value(json_object_get(vat, "height")), layout.height);
+    ck_assert_int_eq(json_integer_value(json_object_get(vat, "frames")), 2);
+    json_decref(root);
+    ins_io_buffer_free(&b);
+    /* Too many frames for 16384 rows: refused before any frame, nothing written. */
+    int too_many = INS_IO_VAT_MAX_HEIGHT / layout.rows_per_frame + 1;
+    ck_assert_int_eq(ins_io_vat_layout_make(&layout, V, too_many), INS_IO_STATUS_BAD_INPUT);
+    ck_assert_ptr_nonnull(strstr(ins_io_last_error(), "export at most"));
+    free(p);
+    ins_io_image_free(&img);
+    free(exr), free(glb), free(out);
+    ins_test_temp_dir_remove(tmp);
+    free(pos), free(uv), free(faces);
+}
+END_TEST
+
+/* glb-seq: the texture once, texture.png beside the frames (each frame's image is that
+ * URI), and sequence.json with the frame rate and files; --embed-texture keeps the old
+ * self-contained frames. */
+START_TEST(glb_sequence_shares_one_texture_and_has_an_index)
+{
+    char *tmp = ins_test_temp_dir_make(), *out = ins_test_path_join(tmp, "seq"), *fat = ins_test_path_join(tmp, "fat");
+    ins_texprop_canonical c = canonical(1);
+    ins_texprop_export_options eo = {.format = INS_TEXPROP_FORMAT_GLB_SEQ, .fps = 24};
+    ins_texprop_export_report rep, rep_fat;
+    ck_assert_int_eq(export_walk_with(out, &c, 3, &eo, &rep), INS_OK);
+    eo.embed_texture = 1;
+    ck_assert_int_eq(export_walk_with(fat, &c, 3, &eo, &rep_fat), INS_OK);
+    ck_assert_int_eq(ins_test_count_entries(out), 5); /* 3 frames, texture.png, sequence.json */
+    ck_assert_int_eq(ins_test_count_entries(fat), 4); /* 3 frames, sequence.json */
+    char *png = ins_test_path_join(out, "texture.png"), *index = ins_test_path_join(out, "sequence.json");
+    ck_assert_int_eq(file_bytes(png), (long)fx.png.size);
+    /* each shared frame is smaller by about the texture */
+    char *f0 = frame_path(out, 0, "glb"), *g0 = frame_path(fat, 0, "glb");
+    ck_assert_int_le(file_bytes(f0) + (long)fx.png.size, file_bytes(g0));
+    ck_assert_uint_lt(rep.bytes + 2 * fx.png.size, rep_fat.bytes + 16);
+    /* the frame still reads back textured (the URI resolved beside it) */
+    ins_io_glb_mesh_data g;
+    ck_assert_int_eq(ins_io_glb_mesh_read(f0, &g), INS_IO_STATUS_OK);
+    ck_assert_uint_eq(g.texture_size, fx.png.size);
+    ck_assert_int_eq(memcmp(g.texture, fx.png.data, fx.png.size), 0);
+    ins_io_glb_mesh_data_free(&g);
+    json_error_t je;
+    json_t *o = json_load_file(index, 0, &je);
+    ck_assert_msg(o != NULL, "%s", je.text);
+    ck_assert_str_eq(json_string_value(json_object_get(o, "format")), "glb-seq");
+    ck_assert_int_eq(json_integer_value(json_object_get(o, "frames")), 3);
+    ck_assert_double_eq(json_number_value(json_object_get(o, "fps")), 24.0);
+    ck_assert_str_eq(json_string_value(json_object_get(o, "texture")), "texture.png");
+    ck_assert_uint_eq(json_array_size(json_object_get(o, "files")), 3);
+    ck_assert_str_eq(json_string_value(json_array_get(json_object_get(o, "files"), 2)), "frame_000002.glb");
+    json_decref(o);
+    /* an export over it is allowed (its files are the export's) */
+    eo.embed_texture = 0;
+    ck_assert_int_eq(export_walk_with(out, &c, 2, &eo, &rep), INS_OK);
+    ck_assert_int_eq(ins_test_count_entries(out), 4);
+    /* embedding is for glb-seq only */
+    eo.format = INS_TEXPROP_FORMAT_VAT, eo.embed_texture = 1;
+    ck_assert_int_eq(export_walk_with(out, &c, 2, &eo, &rep), INS_ERR_INVALID);
+    free(f0), free(g0), free(png), free(index), free(out), free(fat);
     ins_test_temp_dir_remove(tmp);
 }
 END_TEST
@@ -334,7 +519,10 @@ static Suite *suite(void)
     tcase_add_test(t, ply_export_reads_back);
     tcase_add_test(t, anim_glb_has_a_morph_target_per_frame);
     tcase_add_test(t, glb_sequence_reads_back_with_and_without_draco);
+    tcase_add_test(t, glb_sequence_shares_one_texture_and_has_an_index);
     tcase_add_test(t, vat_images_have_a_row_per_frame);
+    tcase_add_test(t, vat_exr_reads_as_rgb_through_openexr_rgba);
+    tcase_add_test(t, vat_of_60k_vertices_wraps_under_the_width_limit);
     tcase_add_test(t, wrong_targets_are_refused);
     suite_add_tcase(s, t);
     return s;
