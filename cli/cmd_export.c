@@ -1,5 +1,6 @@
 /* ins export --model MODEL.safetensors --mesh CANONICAL.glb --motion SPEC [--data DIR]
- *            [--frames N] [--fps F] --format anim-glb|glb-seq|vat|ply [--draco] --out PATH [--json]
+ *            [--frames N] [--fps F] --format anim-glb|glb-seq|vat|ply [--draco] [--embed-texture]
+ *            --out PATH [--viewer] [--json]
  * The canonical mesh reposed into every frame of a motion and written frame by frame. */
 #include "cli.h"
 

@@ -24,6 +24,7 @@ packages=(
   libomp-14-dev                        # OpenMP for clang (the fuzz build)
   valgrind                             # scripts/valgrind.py (memcheck over the whole test suite)
   chromium                             # headless browser for the export viewer's test
+  python3-pil                          # reads its screenshots (tests/export/check_viewer.sh)
 )
 
 missing=()

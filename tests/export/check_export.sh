@@ -29,6 +29,20 @@ done
 [ -s "$tmp/out-ply/frame_000003.ply" ] || fail "ply: frame 3 missing"
 [ -s "$tmp/out-glb-seq/frame_000003.glb" ] || fail "glb-seq: frame 3 missing"
 for x in positions.exr normals.exr vat.glb; do [ -s "$tmp/out-vat/$x" ] || fail "vat: $x missing"; done
+# anim-glb as a player reads it: the clip lasts frames / fps (4 frames at --fps 8: 0.5 s),
+# the default weights are frame 0's, the targets are named.
+"$ins" export --model "$m" --mesh "$tmp/canonical.glb" --motion walk --frames 4 --fps 8 --format anim-glb --out "$tmp/loop.glb"
+/usr/bin/python3 - "$tmp/loop.glb" <<'PY' || fail "anim-glb: loop length, default pose or target names wrong"
+import json, struct, sys
+data = open(sys.argv[1], 'rb').read()
+n = struct.unpack_from('<I', data, 12)[0]
+g = json.loads(data[20:20 + n])
+times = g['accessors'][g['animations'][0]['samplers'][0]['input']]
+assert abs(times['max'][0] - 4 / 8) < 1e-6, times
+mesh = g['meshes'][0]
+assert mesh['weights'] == [1, 0, 0, 0], mesh['weights']
+assert mesh['extras']['targetNames'] == ['frame_%06d' % k for k in range(4)], mesh['extras']
+PY
 # glb-seq: one texture beside the frames, an index with the frame rate; --embed-texture
 # puts it in every frame instead.
 for x in texture.png sequence.json; do [ -s "$tmp/out-glb-seq/$x" ] || fail "glb-seq: $x missing"; done
