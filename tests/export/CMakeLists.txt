@@ -1,6 +1,6 @@
 # ins export from the command line (check_export.sh) and its browser viewer (check_viewer.sh).
 add_executable(make_export_fixture make_export_fixture.c)
-target_link_libraries(make_export_fixture PRIVATE ins_export_fixture ins_io)
+target_link_libraries(make_export_fixture PRIVATE ins_export_fixture ins_io m)
 add_test(NAME cli_export COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_export.sh $<TARGET_FILE:ins_cli>
                                  $<TARGET_FILE:make_export_fixture> ${PROJECT_SOURCE_DIR}/tools/validator)
 set_tests_properties(cli_export PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)

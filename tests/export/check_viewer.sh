@@ -5,6 +5,9 @@
 # times (#t=0.1 and #t=0.6): every screenshot must be non-blank and textured (many
 # distinct colours on the character), and the two times must differ (the poses differ).
 # Each page also gets ready while playing (no #t), without throwing.
+# The vat's shader must show what the frames show: at one time its screenshot equals the
+# sequence's (up to Draco's quantisation), also for a crowd of 61,152 vertices, whose
+# textures wrap into 15 rows of 4096 texels per frame.
 # Also: --json's bytes counts the export alone, viewer_bytes the viewer and three.js.
 # Skips (exit 77) without chromium, node or three.js.
 # Usage: check_viewer.sh INS MAKE_EXPORT_FIXTURE
@@ -18,14 +21,14 @@ command -v node > /dev/null || { echo "check_viewer: skipped: no node (scripts/i
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "check_viewer: $*"; exit 1; }
-"$fixture" "$tmp"
+"$fixture" "$tmp" 48
 mkdir "$tmp/anim"
 export_viewer() { # export_viewer OUT ARGS...: ins export with --viewer and --json into OUT.json
   out=$1
   shift
   set +e
-  "$ins" export --model "$tmp/model.safetensors" --mesh "$tmp/canonical.glb" --motion walk --frames 30 \
-    --out "$out" --viewer --json "$@" > "$out.json" 2> "$tmp/err"
+  "$ins" export --model "$tmp/model.safetensors" --motion walk --out "$out" --viewer --json "$@" \
+    > "$out.json" 2> "$tmp/err"
   rc=$?
   set -e
   if [ $rc -ne 0 ]; then
@@ -34,9 +37,13 @@ export_viewer() { # export_viewer OUT ARGS...: ins export with --viewer and --js
   fi
 }
 json_number() { sed "s/.*\"$2\": \([0-9]*\).*/\1/" "$1"; }
-export_viewer "$tmp/anim/walk.glb" --format anim-glb
-export_viewer "$tmp/vat" --format vat
-export_viewer "$tmp/seq" --format glb-seq --draco
+one="--mesh $tmp/canonical.glb --frames 30"
+crowd="--mesh $tmp/canonical_crowd.glb --frames 10"
+export_viewer "$tmp/anim/walk.glb" $one --format anim-glb
+export_viewer "$tmp/vat" $one --format vat
+export_viewer "$tmp/seq" $one --format glb-seq --draco
+export_viewer "$tmp/crowd-vat" $crowd --format vat
+export_viewer "$tmp/crowd-seq" $crowd --format glb-seq
 for f in anim/viewer.html anim/three/build/three.module.js anim/three/examples/jsm/loaders/GLTFLoader.js \
          vat/viewer.html vat/three/examples/jsm/loaders/EXRLoader.js \
          seq/viewer.html seq/three/examples/jsm/libs/draco/gltf/draco_decoder.wasm; do
@@ -63,7 +70,9 @@ node "$here/screenshot.js" "$browser" "$tmp" 320x480 \
   "vat/viewer.html#t=0.1" "$tmp/vat-0.1.png" "vat/viewer.html#t=0.6" "$tmp/vat-0.6.png" \
   "seq/viewer.html#t=0.1" "$tmp/seq-0.1.png" "seq/viewer.html#t=0.6" "$tmp/seq-0.6.png" \
   anim/viewer.html "$tmp/anim-playing.png" vat/viewer.html "$tmp/vat-playing.png" \
-  seq/viewer.html "$tmp/seq-playing.png" ||
+  seq/viewer.html "$tmp/seq-playing.png" \
+  "crowd-vat/viewer.html#t=0.15" "$tmp/crowd-vat-0.15.png" "crowd-vat/viewer.html#t=0.65" "$tmp/crowd-vat-0.65.png" \
+  "crowd-seq/viewer.html#t=0.65" "$tmp/crowd-seq-0.65.png" ||
   fail "the viewer did not get ready"
 /usr/bin/python3 - "$tmp" <<'PY'
 import sys
@@ -98,5 +107,26 @@ for kind in ('anim', 'vat', 'seq'):
     diff = int(((np.abs(a - b).sum(axis=2) > 30) & body).sum())
     print(f'{kind}: {diff} pixels differ between the two times')
     assert diff > 200, f'{kind}: the two animation times show the same pose'
+
+def load(name):
+    return np.asarray(Image.open(f'{tmp}/{name}.png').convert('RGB')).astype(int)
+
+def differing(a, b):
+    d = np.abs(a - b).sum(axis=2) > 30
+    d[:24, :] = False
+    d[-40:, :] = False
+    return int(d.sum())
+
+# The shader's frame is the sequence's frame: the same picture (Draco moves vertices by
+# under 0.1 mm), while two times of one export differ by thousands of pixels.
+for t in ('0.1', '0.6'):
+    same = differing(load(f'vat-{t}'), load(f'seq-{t}'))
+    print(f'vat against the Draco sequence at t={t}: {same} pixels differ')
+    assert same < 150, f'the vat shader at t={t} does not show the frame the sequence shows'
+moved = differing(load('crowd-vat-0.15'), load('crowd-vat-0.65'))
+same = differing(load('crowd-vat-0.65'), load('crowd-seq-0.65'))
+print(f'crowd (61,152 vertices, rows wrapped): {moved} pixels differ between two times, {same} against the sequence')
+assert moved > 200, 'the crowd vat shows the same pose at two times'
+assert same < 50, 'the crowd vat (wrapped rows) does not show the frame the sequence shows'
 PY
 echo "check_viewer: passed"
