@@ -25,6 +25,7 @@ static const command commands[] = {
     {"extract", cmd_extract, "the canonical mesh, once, by marching cubes on the occupancy"},
     {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames"},
     {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)"},
+    {"dataset", cmd_dataset, "a dataset from your own per-frame meshes and their motion"},
     {"render", cmd_render, "a picture of a (textured) mesh from several sides, as PNG"},
     {"curves", cmd_curves, "learning curves of runs (their evaluation CSVs) as one PNG figure"},
     {"demo", cmd_demo, "the whole pipeline on the built-in character (--quick: a few minutes)"},

@@ -16,6 +16,7 @@ add_library(ins_io STATIC
   skeleton.c
   weld.c
   bvh.c
+  poses_json.c
   gltf_skin.cpp
   gltf_read_mesh.cpp
   gltf_write.c

@@ -201,6 +201,59 @@ ins_status ins_synth_dataset_write(const char *dir, const ins_synth_character *c
                                    const ins_io_motion *motion,
                                    const ins_synth_dataset_options *opt);
 
+/* -------------------------------------------- a dataset from the user's meshes */
+
+/* The user's per-frame meshes with the motion that poses them, matched frame by frame
+ * (cli/cmd_dataset.c does the matching). All zero means defaults where it says so. */
+typedef struct ins_synth_meshes_input {
+    int num_frames;                  /* F >= 1 */
+    const char *const *mesh_paths;   /* [F] .ply, .obj, .glb or .gltf (the first mesh, in its
+                                      * own space: node transforms are not applied) */
+    const ins_io_skeleton *skeleton; /* J joints, parents first, only joint 0 a root */
+    const float *bones;              /* [F, J, 3, 4] bone transforms, the motion's space */
+    double mesh_scale;               /* the meshes' unit in metres (0: 1) */
+    double motion_scale;             /* the motion's unit in metres (0: 1) */
+    int z_up;                        /* nonzero: the inputs are +Z up; turned to +Y up */
+    const char *rest_mesh;           /* the rest pose's mesh, for rest/mesh.ply (in the
+                                      * meshes' units and axes), or NULL: none */
+    double fps;                      /* dataset.json "fps" (0: 30) */
+    int no_check;                    /* nonzero: skip the posed-skeleton check (below) */
+    int progress;                    /* nonzero: one updating progress line on stderr */
+    const char *source_meshes;       /* provenance in dataset.json "source" (may be NULL) */
+    const char *source_motion;
+} ins_synth_meshes_input;
+
+/* What ins_synth_dataset_from_meshes found. */
+typedef struct ins_synth_meshes_report {
+    int open_frames;              /* frames whose mesh is not watertight (accepted) */
+    int first_open;               /* the first of them, -1 when none */
+    ins_sample_mesh_report first_open_report;
+    size_t vertices_min, vertices_max;
+    double vertices_mean;
+    int correspondence;           /* 1: dataset.json says so (below) */
+    double size;                  /* frame 0's bounding-box diagonal, metres */
+} ins_synth_meshes_report;
+
+/* Writes the dataset of docs/DATASET.md to `dir` from the user's meshes: frames/NNNNNN.ply
+ * (positions and faces only), poses.safetensors, dataset.json (units "m", the skeleton's
+ * rest joints), and rest/mesh.ply when in->rest_mesh is given. Everything is converted to
+ * metres and +Y up: a point p becomes s U p (s the input's scale, U a turn of -90 degrees
+ * about X when z_up, so +Z up becomes +Y up) and a bone B = [R | t] becomes
+ * [U R U^T | s U t], the same motion seen in the new axes.
+ * correspondence is true when a rest mesh is given and every frame has its vertex count
+ * and faces.
+ * Each frame's mesh is checked: readable, under the hole bound (ins_sample_mesh_check; an
+ * open one under it is counted in the report), and, unless no_check, near its posed
+ * skeleton: the joints' extent between 1/4 and 2 times the mesh's (bounding-box
+ * diagonals), and at most a quarter of the joints farther than 15% of the mesh's diagonal
+ * from its surface. The first frame that fails gives INS_ERR_INVALID (a mesh) or
+ * INS_ERR_MISMATCH (the check) with a message naming it and its file.
+ * The dataset is built in a temporary directory beside `dir` and renamed to it at the
+ * end, so a failure leaves no `dir`; an existing `dir` must be an empty directory
+ * (INS_ERR_INVALID otherwise). report may be NULL. */
+ins_status ins_synth_dataset_from_meshes(const char *dir, const ins_synth_meshes_input *in,
+                                         ins_synth_meshes_report *report);
+
 #ifdef __cplusplus
 }
 #endif
