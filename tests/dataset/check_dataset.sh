@@ -49,6 +49,11 @@ grep -q '"frames": 4, "joints": 3, "vertices_per_frame": 1976, "open_frames": 0,
 compare "$tmp/limb" "$tmp/r1" 1e-5
 [ ! -e "$tmp/r1/rest" ] || fail "a rest/ directory without --rest"
 
+# Binary glTF meshes, matched by the frame names in POSES.json.
+export_dataset "$tmp/limb" "$tmp/glb" --glb --names
+"$ins" dataset --meshes "$tmp/glb/meshes/*.glb" --motion "$tmp/glb/poses.json" --match name --out "$tmp/r0"
+compare "$tmp/limb" "$tmp/r0" 1e-5
+
 # ASCII PLY meshes in centimetres, +Z up, named scan_NNN, with a BVH too; matched by name.
 export_dataset "$tmp/limb" "$tmp/cm" --scale 100 --z-up --ply --names --bvh
 "$ins" dataset --meshes "$tmp/cm/meshes/scan_*.ply" --motion "$tmp/cm/poses.json" --units cm --up z \
@@ -117,9 +122,33 @@ expect2 "frame 2 ($tmp/shifted/meshes/000002.obj) does not match its posed skele
 expect2 "frame 2: $tmp/garbage/meshes/000002.obj" --meshes "$tmp/garbage/meshes" --motion "$J"
 expect2 "frame 2 ($tmp/holes/meshes/000002.obj)" --meshes "$tmp/holes/meshes" --motion "$J"
 expect2 "no .ply, .obj, .glb or .gltf files" --meshes "$tmp/nothing/*.obj" --motion "$J"
+expect2 "the rest mesh: $tmp/missing.ply: No such file" --meshes "$tmp/m/meshes" --motion "$J" --rest "$tmp/missing.ply"
 expect2 "cannot open $tmp/missing.json" --meshes "$tmp/m/meshes" --motion "$tmp/missing.json"
 expect2 "first.obj: its name has no frame number" --meshes "$tmp/nonum" --motion "$J" --match name
 expect2 "is no frame's \"name\"" --meshes "$tmp/m/meshes" --motion "$tmp/cm/poses.json" --match name
+# Malformed POSES.json files, each made from the good one.
+bad_poses() {
+  python3 - "$J" "$tmp/bad.json" "$1" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+exec(sys.argv[3])
+json.dump(p, open(sys.argv[2], 'w'))
+PY
+}
+bad_poses "p['frames'][1]['rotations'][2] = [0, 0, 0, 0]"
+expect2 "frame 1, joint 2 ('Tip'): not a quaternion" --meshes "$tmp/m/meshes" --motion "$tmp/bad.json"
+bad_poses "p['frames'][3]['rotations'].pop()"
+expect2 "frame 3 needs 'rotations' for each of the 3 joints" --meshes "$tmp/m/meshes" --motion "$tmp/bad.json"
+bad_poses "p['skeleton']['parents'][1] = 2"
+expect2 "joint 1 ('Middle') has a bad parent" --meshes "$tmp/m/meshes" --motion "$tmp/bad.json"
+bad_poses "p['skeleton']['rest'][2] = [0, 'x', 0]"
+expect2 "the rest position of joint 2 ('Tip') is not 3 finite numbers" --meshes "$tmp/m/meshes" --motion "$tmp/bad.json"
+bad_poses "p['rotation'] = 'euler'"
+expect2 "'rotation' must be" --meshes "$tmp/m/meshes" --motion "$tmp/bad.json"
+bad_poses "p['units'] = 'ft'"
+expect2 "unknown units 'ft'" --meshes "$tmp/m/meshes" --motion "$tmp/bad.json"
+printf '{"skeleton": ' > "$tmp/bad.json"
+expect2 "$tmp/bad.json:1:" --meshes "$tmp/m/meshes" --motion "$tmp/bad.json"
 expect2 "unknown unit 'inch'" --meshes "$tmp/m/meshes" --motion "$J" --units inch
 expect2 "--up must be y or z" --meshes "$tmp/m/meshes" --motion "$J" --up x
 expect2 "not a .bvh, .glb, .gltf or .json file" --meshes "$tmp/m/meshes" --motion "$tmp/m/meshes/000000.obj"

@@ -5,10 +5,11 @@ per-joint local rotations as quaternions (x, y, z, w). The synthetic skeletons h
 identity rest rotations, so a joint's local rotation is its parent's bone rotation,
 transposed, times its own.
 
-usage: export_dataset.py DATASET OUT_DIR [--scale S] [--z-up] [--ply] [--names] [--bvh]
+usage: export_dataset.py DATASET OUT_DIR [--scale S] [--z-up] [--ply|--glb] [--names] [--bvh]
   --scale S  multiply every length by S (meshes and motion; 100 writes centimetres)
   --z-up     turn +Y up into +Z up (x, y, z) -> (x, -z, y)
   --ply      ASCII PLY meshes instead of OBJ
+  --glb      binary glTF meshes (one mesh, positions and indices) instead of OBJ
   --names    frame names in POSES.json and scan_NNN file names
   --bvh      the motion as motion.bvh too (rotations Z X Y, the root with positions)
 """
@@ -125,11 +126,47 @@ def quat_to_matrix(q):
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
 
 
+def write_text_mesh(path, verts, faces, ply):
+    with open(path, 'w') as f:
+        if ply:
+            f.write('ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\n'
+                    'property float z\nelement face %d\nproperty list uchar int vertex_indices\n'
+                    'end_header\n' % (len(verts), len(faces)))
+            f.writelines('%.9g %.9g %.9g\n' % v for v in verts)
+            f.writelines('3 %d %d %d\n' % tuple(t) for t in faces)
+        else:
+            f.writelines('v %.9g %.9g %.9g\n' % v for v in verts)
+            f.writelines('f %d %d %d\n' % tuple(i + 1 for i in t) for t in faces)
+
+
+def write_glb(path, verts, faces):
+    pos = b''.join(struct.pack('<3f', *v) for v in verts)
+    idx = b''.join(struct.pack('<3I', *t) for t in faces)
+    lo = [min(v[a] for v in verts) for a in range(3)]
+    hi = [max(v[a] for v in verts) for a in range(3)]
+    gltf = {'asset': {'version': '2.0'}, 'scene': 0, 'scenes': [{'nodes': [0]}], 'nodes': [{'mesh': 0}],
+            'meshes': [{'primitives': [{'attributes': {'POSITION': 0}, 'indices': 1}]}],
+            'buffers': [{'byteLength': len(pos) + len(idx)}],
+            'bufferViews': [{'buffer': 0, 'byteLength': len(pos), 'target': 34962},
+                            {'buffer': 0, 'byteOffset': len(pos), 'byteLength': len(idx), 'target': 34963}],
+            'accessors': [{'bufferView': 0, 'componentType': 5126, 'count': len(verts), 'type': 'VEC3',
+                           'min': lo, 'max': hi},
+                          {'bufferView': 1, 'componentType': 5125, 'count': 3 * len(faces), 'type': 'SCALAR'}]}
+    text = json.dumps(gltf).encode()
+    text += b' ' * (-len(text) % 4)
+    binary = pos + idx
+    with open(path, 'wb') as f:
+        f.write(struct.pack('<4sII', b'glTF', 2, 12 + 8 + len(text) + 8 + len(binary)))
+        f.write(struct.pack('<I4s', len(text), b'JSON') + text)
+        f.write(struct.pack('<I4s', len(binary), b'BIN\0') + binary)
+
+
 def main():
     args = sys.argv[1:]
     src, out = args[0], args[1]
     scale = float(args[args.index('--scale') + 1]) if '--scale' in args else 1.0
     z_up, ply, names, bvh = '--z-up' in args, '--ply' in args, '--names' in args, '--bvh' in args
+    glb = '--glb' in args
 
     def conv(p):  # a point, scaled and turned
         x, y, z = (c * scale for c in p)
@@ -149,17 +186,11 @@ def main():
     for fr, B in enumerate(bones):
         name = 'scan_%03d' % fr if names else '%06d' % fr
         verts, faces = read_ply(os.path.join(src, 'frames', '%06d.ply' % fr))
-        path = os.path.join(out, 'meshes', name + ('.ply' if ply else '.obj'))
-        with open(path, 'w') as f:
-            if ply:
-                f.write('ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\n'
-                        'property float z\nelement face %d\nproperty list uchar int vertex_indices\n'
-                        'end_header\n' % (len(verts), len(faces)))
-                f.writelines('%.9g %.9g %.9g\n' % conv(v) for v in verts)
-                f.writelines('3 %d %d %d\n' % tuple(t) for t in faces)
-            else:
-                f.writelines('v %.9g %.9g %.9g\n' % conv(v) for v in verts)
-                f.writelines('f %d %d %d\n' % tuple(i + 1 for i in t) for t in faces)
+        path = os.path.join(out, 'meshes', name + ('.ply' if ply else '.glb' if glb else '.obj'))
+        if glb:
+            write_glb(path, [conv(v) for v in verts], faces)
+        else:
+            write_text_mesh(path, [conv(v) for v in verts], faces, ply)
         rots = []
         for j, p in enumerate(sk['parents']):
             r = rot(B[j]) if p < 0 else matmul_t(rot(B[p]), rot(B[j]))
