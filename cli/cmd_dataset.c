@@ -42,6 +42,7 @@ static const char *help =
     "                  metres; POSES.json may have \"units\")\n"
     "  --motion-units U  the motion's unit (m, cm or mm)\n"
     "  --up A          y (default) or z: the inputs' up axis; the dataset is +Y up\n"
+    "  --motion-up A   the motion's up axis when it is not the meshes' (default: --up)\n"
     "  --rest MESH     the character in its rest pose, written as rest/mesh.ply; with it,\n"
     "                  frames with its vertex count and faces are marked in correspondence\n"
     "  --fps F         the dataset's frame rate (default: the motion's, else 30)\n"
@@ -295,6 +296,7 @@ int cmd_dataset(int argc, char **argv)
                                          {"units", required_argument, 0, 'u'},
                                          {"motion-units", required_argument, 0, 'U'},
                                          {"up", required_argument, 0, 'y'},
+                                         {"motion-up", required_argument, 0, 'Y'},
                                          {"rest", required_argument, 0, 'r'},
                                          {"fps", required_argument, 0, 'F'},
                                          {"no-check", no_argument, 0, 'n'},
@@ -304,7 +306,7 @@ int cmd_dataset(int argc, char **argv)
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *meshes_spec = NULL, *motion_path = NULL, *animation = NULL, *match = "index", *list = NULL;
-    const char *units = "m", *motion_units = NULL, *up = "y", *rest = NULL, *out = NULL;
+    const char *units = "m", *motion_units = NULL, *up = "y", *motion_up = NULL, *rest = NULL, *out = NULL;
     double fps = 0;
     int no_check = 0, json = 0, force_progress = 0, c;
     optind = 1;
@@ -319,6 +321,7 @@ int cmd_dataset(int argc, char **argv)
         case 'u': units = optarg; break;
         case 'U': motion_units = optarg; break;
         case 'y': up = optarg; break;
+        case 'Y': motion_up = optarg; break;
         case 'r': rest = optarg; break;
         case 'F':
             if (!cli_parse_double(optarg, 1e-3, 1e6, &fps))
@@ -339,6 +342,9 @@ int cmd_dataset(int argc, char **argv)
     if (strcmp(match, "index") && strcmp(match, "name"))
         return cli_usage_error("dataset", "--match must be index or name, not '%s'", match);
     if (strcmp(up, "y") && strcmp(up, "z")) return cli_usage_error("dataset", "--up must be y or z, not '%s'", up);
+    if (!motion_up) motion_up = up;
+    if (strcmp(motion_up, "y") && strcmp(motion_up, "z"))
+        return cli_usage_error("dataset", "--motion-up must be y or z, not '%s'", motion_up);
     double mesh_scale, motion_scale = 0;
     ins_status s = unit_scale(units, &mesh_scale);
     if (!s && motion_units) s = unit_scale(motion_units, &motion_scale);
@@ -372,6 +378,7 @@ int cmd_dataset(int argc, char **argv)
                                      .mesh_scale = mesh_scale,
                                      .motion_scale = motion_scale,
                                      .z_up = !strcmp(up, "z"),
+                                     .motion_z_up = !strcmp(motion_up, "z"),
                                      .rest_mesh = rest,
                                      .fps = fps > 0 ? fps : m.motion.fps,
                                      .no_check = no_check,

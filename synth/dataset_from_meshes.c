@@ -216,8 +216,9 @@ static ins_status build(const char *tmp, const ins_synth_meshes_input *in, ins_s
 {
     const ins_io_skeleton *sk = in->skeleton;
     int J = sk->num_joints, F = in->num_frames;
-    double U[9], ms = in->mesh_scale > 0 ? in->mesh_scale : 1, ks = in->motion_scale > 0 ? in->motion_scale : 1;
+    double U[9], K[9], ms = in->mesh_scale > 0 ? in->mesh_scale : 1, ks = in->motion_scale > 0 ? in->motion_scale : 1;
     up_matrix(U, in->z_up);
+    up_matrix(K, in->motion_z_up);
     char path[4400];
     snprintf(path, sizeof path, "%s/frames", tmp);
     if (mkdir(path, 0777) != 0) return ins_fail(INS_ERR_IO, "cannot create %s: %s", path, strerror(errno));
@@ -231,8 +232,8 @@ static ins_status build(const char *tmp, const ins_synth_meshes_input *in, ins_s
         goto done;
     }
     memcpy(rest, sk->rest_joints, (size_t)J * 3 * sizeof *rest);
-    convert_points(rest, (size_t)J, U, ks);
-    for (size_t b = 0; b < (size_t)F * J; b++) convert_bone(bones + 12 * b, in->bones + 12 * b, U, ks);
+    convert_points(rest, (size_t)J, K, ks);
+    for (size_t b = 0; b < (size_t)F * J; b++) convert_bone(bones + 12 * b, in->bones + 12 * b, K, ks);
 
     int correspondence = 0;
     if (in->rest_mesh) {

@@ -213,7 +213,8 @@ typedef struct ins_synth_meshes_input {
     const float *bones;              /* [F, J, 3, 4] bone transforms, the motion's space */
     double mesh_scale;               /* the meshes' unit in metres (0: 1) */
     double motion_scale;             /* the motion's unit in metres (0: 1) */
-    int z_up;                        /* nonzero: the inputs are +Z up; turned to +Y up */
+    int z_up;                        /* nonzero: the meshes are +Z up; turned to +Y up */
+    int motion_z_up;                 /* nonzero: the motion is +Z up */
     const char *rest_mesh;           /* the rest pose's mesh, for rest/mesh.ply (in the
                                       * meshes' units and axes), or NULL: none */
     double fps;                      /* dataset.json "fps" (0: 30) */
@@ -238,8 +239,8 @@ typedef struct ins_synth_meshes_report {
  * (positions and faces only), poses.safetensors, dataset.json (units "m", the skeleton's
  * rest joints), and rest/mesh.ply when in->rest_mesh is given. Everything is converted to
  * metres and +Y up: a point p becomes s U p (s the input's scale, U a turn of -90 degrees
- * about X when z_up, so +Z up becomes +Y up) and a bone B = [R | t] becomes
- * [U R U^T | s U t], the same motion seen in the new axes.
+ * about X when z_up, or motion_z_up for the skeleton, so +Z up becomes +Y up) and a bone
+ * B = [R | t] becomes [U R U^T | s U t], the same motion seen in the new axes.
  * correspondence is true when a rest mesh is given and every frame has its vertex count
  * and faces.
  * Each frame's mesh is checked: readable, under the hole bound (ins_sample_mesh_check; an

@@ -71,6 +71,10 @@ rm "$tmp/cm/meshes/scan_000.ply"
 "$ins" dataset --meshes "$tmp/cm/meshes" --motion "$tmp/cm/motion.bvh" --units cm --up z --frames 1-3 \
   --out "$tmp/r5"
 cmp "$tmp/r4/poses.safetensors" "$tmp/r5/poses.safetensors" || fail "--frames 1-3 and --match name differ"
+# The same meshes (+Z up, cm) with the +Y up motion in metres.
+"$ins" dataset --meshes "$tmp/cm/meshes" --motion "$tmp/m/poses.json" --units cm --up z --motion-units m \
+  --motion-up y --frames 1-3 --out "$tmp/r7"
+compare "$tmp/r5" "$tmp/r7" 1e-5
 
 # A rebuilt dataset trains.
 "$ins" train --data "$tmp/r1" --preset tiny --steps 2 --out "$tmp/r1.safetensors" > "$tmp/train.log" 2>&1 ||
@@ -151,6 +155,7 @@ printf '{"skeleton": ' > "$tmp/bad.json"
 expect2 "$tmp/bad.json:1:" --meshes "$tmp/m/meshes" --motion "$tmp/bad.json"
 expect2 "unknown unit 'inch'" --meshes "$tmp/m/meshes" --motion "$J" --units inch
 expect2 "--up must be y or z" --meshes "$tmp/m/meshes" --motion "$J" --up x
+expect2 "--motion-up must be y or z" --meshes "$tmp/m/meshes" --motion "$J" --motion-up -z
 expect2 "not a .bvh, .glb, .gltf or .json file" --meshes "$tmp/m/meshes" --motion "$tmp/m/meshes/000000.obj"
 expect2 "--meshes GLOB_OR_DIR is required" --motion "$J"
 set +e
