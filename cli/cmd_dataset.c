@@ -45,7 +45,8 @@ static const char *help =
     "  --motion-up A   the motion's up axis when it is not the meshes' (default: --up)\n"
     "  --rest MESH     the character in its rest pose, written as rest/mesh.ply; with it,\n"
     "                  frames with its vertex count and faces are marked in correspondence\n"
-    "  --fps F         the dataset's frame rate (default: the motion's, else 30)\n"
+    "  --fps F         the meshes' frame rate: the dataset's, and the rate a glTF animation\n"
+    "                  is sampled at (default: the motion's; 30 for glTF)\n"
     "  --no-check      skip the check that each mesh lies on its posed skeleton\n"
     "  --out DIR       a new or empty directory; it appears only when everything is written\n"
     "  --json          print {\"frames\", \"joints\", \"vertices_per_frame\", \"open_frames\", ...}\n"
@@ -356,7 +357,7 @@ int cmd_dataset(int argc, char **argv)
     path_list meshes;
     motion_file m;
     if ((s = find_meshes(&meshes, meshes_spec))) return cli_status_error("dataset", s);
-    if ((s = read_motion(&m, motion_path, animation, 0))) {
+    if ((s = read_motion(&m, motion_path, animation, fps))) {
         path_list_free(&meshes);
         return cli_status_error("dataset", s);
     }

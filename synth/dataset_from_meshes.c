@@ -333,9 +333,7 @@ ins_status ins_synth_dataset_from_meshes(const char *dir, const ins_synth_meshes
                                                    strerror(errno));
     snprintf(tmp, sizeof tmp, "%s.tmp.XXXXXX", target);
     if (!mkdtemp(tmp)) return ins_fail(INS_ERR_IO, "cannot create a directory beside %s: %s", dir, strerror(errno));
-    mode_t mask = umask(0); /* mkdtemp makes it 0700; the dataset gets mkdir's usual mode */
-    umask(mask);
-    chmod(tmp, 0777 & ~mask);
+    chmod(tmp, 0755); /* mkdtemp's 0700 would hide the dataset from other users */
     ins_status s = build(tmp, in, &r);
     if (!s) s = check_target(target);
     if (!s && rename(tmp, target) != 0)
