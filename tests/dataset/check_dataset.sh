@@ -25,6 +25,10 @@ if [ "${3:-}" = gltf ]; then
     --rest "$tmp/synth/rest/mesh.ply" --out "$tmp/rebuilt" --json > "$tmp/out.json"
   grep -q '"correspondence": true' "$tmp/out.json" || fail "glTF: no correspondence: $(cat "$tmp/out.json")"
   compare "$tmp/synth" "$tmp/rebuilt" 1e-5
+  # Every other frame of the animation (31 of its 61) is the animation sampled at 15 fps.
+  "$ins" synth --character "$glb" --motion anim:0 --frames 31 --out "$tmp/synth31" 2>/dev/null
+  "$ins" dataset --meshes "$tmp/synth31/frames" --motion "$glb" --fps 15 --out "$tmp/rebuilt31"
+  compare "$tmp/synth31" "$tmp/rebuilt31" 1e-5
   # glTF is in metres whatever --units says for the meshes: read as centimetres they no
   # longer fit the skeleton.
   set +e
