@@ -80,6 +80,13 @@ cmp "$tmp/r4/poses.safetensors" "$tmp/r5/poses.safetensors" || fail "--frames 1-
   --motion-up y --frames 1-3 --out "$tmp/r7"
 compare "$tmp/r5" "$tmp/r7" 1e-5
 
+# A branching skeleton: the built-in character's 31 CMU joints, through a millimetre, +Z up BVH.
+"$ins" synth --motion walk --frames 2 --out "$tmp/walk" 2>/dev/null
+export_dataset "$tmp/walk" "$tmp/mm" --scale 1000 --z-up --bvh
+"$ins" dataset --meshes "$tmp/mm/meshes" --motion "$tmp/mm/motion.bvh" --units mm --up z --out "$tmp/r8" --json |
+  grep -q '"frames": 2, "joints": 31' || fail "the walk from a BVH in mm"
+compare "$tmp/walk" "$tmp/r8" 1e-5
+
 # A rebuilt dataset trains.
 "$ins" train --data "$tmp/r1" --preset tiny --steps 2 --out "$tmp/r1.safetensors" > "$tmp/train.log" 2>&1 ||
   { cat "$tmp/train.log"; fail "ins train failed on the rebuilt dataset"; }
