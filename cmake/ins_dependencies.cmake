@@ -89,6 +89,14 @@ if(NOT PNG_FOUND)
 endif()
 ins_add_dependency(png PNG::PNG)
 
+# --- cairo (figures: lines, text through its FreeType backend) and fontconfig (finding
+# the figure font, DejaVu Sans, package fonts-dejavu-core, needed at run time only).
+ins_pkg_config(INS_CAIRO cairo libcairo2-dev)
+ins_pkg_config(INS_CAIRO_FT cairo-ft libcairo2-dev)
+ins_pkg_config(INS_FONTCONFIG fontconfig libfontconfig-dev)
+find_package(Threads REQUIRED)
+ins_add_dependency(cairo PkgConfig::INS_CAIRO PkgConfig::INS_CAIRO_FT PkgConfig::INS_FONTCONFIG Threads::Threads)
+
 find_package(JPEG QUIET)
 if(NOT JPEG_FOUND)
   ins_missing("libjpeg" libjpeg-dev)

@@ -1,5 +1,5 @@
-/* Bar charts (ins_draw.h). */
-#include "ins_draw.h"
+/* Bar charts, drawn with cairo (ins_draw.h). */
+#include "draw_impl.h"
 
 #include <assert.h>
 #include <math.h>
@@ -7,35 +7,32 @@
 #include <string.h>
 
 static const uint8_t chart_white[3] = {255, 255, 255};
-static const uint8_t chart_ink[3] = {30, 30, 30};
-static const uint8_t chart_grid[3] = {225, 225, 225};
+static const uint8_t chart_ink[3] = {25, 25, 25};
+static const uint8_t chart_grid[3] = {228, 228, 228};
 
-/* Copies text into buf, shortened with ".." to at most max_chars characters. */
-static const char *fit_text(char *buf, size_t size, const char *text, int max_chars)
+static void fill_box(cairo_t *cr, double x0, double y0, double x1, double y1, const uint8_t rgb[3])
 {
-    snprintf(buf, size, "%s", text ? text : "");
-    if (max_chars < 0)
-        max_chars = 0;
-    if ((int)strlen(buf) > max_chars && (size_t)max_chars < size) {
-        buf[max_chars] = '\0';
-        if (max_chars >= 3)
-            buf[max_chars - 2] = buf[max_chars - 1] = '.';
-    }
-    return buf;
+    draw_set_rgb(cr, rgb);
+    cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
+    cairo_fill(cr);
 }
 
-void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *chart)
+static void bar_chart_draw(cairo_t *cr, int W, int H, const ins_draw_bar_chart *chart, ins_draw_chart_layout *lay)
 {
-    assert(image && chart && chart->n >= 0 && (chart->n == 0 || (chart->labels && chart->values)));
-    const int W = image->width, H = image->height, n = chart->n;
+    const int n = chart->n;
     const char *fmt = chart->value_format ? chart->value_format : "%.3g";
-    const int s = ins_draw_chart_text_scale(W, H);
-    const int line = (INS_DRAW_FONT_HEIGHT + 3) * s;
-    char buf[128];
-    ins_draw_fill_rect(image, 0, 0, W, H, chart_white);
-    if (chart->title)
-        ins_draw_text(image, (W - ins_draw_text_width(s, chart->title)) / 2, line / 2, s, chart_ink,
-                      chart->title);
+    const double s = ins_draw_chart_scale(W, H), gap = 4 * s, frame = s > 1.5 ? 2 : 1;
+    const ins_draw_label_style tick_st = {.size = 9 * s, .align = INS_DRAW_ALIGN_RIGHT},
+                               bar_st = {.size = 9 * s, .align = INS_DRAW_ALIGN_CENTER},
+                               axis_st = {.size = 10 * s, .align = INS_DRAW_ALIGN_CENTER, .up = 1},
+                               title_st = {.size = 12 * s, .bold = 1, .align = INS_DRAW_ALIGN_CENTER};
+    const double th = draw_label_height(cr, &tick_st), ah = draw_label_height(cr, &axis_st),
+                 tih = draw_label_height(cr, &title_st);
+    char buf[128], fitted[256];
+    fill_box(cr, 0, 0, W, H, chart_white);
+    draw_set_rgb(cr, chart_ink);
+    if (chart->title && chart->title[0])
+        lay->title = draw_label(cr, W / 2.0, 2 * gap, &title_st, chart->title);
 
     double lo = 0, hi = 0;
     for (int i = 0; i < n; i++)
@@ -43,65 +40,83 @@ void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *c
             lo = fmin(lo, chart->values[i]), hi = fmax(hi, chart->values[i]);
     if (!(hi > lo))
         hi = lo + 1;
+    /* Plot area: the title and the value labels above, the bar labels below, the tick
+     * labels and the y title at the left. */
+    double top = 2 * gap + (chart->title && chart->title[0] ? tih + 2 * gap : 0) + th + gap;
+    double bottom = H - 2 * gap - th - gap;
     ins_draw_ticks ticks;
-    ins_draw_ticks_linear(&ticks, lo, hi, 5);
+    int intervals = (int)((bottom - top) / (2.4 * th));
+    ins_draw_ticks_linear(&ticks, lo, hi, intervals < 2 ? 2 : intervals > 8 ? 8 : intervals);
     lo = ticks.lo;
     hi = ticks.hi;
-
-    /* Plot area: room for the tick labels at the left, title and value above, labels below. */
-    int tick_chars = 0;
+    double tick_w = 0;
     for (int i = 0; i < ticks.count; i++) {
         ins_draw_tick_label(buf, sizeof buf, &ticks, ticks.values[i]);
-        int k = (int)strlen(buf);
-        if (k > tick_chars)
-            tick_chars = k;
+        tick_w = fmax(tick_w, draw_label_width(cr, &tick_st, buf));
     }
-    int px0 = (tick_chars * INS_DRAW_FONT_ADVANCE + 4) * s + 4, px1 = W - 8 * s;
-    int py0 = 3 * line, py1 = H - 2 * line;
-    if (px1 <= px0 || py1 <= py0)
+    const int has_y = chart->y_label && chart->y_label[0];
+    const double px0 = floor(2 * gap + (has_y ? ah + 2 * gap : 0) + tick_w + gap + frame), px1 = floor(W - 8 * s);
+    const double py0 = floor(top), py1 = floor(bottom);
+    if (px1 - px0 < 4 || py1 - py0 < 4)
         return;
-    if (chart->y_label)
-        ins_draw_text(image, 4, 2 * line - line / 2, s, chart_ink, chart->y_label);
-#define CHART_Y(v) (py1 - (int)lround(((v) - lo) / (hi - lo) * (double)(py1 - py0)))
+    lay->plot = (ins_draw_box){(int)px0, (int)py0, (int)px1, (int)py1};
+#define CHART_Y(v) (py1 - round(((v) - lo) / (hi - lo) * (py1 - py0)))
     for (int i = 0; i < ticks.count; i++) {
-        int y = CHART_Y(ticks.values[i]);
-        ins_draw_fill_rect(image, px0, y, px1, y + 1, chart_grid);
+        double y = CHART_Y(ticks.values[i]);
+        fill_box(cr, px0, y, px1, y + 1, chart_grid);
         ins_draw_tick_label(buf, sizeof buf, &ticks, ticks.values[i]);
-        ins_draw_text(image, px0 - 4 * s - ins_draw_text_width(s, buf),
-                      y - INS_DRAW_FONT_HEIGHT * s / 2, s, chart_ink, buf);
+        draw_set_rgb(cr, chart_ink);
+        draw_label(cr, px0 - frame - gap, y + 0.5 - th / 2, &tick_st, buf);
     }
-    int y0 = CHART_Y(0.0);
-    ins_draw_fill_rect(image, px0 - 1, py0, px0 + 1, py1 + 1, chart_ink); /* y axis */
-    ins_draw_fill_rect(image, px0, y0, px1, y0 + 1, chart_ink);           /* zero line */
-    if (n == 0)
-        return;
-    int slot = (px1 - px0) / n;
-    int max_chars = (slot - 2 * s) / (INS_DRAW_FONT_ADVANCE * s);
-    for (int i = 0; i < n; i++) {
-        int bx0 = px0 + i * slot + slot / 6, bx1 = px0 + (i + 1) * slot - slot / 6;
-        if (bx1 <= bx0)
-            bx1 = bx0 + 1;
-        int cxm = (bx0 + bx1) / 2;
-        double v = chart->values[i];
-        int top;
-        if (isfinite(v)) {
-            int yv = CHART_Y(v);
-            uint8_t rgb[3];
-            ins_draw_palette(i, rgb);
-            ins_draw_fill_rect(image, bx0, yv < y0 ? yv : y0 + 1, bx1, yv < y0 ? y0 : yv + 1, rgb);
-            snprintf(buf, sizeof buf, fmt, v);
-            top = yv < y0 ? yv : y0;
-        } else {
-            snprintf(buf, sizeof buf, "n/a");
-            top = y0;
+    lay->y_ticks = ticks.count;
+    if (has_y) {
+        draw_label_fit(cr, fitted, sizeof fitted, &axis_st, chart->y_label, py1 - py0);
+        draw_set_rgb(cr, chart_ink);
+        lay->y_label = draw_label(cr, 2 * gap, (py0 + py1) / 2, &axis_st, fitted);
+    }
+    const double y0 = CHART_Y(0.0);
+    if (n > 0) {
+        double slot = (px1 - px0) / n;
+        for (int i = 0; i < n; i++) {
+            double bx0 = round(px0 + i * slot + slot / 6), bx1 = round(px0 + (i + 1) * slot - slot / 6);
+            if (bx1 <= bx0)
+                bx1 = bx0 + 1;
+            double cx = (bx0 + bx1) / 2, v = chart->values[i], top_y = y0;
+            if (isfinite(v)) {
+                double yv = CHART_Y(v);
+                uint8_t rgb[3];
+                ins_draw_palette(i, rgb);
+                if (yv < y0)
+                    fill_box(cr, bx0, yv, bx1, y0, rgb);
+                else
+                    fill_box(cr, bx0, y0 + 1, bx1, yv + 1, rgb);
+                snprintf(buf, sizeof buf, fmt, v);
+                top_y = fmin(yv, y0);
+            } else {
+                snprintf(buf, sizeof buf, "n/a");
+            }
+            draw_set_rgb(cr, chart_ink);
+            draw_label_fit(cr, fitted, sizeof fitted, &bar_st, buf, slot - 2 * s);
+            draw_label(cr, cx, top_y - gap / 2 - th, &bar_st, fitted);
+            draw_label_fit(cr, fitted, sizeof fitted, &bar_st, chart->labels[i], slot - 2 * s);
+            draw_label(cr, cx, py1 + frame + gap, &bar_st, fitted);
         }
-        char fitted[128];
-        fit_text(fitted, sizeof fitted, buf, max_chars > 3 ? max_chars : 3);
-        ins_draw_text(image, cxm - ins_draw_text_width(s, fitted) / 2,
-                      top - (INS_DRAW_FONT_HEIGHT + 3) * s, s, chart_ink, fitted);
-        fit_text(fitted, sizeof fitted, chart->labels[i], max_chars);
-        ins_draw_text(image, cxm - ins_draw_text_width(s, fitted) / 2, py1 + line / 2, s,
-                      chart_ink, fitted);
     }
+    fill_box(cr, px0 - frame, py0, px0, py1 + frame, chart_ink); /* y axis */
+    fill_box(cr, px0, y0, px1, y0 + 1, chart_ink);               /* zero line */
 #undef CHART_Y
+}
+
+void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *chart)
+{
+    draw_check_image(image);
+    assert(chart && chart->n >= 0 && (chart->n == 0 || (chart->labels && chart->values)));
+    ins_draw_chart_layout lay = {{0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}, 0, 0, 0};
+    draw_canvas canvas;
+    if (draw_canvas_open(&canvas, image, 0, 0, image->width, image->height, 0)) {
+        bar_chart_draw(canvas.cr, image->width, image->height, chart, &lay);
+        draw_canvas_close(&canvas);
+    }
+    if (chart->layout)
+        *chart->layout = lay;
 }

@@ -1,4 +1,5 @@
-/* The built-in 5x7 bitmap font, text and rectangle drawing (ins_draw.h). */
+/* The built-in 5x7 bitmap font, for text baked into textures, and rectangles (ins_draw.h).
+ * Figures draw their text with label.c instead. */
 #include "draw_impl.h"
 
 #include <assert.h>
@@ -195,26 +196,4 @@ int ins_draw_text(ins_io_image8 *image, int x, int y, int scale, const uint8_t r
         gx += INS_DRAW_FONT_ADVANCE * scale;
     }
     return ins_draw_text_width(scale, text);
-}
-
-int ins_draw_text_up(ins_io_image8 *image, int x, int y, int scale, const uint8_t rgb[3],
-                     const char *text)
-{
-    draw_check_image(image);
-    assert(rgb && text && scale >= 1);
-    /* Upright text's font pixel (u along the text, v down) lands at column x + v and row
-     * bottom - u: a quarter turn counter-clockwise. */
-    int length = ins_draw_text_width(scale, text), bottom = y + length, u0 = 0;
-    for (const unsigned char *s = (const unsigned char *)text; *s; s++) {
-        const uint8_t *glyph = ins_draw_font_glyph(*s);
-        for (int row = 0; row < INS_DRAW_FONT_HEIGHT; row++)
-            for (int col = 0; col < INS_DRAW_FONT_WIDTH; col++)
-                if (glyph[row] & (0x10 >> col)) {
-                    int u = u0 + col * scale;
-                    ins_draw_fill_rect(image, x + row * scale, bottom - u - scale,
-                                       x + (row + 1) * scale, bottom - u, rgb);
-                }
-        u0 += INS_DRAW_FONT_ADVANCE * scale;
-    }
-    return length;
 }

@@ -1,15 +1,20 @@
-/* ins_draw: small drawing into 8-bit images (ins_io_image8) for reports and contact sheets.
+/* ins_draw: drawing into 8-bit images (ins_io_image8) for figures, reports and textures.
  *
- *   text      a built-in 5x7 bitmap font (ASCII 32..126), scaled by whole pixels;
+ *   labels    anti-aliased text in the figure font (DejaVu Sans through cairo and
+ *             fontconfig), any size, for figures people read;
+ *   bitmap    a built-in 5x7 bitmap font (ASCII 32..126), scaled by whole pixels, for text
+ *             baked into textures, where every machine must give the same bytes;
  *   rects     solid axis-aligned rectangles;
+ *   meshes    a z-buffered triangle rasteriser;
+ *   charts    bar and line charts with axes, ticks, titles and legends (cairo).
  *
  * Coordinates are pixels, x to the right and y down, (0, 0) the top-left pixel's corner.
  * Everything is clipped to the image: drawing partly or wholly outside it is fine.
  * Images have 1, 3 or 4 channels; drawing into a 4-channel image writes alpha 255; into
- * a 1-channel image the mean of r, g, b. The functions here only read and write the
- * pixels they are given (no allocation, no global state), so calls on different images are
- * thread-safe. Passing a NULL image, text or colour, or a scale below 1, is a contract
- * violation (assert). */
+ * a 1-channel image the mean of r, g, b. Calls on different images are thread-safe. Passing
+ * a NULL image, text or colour, or a scale below 1, is a contract violation (assert).
+ * Labels and charts need memory for a cairo surface; when it cannot be had they draw
+ * nothing (no function here returns an error). */
 #ifndef INS_DRAW_H
 #define INS_DRAW_H
 
@@ -22,7 +27,59 @@
 extern "C" {
 #endif
 
-/* ---- Text (font.c) ----------------------------------------------------------------- */
+/* ---- Labels: anti-aliased text (label.c) ------------------------------------------ */
+
+typedef enum ins_draw_align {
+    INS_DRAW_ALIGN_LEFT,   /* x is the text's left edge */
+    INS_DRAW_ALIGN_CENTER, /* x is its middle */
+    INS_DRAW_ALIGN_RIGHT   /* x is its right edge */
+} ins_draw_align;
+
+/* A label's style: all zero is 12 px regular text, left-aligned. */
+typedef struct ins_draw_label_style {
+    double size;          /* the font's em in pixels; 0: 12 */
+    int bold;
+    ins_draw_align align;
+    int up;               /* nonzero: turned a quarter turn counter-clockwise (reading
+                             upwards, as a y-axis title); x is then the turned box's left
+                             and y where the text starts (LEFT: its bottom end), its middle
+                             (CENTER) or its end (RIGHT: the top end) */
+} ins_draw_label_style;
+
+/* A half-open pixel box x0 <= x < x1, y0 <= y < y1; empty when x1 <= x0 or y1 <= y0. */
+typedef struct ins_draw_box {
+    int x0, y0, x1, y1;
+} ins_draw_box;
+
+/* Draws one line of UTF-8 `text` in the figure font, anti-aliased (blended over what is
+ * there), its line box (ascent + descent, ins_draw_label_height) with its top at y and its
+ * left, middle or right at x as style->align says. style may be NULL. Returns the box the
+ * line occupies (advance width by line height, whole pixels around it), also when it is
+ * partly or wholly clipped. */
+ins_draw_box ins_draw_label(ins_io_image8 *image, double x, double y, const ins_draw_label_style *style,
+                            const uint8_t rgb[3], const char *text);
+
+/* Advance width in pixels of `text` in that style (without drawing). */
+double ins_draw_label_width(const ins_draw_label_style *style, const char *text);
+
+/* Height of a line of text of that size: the font's ascent plus descent, in pixels. */
+double ins_draw_label_height(const ins_draw_label_style *style);
+
+/* Copies text into buf (size >= 8), shortened with an ellipsis ("...") so that it is at most
+ * max_width pixels wide in that style; the ellipsis alone when even one character does not
+ * fit; never cuts a UTF-8 sequence. Returns buf. */
+const char *ins_draw_label_fit(char *buf, size_t size, const ins_draw_label_style *style,
+                               const char *text, double max_width);
+
+/* The family of the font labels are drawn in: "DejaVu Sans" when fontconfig finds it, else
+ * fontconfig's nearest match (with one warning line on stderr, the first time), or
+ * "cairo built-in" when there is no font at all (cairo's own stroke font). */
+const char *ins_draw_font_family(void);
+
+/* 1 when the figure font is DejaVu Sans itself (the font the tests and figures assume). */
+int ins_draw_font_is_dejavu(void);
+
+/* ---- Text in the bitmap font (font.c), for textures ------------------------------- */
 
 /* Glyph cell: 5x7 font pixels of ink; each character advances 6 font pixels (one of
  * spacing). A line of text is INS_DRAW_FONT_HEIGHT * scale pixels tall. */
@@ -44,12 +101,6 @@ int ins_draw_text(ins_io_image8 *image, int x, int y, int scale, const uint8_t r
 /* Width in pixels of `text` at `scale`: from the left edge of the first glyph to the right
  * edge of the last one's ink cell (n characters: (6n - 1) * scale; 0 for ""). */
 int ins_draw_text_width(int scale, const char *text);
-
-/* Draws `text` turned a quarter turn counter-clockwise (reading upwards, as a y-axis
- * title), in the box x <= X < x + 7 * scale, y <= Y < y + ins_draw_text_width(scale, text),
- * the first character at the bottom. Returns the length of the text in pixels. */
-int ins_draw_text_up(ins_io_image8 *image, int x, int y, int scale, const uint8_t rgb[3],
-                     const char *text);
 
 /* ---- Rectangles (font.c) ----------------------------------------------------------- */
 
@@ -142,22 +193,37 @@ void ins_draw_depth_clear(float *depth, int width, int height);
 size_t ins_draw_mesh_render(ins_io_image8 *image, float *depth, const ins_draw_camera *camera,
                             const ins_draw_mesh *mesh, const ins_draw_render_options *options);
 
+/* ---- Charts: where their parts went ------------------------------------------------ */
+
+/* Filled by a chart function when the chart asks for it (tests, callers that add to the
+ * figure). Text boxes are line boxes (ins_draw_label's), empty when the text is absent. */
+typedef struct ins_draw_chart_layout {
+    ins_draw_box plot;               /* the data area, inside the frame or axes */
+    ins_draw_box title, x_label, y_label;
+    ins_draw_box legend;             /* line charts; empty without named series */
+    int legend_entries;              /* one per named series */
+    int x_ticks, y_ticks;            /* tick marks with labels drawn */
+} ins_draw_chart_layout;
+
 /* ---- Bar charts (charts.c) ------------------------------------------------------------ */
 
 /* A bar chart: one labelled bar per value, the value printed above it, a y axis from 0 (or
- * the smallest negative value) to the largest value with ticks, and a title. A NaN or
- * infinite value gets no bar and "n/a" as its value. */
+ * the smallest negative value) to the largest value with ticks at round numbers, light grid
+ * lines, the unit as the y-axis title and a title. A NaN or infinite value gets no bar and
+ * "n/a" as its value. */
 typedef struct ins_draw_bar_chart {
     const char *title;          /* may be NULL */
-    const char *y_label;        /* unit or quantity, drawn above the axis; may be NULL */
-    const char *const *labels;  /* [n] bar labels (shortened to fit with "..") */
+    const char *y_label;        /* unit or quantity, the y-axis title; may be NULL */
+    const char *const *labels;  /* [n] bar labels (shortened to fit with an ellipsis) */
     const double *values;       /* [n] */
     int n;
     const char *value_format;   /* printf format for one double; NULL: "%.3g" */
+    ins_draw_chart_layout *layout; /* NULL, or filled with where the parts went */
 } ins_draw_bar_chart;
 
-/* Draws the chart over the whole image (3 or 4 channels; white background, bars in a fixed
- * palette). Any size works; below about 160 x 120 pixels the text is clipped. */
+/* Draws the chart over the whole image (3 or 4 channels; white background, bars in the
+ * palette, wholly covered bar pixels exactly their colour). Any size works; below about
+ * 160 x 120 pixels the text is clipped. */
 void ins_draw_bar_chart_render(ins_io_image8 *image, const ins_draw_bar_chart *chart);
 
 /* ---- Colours of charts (plot.c) ----------------------------------------------------- */
@@ -214,15 +280,16 @@ typedef struct ins_draw_series {
     const double *x, *y;    /* [n] */
     int n;
     const uint8_t *rgb;     /* [3] colour; NULL: palette colour of the series' index */
-    float line_width;       /* in pixels at text scale 1 (scaled with the text); 0: 1.5 */
+    float line_width;       /* in pixels at chart scale 1 (ins_draw_chart_scale); 0: 1.5 */
     int marker;             /* 0: none; 1 circle, 2 square, 3 diamond, 4 triangle;
                                -1: the series' index mod 4, plus 1 */
 } ins_draw_series;
 
 /* A line chart with a frame, inward ticks at "nice" values with labels and light grid
  * lines, axis titles (the y title turned to read upwards), a title centred above and a
- * legend in the corner of the plot that covers the fewest points. All zero is valid
- * (an empty chart with axes 0..1). */
+ * legend (one entry per named series: a sample of its line and marker, then its name) in
+ * the corner of the plot that covers the fewest points. All zero is valid (an empty chart
+ * with axes 0..1). */
 typedef struct ins_draw_line_chart {
     const char *title;              /* may be NULL */
     const char *x_label, *y_label;  /* axis titles; may be NULL */
@@ -232,17 +299,19 @@ typedef struct ins_draw_line_chart {
     double x_lo, x_hi;              /* range to show; x_lo >= x_hi (as all zero): the
                                        data's. Widened to whole tick steps either way. */
     double y_lo, y_hi;              /* the same for y */
+    ins_draw_chart_layout *layout;  /* NULL, or filled with where the parts went */
 } ins_draw_line_chart;
 
-/* The text scale the chart functions use for an image of that size: 1 below 480 x 320
- * pixels, else min(width / 480, height / 300) kept within 2 .. 8 (2 for 960 x 600, 4 for
- * 1920 x 1200). */
-int ins_draw_chart_text_scale(int width, int height);
+/* The scale of a chart's text and lines for an image of that size: min(width / 480,
+ * height / 300), at least 1 and at most 8 (2 for 960 x 600). Tick labels are 9 times
+ * this in pixels, axis titles 10 times, titles 12 times (bold); line widths are multiplied
+ * by it. */
+double ins_draw_chart_scale(int width, int height);
 
-/* Draws the chart over the whole image (3 or 4 channels; white background). Lines and
- * markers are antialiased (blended over what is there by their coverage of each pixel);
- * where a line covers a pixel wholly it has exactly its colour. Anything outside the
- * plot area is clipped. Any size works; below about 200 x 150 pixels text is clipped. */
+/* Draws the chart over the whole image (3 or 4 channels; white background) with cairo.
+ * Lines (round joins and caps), markers and text are anti-aliased; where a line covers a
+ * pixel wholly it has exactly its colour. Lines and markers are clipped to the plot area.
+ * Any size works; below about 200 x 150 pixels text is clipped. */
 void ins_draw_line_chart_render(ins_io_image8 *image, const ins_draw_line_chart *chart);
 
 #ifdef __cplusplus

@@ -12,6 +12,8 @@ packages=(
   libopenblas-dev                      # cblas_sgemm / cblas_dgemm
   libjansson-dev zlib1g-dev libpng-dev # JSON output, PNG plots and textures
   libjpeg-dev                          # JPEG textures of glTF characters
+  libcairo2-dev libfontconfig-dev      # figures: anti-aliased lines and text (draw/)
+  fonts-dejavu-core                    # the figures' font, DejaVu Sans
   libtinygltf-dev                      # glTF 2.0 read/write
   libdraco-dev libeigen3-dev           # Draco compression; its headers include Eigen
   libopenexr-dev                       # vertex-animation textures (OpenEXR 3 C API)

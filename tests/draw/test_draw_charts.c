@@ -1,4 +1,5 @@
-/* draw/ bar charts: bar heights proportional to the values, NaN without a bar, a PNG. */
+/* draw/ bar charts: bar heights proportional to the values, NaN without a bar, titles and
+ * labels with ink where the layout says, a PNG. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,6 +25,18 @@ static int bar_height(const ins_io_image8 *im, const uint8_t *rgb, int *columns)
     return best;
 }
 
+/* Pixels that are not white in box b. */
+static long ink_in(const ins_io_image8 *im, ins_draw_box b)
+{
+    long n = 0;
+    for (int y = b.y0 < 0 ? 0 : b.y0; y < b.y1 && y < im->height; y++)
+        for (int x = b.x0 < 0 ? 0 : b.x0; x < b.x1 && x < im->width; x++) {
+            const uint8_t *p = im->pixels + ((size_t)y * im->width + x) * im->num_channels;
+            n += p[0] != 255 || p[1] != 255 || p[2] != 255;
+        }
+    return n;
+}
+
 START_TEST(test_bars_proportional)
 {
     uint8_t blue[3], orange[3], green[3];
@@ -32,7 +45,8 @@ START_TEST(test_bars_proportional)
     ins_draw_palette(2, green);
     const char *labels[3] = {"ins", "snarf", "broken"};
     const double values[3] = {1.0, 3.0, NAN};
-    ins_draw_bar_chart chart = {"IoU", "fraction", labels, values, 3, "%.2f"};
+    ins_draw_chart_layout lay;
+    ins_draw_bar_chart chart = {"IoU", "fraction", labels, values, 3, "%.2f", &lay};
     ins_io_image8 im = {malloc(480 * 360 * 3), 480, 360, 3};
     ck_assert_ptr_nonnull(im.pixels);
     ins_draw_bar_chart_render(&im, &chart);
@@ -43,6 +57,16 @@ START_TEST(test_bars_proportional)
     ck_assert_int_gt(c1, 20);
     ck_assert_int_eq(c1, c2);
     ck_assert_int_eq(bar_height(&im, green, &c3), 0); /* NaN: no bar */
+    /* The title and the y-axis title have ink in their boxes, above and left of the plot;
+     * the y title is turned (taller than wide). */
+    ck_assert_int_gt(ink_in(&im, lay.title), 60);
+    ck_assert_int_gt(ink_in(&im, lay.y_label), 40);
+    ck_assert_int_le(lay.title.y1, lay.plot.y0);
+    ck_assert_int_le(lay.y_label.x1, lay.plot.x0);
+    ck_assert_int_gt(lay.y_label.y1 - lay.y_label.y0, lay.y_label.x1 - lay.y_label.x0);
+    ck_assert_int_ge(lay.y_ticks, 3);
+    /* Bar labels and values: ink below the plot under each bar, and above the bars. */
+    ck_assert_int_gt(ink_in(&im, (ins_draw_box){lay.plot.x0, lay.plot.y1 + 2, lay.plot.x1, 360}), 60);
     /* The text is there: changing a label changes pixels. */
     ins_io_image8 other = {malloc(480 * 360 * 3), 480, 360, 3};
     ck_assert_ptr_nonnull(other.pixels);
@@ -72,7 +96,7 @@ START_TEST(test_small_and_empty)
     int sizes[][2] = {{1, 1}, {30, 20}, {160, 120}, {640, 400}};
     for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
         ins_io_image8 im = {malloc((size_t)sizes[k][0] * sizes[k][1] * 4), sizes[k][0], sizes[k][1], 4};
-        ins_draw_bar_chart chart = {"t", NULL, labels, values, 2, NULL};
+        ins_draw_bar_chart chart = {"t", NULL, labels, values, 2, NULL, NULL};
         ins_draw_bar_chart_render(&im, &chart);
         chart.n = 0;
         ins_draw_bar_chart_render(&im, &chart);

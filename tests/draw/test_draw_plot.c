@@ -1,5 +1,6 @@
 /* draw/ line charts: nice ticks on known ranges, tick labels, lines in their colours inside
- * the plot only, the legend, rotated text, odd sizes and data. */
+ * the plot only, one legend entry per named series, titles and axis labels with ink where
+ * the layout puts them, a PNG round trip, odd sizes and data. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -154,34 +155,159 @@ START_TEST(test_lines_in_their_colours)
 }
 END_TEST
 
+/* Pixels that are not white in box b. */
+static long ink_in(const ins_io_image8 *im, ins_draw_box b)
+{
+    long n = 0;
+    for (int y = b.y0 < 0 ? 0 : b.y0; y < b.y1 && y < im->height; y++)
+        for (int x = b.x0 < 0 ? 0 : b.x0; x < b.x1 && x < im->width; x++) {
+            const uint8_t *p = im->pixels + ((size_t)y * im->width + x) * im->num_channels;
+            n += p[0] != 255 || p[1] != 255 || p[2] != 255;
+        }
+    return n;
+}
+
+static int box_inside(ins_draw_box in, ins_draw_box out)
+{
+    return in.x0 >= out.x0 && in.y0 >= out.y0 && in.x1 <= out.x1 && in.y1 <= out.y1;
+}
+
+/* Rows of box b that hold pixels of exactly rgb, counted as bands of adjacent rows. */
+static int colour_bands(const ins_io_image8 *im, const uint8_t *rgb, ins_draw_box b)
+{
+    int bands = 0, prev = 0;
+    for (int y = b.y0; y < b.y1; y++) {
+        int has = count_rgb(im, rgb, b.x0, y, b.x1, y + 1) > 0;
+        bands += has && !prev;
+        prev = has;
+    }
+    return bands;
+}
+
 START_TEST(test_legend)
 {
-    /* Named series get a legend entry: with the lines drawn off the plot (a fixed range
-     * that excludes them), their colours appear only in the legend. */
+    /* One legend entry per named series: with the lines drawn off the plot (a fixed range
+     * that excludes them), each named series' colour appears once, as one band of rows
+     * (its sample line), inside the legend and nowhere else; an unnamed one has none. */
     const double x[2] = {100, 200}, y[2] = {100, 200};
-    const uint8_t grey[3] = {120, 120, 120};
-    ins_draw_series s[3] = {{.name = "alpha", .x = x, .y = y, .n = 2},
+    const uint8_t grey[3] = {150, 40, 120}; /* not a grey: anti-aliased text makes greys */
+    ins_draw_chart_layout lay;
+    ins_draw_series s[4] = {{.name = "alpha", .x = x, .y = y, .n = 2},
                             {.name = "beta", .x = x, .y = y, .n = 2, .rgb = grey},
-                            {.name = "", .x = x, .y = y, .n = 2}};
-    ins_draw_line_chart c = {.series = s, .num_series = 3, .x_lo = 0, .x_hi = 1, .y_lo = 0, .y_hi = 1};
+                            {.name = "", .x = x, .y = y, .n = 2},
+                            {.name = "delta", .x = x, .y = y, .n = 2, .marker = 2}};
+    ins_draw_line_chart c = {.series = s, .num_series = 4, .x_lo = 0, .x_hi = 1, .y_lo = 0, .y_hi = 1,
+                             .layout = &lay};
     ins_io_image8 im = image_make(640, 400, 3);
     ins_draw_line_chart_render(&im, &c);
-    uint8_t c0[3], c2[3];
+    ck_assert_int_eq(lay.legend_entries, 3);
+    ck_assert(box_inside(lay.legend, lay.plot));
+    uint8_t c0[3], c2[3], c3[3];
     ins_draw_palette(0, c0);
     ins_draw_palette(2, c2);
-    ck_assert_int_gt(count_rgb(&im, c0, 0, 0, 640, 400), 20);
-    ck_assert_int_gt(count_rgb(&im, grey, 0, 0, 640, 400), 20);
+    ins_draw_palette(3, c3);
+    const uint8_t *named[3] = {c0, grey, c3};
+    int first_row[3];
+    for (int k = 0; k < 3; k++) {
+        long all = count_rgb(&im, named[k], 0, 0, 640, 400);
+        ck_assert_int_gt(all, 20);
+        ck_assert_int_eq(count_rgb(&im, named[k], lay.legend.x0, lay.legend.y0, lay.legend.x1, lay.legend.y1), all);
+        ck_assert_int_eq(colour_bands(&im, named[k], lay.legend), 1);
+        for (first_row[k] = lay.legend.y0; !count_rgb(&im, named[k], 0, first_row[k], 640, first_row[k] + 1);)
+            first_row[k]++;
+    }
+    ck_assert(first_row[0] < first_row[1] && first_row[1] < first_row[2]); /* in order */
     ck_assert_int_eq(count_rgb(&im, c2, 0, 0, 640, 400), 0); /* "": no entry */
-    /* The legend avoids the data: with points filling the upper right, it moves. */
+    ck_assert_int_gt(ink_in(&im, lay.legend), 200);         /* names drawn */
+    /* The legend avoids the data: with points filling the upper right, it moves left. */
     double xs[40], ys[40];
     for (int i = 0; i < 40; i++)
         xs[i] = 0.6 + 0.01 * i, ys[i] = 0.8 + 0.02 * (i % 10);
     ins_draw_series d[1] = {{.name = "data", .x = xs, .y = ys, .n = 40, .rgb = grey}};
-    ins_draw_line_chart e = {.series = d, .num_series = 1, .x_lo = 0, .x_hi = 1, .y_lo = 0, .y_hi = 1};
+    ins_draw_line_chart e = {.series = d, .num_series = 1, .x_lo = 0, .x_hi = 1, .y_lo = 0, .y_hi = 1,
+                             .layout = &lay};
     ins_draw_line_chart_render(&im, &e);
-    /* the legend's text (ink) is then in the left half */
-    const uint8_t ink[3] = {25, 25, 25};
-    ck_assert_int_gt(count_rgb(&im, ink, 100, 40, 320, 200), 10);
+    ck_assert_int_eq(lay.legend_entries, 1);
+    ck_assert_int_lt(lay.legend.x1, 320);
+    ck_assert_int_lt(lay.legend.y1, 200);
+    /* No named series: no legend. */
+    s[0].name = s[1].name = s[3].name = NULL;
+    ins_draw_line_chart_render(&im, &c);
+    ck_assert_int_eq(lay.legend_entries, 0);
+    ck_assert_int_le(lay.legend.x1, lay.legend.x0);
+    free(im.pixels);
+}
+END_TEST
+
+START_TEST(test_titles_and_axis_labels)
+{
+    /* The title, the axis titles and the tick labels produce ink where the layout says:
+     * title above the plot, x title below it, y title at its left (taller than wide); and
+     * a chart without them has no ink there. */
+    const double x[3] = {0, 50, 100}, y[3] = {0.1, 0.5, 0.9};
+    ins_draw_series s[1] = {{.name = "run", .x = x, .y = y, .n = 3}};
+    ins_draw_chart_layout lay;
+    ins_draw_line_chart c = {.title = "Learning curves", .x_label = "training time (s)",
+                             .y_label = "surface IoU", .series = s, .num_series = 1, .layout = &lay};
+    ins_io_image8 im = image_make(960, 600, 3);
+    ins_draw_line_chart_render(&im, &c);
+    ck_assert_int_gt(ink_in(&im, lay.title), 300);
+    ck_assert_int_gt(ink_in(&im, lay.x_label), 300);
+    ck_assert_int_gt(ink_in(&im, lay.y_label), 200);
+    ck_assert_int_le(lay.title.y1, lay.plot.y0);
+    ck_assert_int_ge(lay.x_label.y0, lay.plot.y1);
+    ck_assert_int_le(lay.y_label.x1, lay.plot.x0);
+    ck_assert_int_gt(lay.y_label.y1 - lay.y_label.y0, 2 * (lay.y_label.x1 - lay.y_label.x0));
+    ck_assert_int_ge(lay.x_ticks, 3);
+    ck_assert_int_ge(lay.y_ticks, 3);
+    /* tick labels: ink between the plot and the x title, and left of the plot */
+    ins_draw_box below = {lay.plot.x0, lay.plot.y1 + 3, lay.plot.x1, lay.x_label.y0};
+    ins_draw_box left = {lay.y_label.x1, lay.plot.y0, lay.plot.x0 - 3, lay.plot.y1};
+    ck_assert_int_gt(ink_in(&im, below), 100);
+    ck_assert_int_gt(ink_in(&im, left), 100);
+    /* the same layout with blank titles (one space each): those boxes have no ink */
+    ins_draw_box title = lay.title, xl = lay.x_label, yl = lay.y_label;
+    c.title = c.x_label = c.y_label = " ";
+    ins_draw_line_chart_render(&im, &c);
+    ck_assert_int_eq(lay.title.y1, title.y1);
+    ck_assert_int_eq(lay.x_label.y0, xl.y0);
+    ck_assert_int_eq(lay.y_label.x0, yl.x0);
+    ck_assert_int_eq(ink_in(&im, title), 0);
+    ck_assert_int_eq(ink_in(&im, xl), 0);
+    ck_assert_int_eq(ink_in(&im, yl), 0);
+    /* and without them the plot grows into their room */
+    ins_draw_box plot = lay.plot;
+    ins_draw_line_chart bare = {.series = s, .num_series = 1, .layout = &lay};
+    ins_draw_line_chart_render(&im, &bare);
+    ck_assert_int_le(lay.title.x1, lay.title.x0);
+    ck_assert_int_le(lay.x_label.x1, lay.x_label.x0);
+    ck_assert_int_le(lay.y_label.x1, lay.y_label.x0);
+    ck_assert_int_lt(lay.plot.y0, plot.y0);
+    ck_assert_int_gt(lay.plot.y1, plot.y1);
+    ck_assert_int_lt(lay.plot.x0, plot.x0);
+    free(im.pixels);
+}
+END_TEST
+
+START_TEST(test_png_round_trip)
+{
+    /* The chart as a PNG reads back with its size and pixels. */
+    const double x[3] = {1, 2, 3}, y[3] = {3, 1, 2};
+    ins_draw_series s[1] = {{.name = "a", .x = x, .y = y, .n = 3, .marker = -1}};
+    ins_draw_line_chart c = {.title = "t", .series = s, .num_series = 1};
+    ins_io_image8 im = image_make(500, 320, 3);
+    ins_draw_line_chart_render(&im, &c);
+    char *dir = ins_test_temp_dir_make(), *path = ins_test_path_join(dir, "chart.png");
+    ck_assert_int_eq(ins_io_png_write(path, &im), INS_IO_STATUS_OK);
+    ins_io_image8 back = {0};
+    ck_assert_int_eq(ins_io_png_read(path, &back), INS_IO_STATUS_OK);
+    ck_assert_int_eq(back.width, 500);
+    ck_assert_int_eq(back.height, 320);
+    ck_assert_int_eq(back.num_channels, 3);
+    ck_assert_mem_eq(back.pixels, im.pixels, 500 * 320 * 3);
+    ins_io_image8_free(&back);
+    free(path);
+    ins_test_temp_dir_remove(dir);
     free(im.pixels);
 }
 END_TEST
@@ -209,27 +335,6 @@ START_TEST(test_log_axis_and_odd_data)
 }
 END_TEST
 
-START_TEST(test_text_up)
-{
-    /* Upward text is the upright text turned: pixel (x, y) of the upright image is pixel
-     * (y, w - 1 - x) of the turned one. */
-    const uint8_t red[3] = {200, 10, 20}, white[3] = {255, 255, 255};
-    const char *s = "Ag1";
-    int w = ins_draw_text_width(2, s), h = 14;
-    ins_io_image8 a = image_make(w, h, 3), b = image_make(h, w, 3);
-    ins_draw_fill_rect(&a, 0, 0, w, h, white);
-    ins_draw_fill_rect(&b, 0, 0, h, w, white);
-    ins_draw_text(&a, 0, 0, 2, red, s);
-    ck_assert_int_eq(ins_draw_text_up(&b, 0, 0, 2, red, s), w);
-    for (int y = 0; y < h; y++)
-        for (int x = 0; x < w; x++)
-            ck_assert_mem_eq(a.pixels + 3 * ((size_t)y * w + x), b.pixels + 3 * ((size_t)(w - 1 - x) * h + y), 3);
-    ck_assert_int_gt(count_rgb(&a, red, 0, 0, w, h), 20);
-    free(a.pixels);
-    free(b.pixels);
-}
-END_TEST
-
 static Suite *plot_suite(void)
 {
     Suite *s = suite_create("draw_plot");
@@ -240,7 +345,8 @@ static Suite *plot_suite(void)
     tcase_add_test(tc, test_lines_in_their_colours);
     tcase_add_test(tc, test_legend);
     tcase_add_test(tc, test_log_axis_and_odd_data);
-    tcase_add_test(tc, test_text_up);
+    tcase_add_test(tc, test_titles_and_axis_labels);
+    tcase_add_test(tc, test_png_round_trip);
     suite_add_tcase(s, tc);
     return s;
 }
