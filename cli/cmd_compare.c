@@ -131,17 +131,18 @@ static ins_status sheet_init(sheet *sh, const compare_ctx *cc, const method *ms,
     if (!sh->image.pixels) return ins_fail(INS_ERR_NOMEM, "out of memory");
     static const uint8_t white[3] = {255, 255, 255};
     ins_draw_fill_rect(&sh->image, 0, 0, sh->image.width, sh->image.height, white);
+    const ins_draw_label_style row_style = {.size = 15}, col_style = {.size = 15, .align = INS_DRAW_ALIGN_CENTER};
     for (int r = 0; r < sh->rows; r++) {
-        const char *label = r ? ms[r - 1].name : "ground truth";
-        char fitted[20];
-        snprintf(fitted, sizeof fitted, "%s", label);
-        int scale = ins_draw_text_width(2, fitted) <= SHEET_LEFT - 10 ? 2 : 1;
-        ins_draw_text(&sh->image, 6, SHEET_TOP + r * SHEET_CELL + SHEET_CELL / 2 - 7, scale, ink, fitted);
+        char fitted[160];
+        ins_draw_label_fit(fitted, sizeof fitted, &row_style, r ? ms[r - 1].name : "ground truth", SHEET_LEFT - 12);
+        ins_draw_label(&sh->image, 6, SHEET_TOP + r * SHEET_CELL + (SHEET_CELL - ins_draw_label_height(&row_style)) / 2,
+                       &row_style, ink, fitted);
     }
     for (int k = 0; k < sh->cols; k++) {
         char t[32];
         snprintf(t, sizeof t, "frame %d", sh->frames[k]);
-        ins_draw_text(&sh->image, SHEET_LEFT + k * SHEET_CELL + (SHEET_CELL - ins_draw_text_width(2, t)) / 2, 7, 2, ink, t);
+        ins_draw_label(&sh->image, SHEET_LEFT + k * SHEET_CELL + SHEET_CELL / 2.0,
+                       (SHEET_TOP - ins_draw_label_height(&col_style)) / 2, &col_style, ink, t);
     }
     return INS_OK;
 }
@@ -349,7 +350,7 @@ static ins_status write_report(const ins_baseline_folder *folder, method *ms, in
     if (!s && !im.pixels) s = ins_fail(INS_ERR_NOMEM, "out of memory");
     for (int j = 0; !s && j < N_MEASURES; j++) {
         for (int i = 0; i < nm; i++) labels[i] = ms[i].name, values[i] = measure_value(&ms[i], j);
-        ins_draw_bar_chart ch = {measures[j].title, measures[j].unit, labels, values, nm, measures[j].fmt};
+        ins_draw_bar_chart ch = {measures[j].title, measures[j].unit, labels, values, nm, measures[j].fmt, NULL};
         ins_draw_bar_chart_render(&im, &ch);
         char name[64];
         snprintf(name, sizeof name, "%s.png", measures[j].key);

@@ -51,6 +51,19 @@ set -- $out
 for n in $3 $4 $5; do [ "$n" -gt 150 ] || fail "a run's colour covers only $n pixels"; done
 [ "$6" -gt 300000 ] || fail "mostly white expected, $6 white pixels"
 
+# text people read, in the figure font: the title above the plot (960 x 600: its line box at
+# rows 16..44, the plot from row 60), the x-axis title at the bottom, the y-axis title turned at
+# the left; a blank title (one space) keeps the layout and leaves its band without ink
+set -- $("$colours" "$tmp/fig.png" box=200,14,760,50 nonwhite box=250,552,710,598 nonwhite box=0,150,40,450 nonwhite)
+echo "ink: title $3, x title $4, y title $5"
+[ "$3" -gt 300 ] || fail "no title ink ($3 pixels)"
+[ "$4" -gt 300 ] || fail "no x-axis title ink ($4 pixels)"
+[ "$5" -gt 300 ] || fail "no y-axis title ink ($5 pixels)"
+"$ins" curves --run INS="$tmp/a.safetensors" --run SNARF="$tmp/b.safetensors" --run "$tmp/c.csv" \
+  --title " " --out "$tmp/blank.png"
+set -- $("$colours" "$tmp/blank.png" box=200,14,760,50 nonwhite)
+[ "$3" = 0 ] || fail "a blank title left $3 pixels of ink in the title's band"
+
 # another size and metric; the x axis in steps
 "$ins" curves --run a="$tmp/a.eval.csv" --metric iou_bbox --x step --size 640x400 --out "$tmp/small.png"
 set -- $("$colours" "$tmp/small.png")
