@@ -111,7 +111,7 @@ int cmd_render(int argc, char **argv)
         ins_draw_camera cam;
         ins_draw_camera_frame_box(&cam, lo, hi, views[idx[v]].from, S, S, 0.95f);
         ins_draw_mesh_render(&cell, depth, &cam, &dm, NULL);
-        ins_draw_text(&cell, 6, 6, 2, (const uint8_t[3]){60, 60, 60}, views[idx[v]].name);
+        ins_draw_label(&cell, 6, 4, &(ins_draw_label_style){.size = 15}, (const uint8_t[3]){60, 60, 60}, views[idx[v]].name);
         for (int y = 0; y < S; y++)
             memcpy(img.pixels + ((size_t)y * img.width + (size_t)v * S) * 3, cell.pixels + (size_t)y * S * 3, (size_t)S * 3);
     }
