@@ -10,6 +10,7 @@
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 
@@ -64,8 +65,23 @@ static cairo_font_face_t *font_face_load(int bold, char *family, size_t size)
     return face;
 }
 
+/* At exit: the faces, cairo's font caches, then fontconfig's configuration, so that leak
+ * checkers (ASan's, valgrind's) see nothing left; fontconfig 2.14 loses track of a few
+ * blocks of its parsed configuration until FcFini. Drawing must be over by then. */
+static void font_release(void)
+{
+    for (int i = 0; i < 2; i++) {
+        if (font.face[i])
+            cairo_font_face_destroy(font.face[i]);
+        font.face[i] = NULL;
+    }
+    cairo_debug_reset_static_data();
+    FcFini();
+}
+
 static void font_init(void)
 {
+    atexit(font_release);
     if (FcInit()) {
         font.face[0] = font_face_load(0, font.family, sizeof font.family);
         font.face[1] = font_face_load(1, NULL, 0);
