@@ -218,7 +218,15 @@ START_TEST(test_legend)
     }
     ck_assert(first_row[0] < first_row[1] && first_row[1] < first_row[2]); /* in order */
     ck_assert_int_eq(count_rgb(&im, c2, 0, 0, 640, 400), 0); /* "": no entry */
-    ck_assert_int_gt(ink_in(&im, lay.legend), 200);         /* names drawn */
+    /* the names: grey ink (the lines' colours and their anti-aliased edges are not grey),
+     * inside the legend's 1-pixel grey edge */
+    long grey_ink = 0;
+    for (int y = lay.legend.y0 + 1; y < lay.legend.y1 - 1; y++)
+        for (int x = lay.legend.x0 + 1; x < lay.legend.x1 - 1; x++) {
+            const uint8_t *p = im.pixels + ((size_t)y * 640 + x) * 3;
+            grey_ink += p[0] == p[1] && p[1] == p[2] && p[0] < 250;
+        }
+    ck_assert_int_gt(grey_ink, 100);
     /* The legend avoids the data: with points filling the upper right, it moves left. */
     double xs[40], ys[40];
     for (int i = 0; i < 40; i++)
