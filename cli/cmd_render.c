@@ -46,6 +46,34 @@ static int parse_views(const char *list, int *idx)
     return n;
 }
 
+/* The mesh to draw, its normals and its texture. A skinned glTF character is drawn as a
+ * viewer shows it, in scene space (io reads characters so: standing, at true size); any
+ * other file as its first mesh is stored. The texture may be PNG or JPEG. */
+static ins_io_status load(const char *path, ins_io_glb_mesh_data *g, ins_io_gltf_character *ch,
+                          ins_io_image8 *tex, const ins_io_mesh **mesh, const float **normals)
+{
+    if (!cli_has_ext(path, ".glb") && !cli_has_ext(path, ".gltf")) {
+        *mesh = &g->mesh;
+        return ins_io_mesh_read(path, &g->mesh);
+    }
+    ins_io_gltf_counts counts = {0};
+    if (cli_has_ext(path, ".glb") && ins_io_gltf_probe(path, &counts) == INS_IO_STATUS_OK && counts.skins > 0) {
+        ins_io_status is = ins_io_gltf_character_read(path, NULL, ch);
+        if (is) return is;
+        *mesh = &ch->mesh;
+        *normals = ch->normals;
+        if (ch->texture.pixels && ch->mesh.uvs)
+            *tex = (ins_io_image8){ch->texture.pixels, ch->texture.width, ch->texture.height, 4};
+        return INS_IO_STATUS_OK;
+    }
+    ins_io_status is = ins_io_glb_mesh_read(path, g);
+    if (is) return is;
+    *mesh = &g->mesh;
+    *normals = g->normals;
+    if (!g->texture || !g->mesh.uvs) return INS_IO_STATUS_OK;
+    int jpeg = g->texture_size >= 2 && g->texture[0] == 0xFF && g->texture[1] == 0xD8;
+    return jpeg ? ins_io_jpeg_decode(g->texture, g->texture_size, tex) : ins_io_png_decode(g->texture, g->texture_size, tex);
+}
 
 int cmd_render(int argc, char **argv)
 {
@@ -80,15 +108,16 @@ int cmd_render(int argc, char **argv)
     if (!cli_has_ext(out, ".png")) return cli_usage_error("render", "--out must end in .png");
 
     ins_io_glb_mesh_data g = {0};
+    ins_io_gltf_character ch = {0};
     ins_io_image8 tex = {0};
-    ins_io_status is = cli_has_ext(mesh_path, ".glb") || cli_has_ext(mesh_path, ".gltf") ? ins_io_glb_mesh_read(mesh_path, &g)
-                                                                                 : ins_io_mesh_read(mesh_path, &g.mesh);
-    if (is) return fprintf(stderr, "ins render: %s\n", ins_io_last_error()), CLI_EXIT_USAGE;
-    if (g.texture && g.mesh.uvs && ins_io_png_decode(g.texture, g.texture_size, &tex)) {
-        ins_io_glb_mesh_data_free(&g);
-        return fprintf(stderr, "ins render: %s: %s\n", mesh_path, ins_io_last_error()), CLI_EXIT_USAGE;
-    }
     const ins_io_mesh *m = &g.mesh;
+    const float *normals = NULL;
+    ins_io_status is = load(mesh_path, &g, &ch, &tex, &m, &normals);
+    if (is) {
+        ins_io_gltf_character_free(&ch);
+        ins_io_glb_mesh_data_free(&g);
+        return fprintf(stderr, "ins render: %s\n", ins_io_last_error()), CLI_EXIT_USAGE;
+    }
     float lo[3], hi[3];
     for (int a = 0; a < 3; a++) lo[a] = hi[a] = m->positions[a];
     for (size_t i = 1; i < m->num_vertices; i++)
@@ -103,7 +132,7 @@ int cmd_render(int argc, char **argv)
         rc = (fprintf(stderr, "ins render: out of memory\n"), CLI_EXIT_INTERNAL);
         goto done;
     }
-    ins_draw_mesh dm = {m->positions, g.normals, NULL, tex.pixels ? m->uvs : NULL, tex.pixels ? &tex : NULL,
+    ins_draw_mesh dm = {m->positions, normals, NULL, tex.pixels ? m->uvs : NULL, tex.pixels ? &tex : NULL,
                         m->faces, m->num_vertices, m->num_faces};
     for (int v = 0; v < nv; v++) {
         memset(cell.pixels, 255, (size_t)S * S * 3); /* white background */
@@ -120,7 +149,8 @@ done:
     free(img.pixels);
     free(cell.pixels);
     free(depth);
-    ins_io_image8_free(&tex);
+    if (!ch.texture.pixels) ins_io_image8_free(&tex); /* else tex borrows ch's pixels */
+    ins_io_gltf_character_free(&ch);
     ins_io_glb_mesh_data_free(&g);
     return rc;
 }

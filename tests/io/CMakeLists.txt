@@ -25,3 +25,8 @@ target_link_libraries(gltf_write_samples PRIVATE ins_io m)
 add_test(NAME check_gltf_validator
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_gltf_validator.sh
           $<TARGET_FILE:gltf_write_samples> ${PROJECT_SOURCE_DIR}/tools/validator)
+# ins render draws a skinned character standing, with its JPEG texture (CesiumMan).
+add_test(NAME render_character
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_render_character.sh $<TARGET_FILE:ins_cli>
+          $<TARGET_FILE:png_colours> ${INS_SHARED_DATA_DIR}/CesiumMan.glb)
+set_tests_properties(render_character PROPERTIES SKIP_RETURN_CODE 77)
