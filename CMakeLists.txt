@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(ins C CXX)
+project(ins VERSION 0.1.0 LANGUAGES C CXX)
 
 # C11 everywhere; C++17 only in the io/ shims over C++ libraries.
 set(CMAKE_C_STANDARD 11)
@@ -30,10 +30,22 @@ endif()
 # Every third-party library, found once, as ins::<name> targets (see the file).
 include(cmake/ins_dependencies.cmake)
 
+# MPI is optional: with it `ins train`, `ins export` and `ins snarf-extract` run on several
+# processes under mpirun/srun (dist/, docs/SCALING.md); without it everything else works.
+option(INS_MPI "Use MPI for multi-process training and export when it is found" ON)
+if(INS_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+if(INS_MPI AND MPI_C_FOUND)
+  message(STATUS "MPI: found (MPI ${MPI_C_VERSION}); multi-process train, export and snarf-extract built in")
+else()
+  message(STATUS "MPI: not found or off (apt-get install libopenmpi-dev openmpi-bin); one process only")
+endif()
+
 enable_testing()
 
 # Each part of the tree is added once it has its own CMakeLists.txt.
-foreach(dir IN ITEMS util libins sample io mesher train synth draw atlas texprop baseline metrics cli tests bench examples fuzz)
+foreach(dir IN ITEMS util libins dist sample io mesher train synth draw atlas texprop baseline metrics cli tests bench examples fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -19,6 +19,10 @@ int cmd_demo(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_curves(int argc, char **argv);
 
+/* Under several MPI ranks (ins_get_comm): the first non-zero rc in rank order, on every
+ * rank (a collective), so that all stop together; rc itself with one rank. */
+int cli_ranks_agree(int rc);
+
 /* Print "ins CMD: message" on stderr and return CLI_EXIT_USAGE. */
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Map a library status to an exit code, printing its message. */

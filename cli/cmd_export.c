@@ -60,7 +60,9 @@ static const char *help =
     "  --json         one JSON object on standard output: frames, vertices, seconds,\n"
     "                 seconds_per_frame, bytes, failed_vertices\n"
     "Vertices whose repose comes out non-finite keep their last good position; they are\n"
-    "counted (failed_vertices) and reported on standard error.\n";
+    "counted (failed_vertices) and reported on standard error.\n"
+    "Under `mpirun -np N` (a build with MPI) the frames are split over the N ranks; the files\n"
+    "are the same bytes as one process writes (docs/SCALING.md).\n";
 
 typedef struct {
     double t0;
@@ -184,6 +186,8 @@ int cmd_export(int argc, char **argv)
         }
     }
     if (optind < argc) return cli_usage_error("export", "unexpected argument '%s'", argv[optind]);
+    int root = ins_get_comm()->rank == 0; /* rank 0 alone reports */
+    if (!root) progress = 0;
     if (!model || !mesh || !motion || !format || !out)
         return cli_usage_error("export", "--model, --mesh, --motion, --format and --out are required");
     ins_texprop_format fmt;
@@ -213,11 +217,11 @@ int cmd_export(int argc, char **argv)
         if (s && ps.shown) fputc('\n', stderr);
         if (s) rc = cli_status_error("export", s);
     }
-    if (!rc && viewer && (s = ins_texprop_viewer_write(out, three, &rep.bytes))) rc = cli_status_error("export", s);
-    if (!rc && rep.failed_vertices)
+    if (!rc && viewer && root && (s = ins_texprop_viewer_write(out, three, &rep.bytes))) rc = cli_status_error("export", s);
+    if (!rc && root && rep.failed_vertices)
         fprintf(stderr, "ins export: warning: %zu vertex positions in %d of %d frames came out non-finite and kept "
                 "their last good position\n", rep.failed_vertices, rep.failed_frames, rep.frames);
-    if (!rc) {
+    if (!rc && root) {
         double spf = rep.frames ? rep.seconds / rep.frames : 0;
         if (json) {
             json_t *o = json_pack("{sIsIsfsfsIsI}", "frames", (json_int_t)rep.frames, "vertices", (json_int_t)rep.vertices,

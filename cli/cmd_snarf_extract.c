@@ -37,7 +37,9 @@ static const char *help =
     "  --json         one JSON object on standard output: frames, seconds, seconds_per_frame,\n"
     "                 vertices_per_frame (mean over frames with a surface), field_evaluations,\n"
     "                 empty_frames (frames with no surface: warned about, no file written;\n"
-    "                 an error only when every frame is empty)\n";
+    "                 an error only when every frame is empty)\n"
+    "Under `mpirun -np N` (a build with MPI) frame f is meshed by rank f mod N; the folder is\n"
+    "the same files as one process writes (docs/SCALING.md).\n";
 
 /* The canonical box: the dataset's rest mesh grown by 5% (as ins extract --data), else the
  * rest skeleton's box grown by the body's reach (ins_baseline_skeleton_box). */
@@ -68,6 +70,28 @@ static double now_seconds(void)
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* What one frame adds to the report. */
+typedef struct {
+    double vertices;
+    int64_t evaluations;
+    int32_t empty, pad;
+} frame_tally;
+
+/* Every rank's row of tallies ([size, nf]) to every rank. */
+static void gather_tallies(frame_tally *tally, int nf)
+{
+    const ins_comm *c = ins_get_comm();
+    size_t *counts = malloc(sizeof(size_t) * (size_t)c->size), *offsets = malloc(sizeof(size_t) * (size_t)c->size);
+    if (!counts || !offsets) {
+        fprintf(stderr, "ins snarf-extract: out of memory\n");
+        abort();
+    }
+    for (int r = 0; r < c->size; r++)
+        counts[r] = sizeof *tally * (size_t)nf, offsets[r] = sizeof *tally * (size_t)nf * (size_t)r;
+    c->allgather(c->ctx, tally, counts, offsets);
+    free(counts), free(offsets);
 }
 
 int cmd_snarf_extract(int argc, char **argv)
@@ -132,13 +156,27 @@ int cmd_snarf_extract(int argc, char **argv)
         if (access(rest, F_OK) == 0 && (s = ins_baseline_texture_from_dataset(&tex, data))) rc = cli_status_error("snarf-extract", s);
     }
     static const char *const allowed[] = {"frame_"};
-    if (!rc && (s = ins_baseline_folder_begin(&folder, out, allowed, 1))) rc = cli_status_error("snarf-extract", s);
+    /* several ranks: rank 0 makes the temporary folder, every rank writes its frames there */
+    const ins_comm *comm = ins_get_comm();
+    int me = comm->rank, P = comm->size;
+    if (!rc && me == 0 && (s = ins_baseline_folder_begin(&folder, out, allowed, 1))) rc = cli_status_error("snarf-extract", s);
+    if ((rc = cli_ranks_agree(rc)) == 0 && P > 1) {
+        char temp[4200] = "";
+        if (me == 0) snprintf(temp, sizeof temp, "%s", folder.temp_path);
+        ins_comm_from_root(temp, sizeof temp);
+        if (me != 0 && (!(folder.temp_path = strdup(temp)) || !(folder.path = strdup(out))))
+            rc = cli_status_error("snarf-extract", ins_fail(INS_ERR_NOMEM, "out of memory"));
+    }
 
     int nf = mo ? ins_texprop_motion_num_frames(mo) : 0, J = m ? ins_model_config(m)->n_bones : 0;
     double t0 = now_seconds(), vertex_sum = 0;
     int64_t evals = 0;
+    /* per frame, filled by the frame's rank and summed in frame order: the one-process sums */
+    frame_tally *tally = calloc((size_t)P * (nf > 0 ? nf : 1), sizeof *tally), *mine = NULL;
+    if (!rc && !tally) rc = cli_status_error("snarf-extract", ins_fail(INS_ERR_NOMEM, "out of memory"));
+    if (tally) mine = tally + (size_t)me * nf;
     json_t *empty = json_array(); /* frames without a surface: no file, counted (as compare does) */
-    for (int f = 0; !rc && f < nf; f++) {
+    for (int f = me; !rc && f < nf; f += P) {
         float bones[INS_MAX_BONES * 12];
         ins_real b[INS_MAX_BONES * 12];
         ins_pose pose;
@@ -160,9 +198,9 @@ int cmd_snarf_extract(int argc, char **argv)
             rc = cli_status_error("snarf-extract", s);
             break;
         }
+        mine[f].evaluations = fr.field_evaluations;
         if (fr.num_faces == 0) {
-            json_array_append_new(empty, json_integer(f));
-            evals += fr.field_evaluations;
+            mine[f].empty = 1;
             ins_baseline_frame_free(&fr);
             continue;
         }
@@ -182,26 +220,38 @@ int cmd_snarf_extract(int argc, char **argv)
                 rc = (fprintf(stderr, "ins snarf-extract: %s\n", ins_io_last_error()), CLI_EXIT_USAGE);
         }
         free(colors);
-        vertex_sum += (double)fr.num_vertices;
-        evals += fr.field_evaluations;
+        mine[f].vertices = (double)fr.num_vertices;
         ins_baseline_frame_free(&fr);
-        if (progress && !rc) {
+        if (progress && !rc && me == 0) {
             double el = now_seconds() - t0;
             fprintf(stderr, "\r  frame %d of %d, %.2f s per frame, ETA %.0f s   ", f + 1, nf, el / (f + 1),
                     el / (f + 1) * (nf - f - 1));
         }
     }
-    if (progress && nf) fputc('\n', stderr);
+    if (progress && nf && me == 0) fputc('\n', stderr);
+    if ((rc = cli_ranks_agree(rc)) == 0 && P > 1) gather_tallies(tally, nf);
+    for (int f = 0; !rc && f < nf; f++) {
+        const frame_tally *t = &tally[(size_t)(f % P) * nf + f];
+        evals += t->evaluations;
+        if (t->empty) json_array_append_new(empty, json_integer(f));
+        else vertex_sum += t->vertices;
+    }
+    free(tally);
     double secs = now_seconds() - t0;
     size_t n_empty = json_array_size(empty);
     if (!rc && nf && n_empty == (size_t)nf)
         rc = cli_usage_error("snarf-extract", "the model has no surface in any frame's box (train longer?)");
-    else if (!rc && n_empty)
+    else if (!rc && n_empty && me == 0)
         fprintf(stderr, "ins snarf-extract: warning: %zu of %d frames have no surface (no file written for them; listed in --json's empty_frames)\n",
                 n_empty, nf);
-    if (!rc && (s = ins_baseline_folder_commit(&folder))) rc = cli_status_error("snarf-extract", s);
-    if (rc) ins_baseline_folder_abort(&folder);
-    if (!rc) {
+    if (me == 0) {
+        if (!rc && (s = ins_baseline_folder_commit(&folder))) rc = cli_status_error("snarf-extract", s);
+        if (rc) ins_baseline_folder_abort(&folder);
+    } else { /* rank 0's folder: only rank 0 commits or removes it */
+        free(folder.temp_path), free(folder.path);
+    }
+    rc = cli_ranks_agree(rc);
+    if (!rc && me == 0) {
         int nonempty = nf - (int)n_empty;
         json_t *o = json_pack("{sisfsfsfsIsO}", "frames", nf, "seconds", secs, "seconds_per_frame", nf ? secs / nf : 0.0,
                               "vertices_per_frame", nonempty ? vertex_sum / nonempty : 0.0, "field_evaluations",

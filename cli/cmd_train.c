@@ -54,10 +54,13 @@ static const char *help =
     "  --eval-every N        steps between evaluations (default 100)\n"
     "  --eval-points N       points per evaluated frame (default 20000)\n"
     "  --progress            progress bar on standard error even when it is not a terminal\n"
-    "  --json                one JSON object on standard output\n"
+    "  --json                one JSON object on standard output (\"ranks\": MPI ranks used)\n"
     "Training needs only the dataset's meshes and bone transforms; coordinates are\n"
     "normalised from the body's size, so any units train alike.\n"
-    "Writes MODEL.safetensors, MODEL.csv (the loss log) and MODEL.png (the loss curve).\n";
+    "Writes MODEL.safetensors, MODEL.csv (the loss log) and MODEL.png (the loss curve).\n"
+    "Under `mpirun -np N` (a build with MPI) each step's tiles are split over the N ranks and\n"
+    "the result is the same bits as one process; rank 0 writes every output\n"
+    "(docs/SCALING.md).\n";
 
 /* Training samples are the same for every run, so each frame's cache is made once. */
 #define TRAIN_SAMPLE_SEED 1
@@ -131,6 +134,7 @@ static ins_status eval_model(void *p, const ins_model *m, double *iou_bbox, doub
 static void warn_open_frame(void *ctx, int frame, const char *mesh_path, const ins_sample_mesh_report *r)
 {
     (void)ctx;
+    if (ins_get_comm()->rank != 0) return; /* rank 0 loads every frame too, and says it once */
     char what[4200];
     snprintf(what, sizeof what, "frame %d (%s)", frame, mesh_path);
     cli_warn_open_mesh("train", what, r, "; later open frames are not reported");
@@ -168,6 +172,7 @@ int cmd_train(int argc, char **argv)
     long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000, frame_points = 0;
     double time_limit = 0, surface_fraction = -1, lr_final = -1, lr_pins = -1;
     long warmup = -1;
+    const ins_comm *comm = ins_get_comm();
     int resume = 0, progress = isatty(2), json = 0, init_lbs = 0, c;
     optind = 1;
     opterr = 0;
@@ -232,6 +237,7 @@ int cmd_train(int argc, char **argv)
         }
     }
     if (optind < argc) return cli_usage_error("train", "unexpected argument '%s'", argv[optind]);
+    if (comm->rank != 0) progress = 0; /* one progress bar, rank 0's */
     if (!data) return cli_usage_error("train", "--data DIR is required");
     if (!out) return cli_usage_error("train", "--out MODEL.safetensors is required");
     if (!preset && !resume) return cli_usage_error("train", "--preset is required (tiny, small or paper)");
@@ -282,6 +288,7 @@ int cmd_train(int argc, char **argv)
     }
     if (!rc && (s = ins_frame_samples_open(&fs, d, TRAIN_SAMPLE_SEED, (size_t)frame_points, progress))) rc = cli_status_error("train", s);
     if (!rc) ins_frame_samples_on_open_mesh(fs, warn_open_frame, NULL);
+    if (!rc && (s = ins_frame_samples_prepare(fs, fl, fl ? nf : 0))) rc = cli_status_error("train", s);
     ins_train_report rep = {0};
     if (!rc) {
         ins_train_opts o = {.out = out,
@@ -300,13 +307,13 @@ int cmd_train(int argc, char **argv)
         else if ((s = ins_train_run(m, d, ins_frame_samples_get, fs, &o, &rep)))
             rc = cli_status_error("train", s);
     }
-    if (!rc && json) {
+    if (!rc && json && comm->rank == 0) {
         /* no step run (a checkpoint already at --steps): no loss to report */
         json_t *o = json_pack("{sssIsIsosfsfsfsI}", "model", out, "step", (json_int_t)ins_model_step(m), "steps_run",
                               (json_int_t)rep.steps_done, "loss",
                               isfinite(rep.last_loss) ? json_real(rep.last_loss) : json_null(), "seconds",
                               rep.seconds, "train_seconds", rep.train_seconds, "no_root_fraction",
-                              rep.no_root_fraction, "ranks", (json_int_t)1);
+                              rep.no_root_fraction, "ranks", (json_int_t)comm->size);
         char *t = json_dumps(o, JSON_PRESERVE_ORDER);
         puts(t);
         free(t);

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "ins_dist.h"
 #include "ins_sample.h"
 #include "ins_train.h"
 
@@ -15,27 +16,45 @@ typedef struct {
     const char *name;
     int (*run)(int argc, char **argv);
     const char *summary;
+    int ranks; /* 1: splits its work over the ranks of an MPI job (docs/SCALING.md) */
 } command;
 
 static const command commands[] = {
-    {"model-info", cmd_model_info, "parameter counts of a preset and variant"},
-    {"train", cmd_train, "train a model on a dataset"},
-    {"snarf-extract", cmd_snarf_extract, "the SNARF-style baseline: every frame meshed in deformed space"},
-    {"compare", cmd_compare, "compare methods on a dataset: metrics, charts, contact sheet"},
-    {"extract", cmd_extract, "the canonical mesh, once, by marching cubes on the occupancy"},
-    {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames"},
-    {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)"},
-    {"render", cmd_render, "a picture of a (textured) mesh from several sides, as PNG"},
-    {"curves", cmd_curves, "learning curves of runs (their evaluation CSVs) as one PNG figure"},
-    {"demo", cmd_demo, "the whole pipeline on the built-in character (--quick: a few minutes)"},
-    {"export", cmd_export, "the canonical mesh reposed into every frame of a motion, to glb/EXR/PLY files"},
+    {"model-info", cmd_model_info, "parameter counts of a preset and variant", 0},
+    {"train", cmd_train, "train a model on a dataset", 1},
+    {"snarf-extract", cmd_snarf_extract, "the SNARF-style baseline: every frame meshed in deformed space", 1},
+    {"compare", cmd_compare, "compare methods on a dataset: metrics, charts, contact sheet", 0},
+    {"extract", cmd_extract, "the canonical mesh, once, by marching cubes on the occupancy", 0},
+    {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames", 0},
+    {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)", 0},
+    {"render", cmd_render, "a picture of a (textured) mesh from several sides, as PNG", 0},
+    {"curves", cmd_curves, "learning curves of runs (their evaluation CSVs) as one PNG figure", 0},
+    {"demo", cmd_demo, "the whole pipeline on the built-in character (--quick: a few minutes)", 0},
+    {"export", cmd_export, "the canonical mesh reposed into every frame of a motion, to glb/EXR/PLY files", 1},
 };
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: ins COMMAND [OPTIONS]   (ins COMMAND --help for each)\n\ncommands:\n");
+    fprintf(f, "usage: ins COMMAND [OPTIONS]   (ins COMMAND --help for each; ins --version)\n\ncommands:\n");
     for (size_t i = 0; i < sizeof commands / sizeof *commands; i++)
-        fprintf(f, "  %-12s %s\n", commands[i].name, commands[i].summary);
+        fprintf(f, "  %-12s %s%s\n", commands[i].name, commands[i].summary, commands[i].ranks ? " [MPI]" : "");
+    fprintf(f, "\n%s: [MPI] commands split their work over the ranks of `mpirun -np N ins ...`\n",
+            ins_dist_describe());
+}
+
+/* A command's exit code, with MPI ended as the job needs (ins_dist_finish). A command that
+ * does not split its work refuses several ranks: each would write the same outputs. */
+static int run(const command *c, int argc, char **argv)
+{
+    if (ins_dist_start(&argc, &argv)) return CLI_EXIT_INTERNAL;
+    const ins_comm *comm = ins_get_comm();
+    int rc;
+    if (comm->size > 1 && !c->ranks)
+        rc = cli_usage_error(c->name, "runs as one process, not %d MPI ranks (train, export and snarf-extract split their work)",
+                             comm->size);
+    else
+        rc = c->run(argc - 1, argv + 1);
+    return ins_dist_finish(rc);
 }
 
 int cli_usage_error(const char *cmd, const char *fmt, ...)
@@ -78,6 +97,26 @@ void cli_warn_open_frames(const char *cmd, const struct ins_dataset *d, int open
     if (open_frames == 2) snprintf(after, sizeof after, "; so is 1 other frame");
     else if (open_frames > 2) snprintf(after, sizeof after, "; so are %d other frames", open_frames - 1);
     cli_warn_open_mesh(cmd, what, r, after);
+}
+
+int cli_ranks_agree(int rc)
+{
+    const ins_comm *c = ins_get_comm();
+    if (c->size < 2) return rc;
+    size_t n = (size_t)c->size;
+    int *all = calloc(n, sizeof *all);
+    size_t *counts = malloc(n * sizeof *counts), *offsets = malloc(n * sizeof *offsets);
+    if (!all || !counts || !offsets) {
+        fprintf(stderr, "ins: out of memory\n");
+        exit(ins_dist_finish(CLI_EXIT_INTERNAL));
+    }
+    for (size_t r = 0; r < n; r++) counts[r] = sizeof *all, offsets[r] = r * sizeof *all;
+    all[c->rank] = rc;
+    c->allgather(c->ctx, all, counts, offsets);
+    int first = 0;
+    for (size_t r = 0; r < n && !first; r++) first = all[r];
+    free(all), free(counts), free(offsets);
+    return first;
 }
 
 int cli_has_ext(const char *path, const char *ext)
@@ -127,8 +166,12 @@ int main(int argc, char **argv)
         usage(stdout);
         return CLI_EXIT_OK;
     }
+    if (!strcmp(argv[1], "--version")) {
+        printf("ins %s\n%s\n", INS_VERSION, ins_dist_describe());
+        return CLI_EXIT_OK;
+    }
     for (size_t i = 0; i < sizeof commands / sizeof *commands; i++)
-        if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 1, argv + 1);
+        if (!strcmp(argv[1], commands[i].name)) return run(&commands[i], argc, argv);
     fprintf(stderr, "ins: unknown command '%s' (ins --help lists them)\n", argv[1]);
     return CLI_EXIT_USAGE;
 }

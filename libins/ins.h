@@ -243,7 +243,10 @@ ins_status ins_skin_weights(const ins_model *m, const ins_pose *pose, const ins_
 /* Mean binary cross-entropy of the query pass over F frames of n points each, and its
  * gradient accumulated (+=) into ins_model_grads (implicit differentiation through the
  * roots; see SPEC 3). bones: [F, J, 3, 4], points: [F, n, 3], labels: [F, n] in {0,1}.
- * Deterministic: the same bits for any thread count. */
+ * Deterministic: the same bits for any thread count, and for any number of ranks
+ * (ins_set_comm): each rank computes the gradient slots s with s % size == rank, all slots
+ * are exchanged and every rank sums them in slot order, as one process does; a collective
+ * then, which every rank calls with the same arguments. */
 ins_status ins_loss_backward(ins_model *m, int n_frames, const ins_real *bones,
                              const ins_real *points, const ins_real *labels, int n,
                              const ins_query_opts *opts, double *loss, ins_query_stats *stats);
@@ -325,6 +328,30 @@ void ins_st_free(ins_st_file *f);
  * atomically (temporary file in the same directory, fsync, rename). */
 ins_status ins_st_write(const char *path, const ins_st_entry *entries, int n,
                         const char *const *meta, int n_meta);
+
+/* ---- several processes ----------------------------------------------------------------- */
+
+/* The processes (ranks) one job runs on, and how they exchange bytes. libins has no MPI:
+ * dist/ fills this in with MPI when built with it; the default is one process. */
+typedef struct ins_comm {
+    int rank, size; /* this process, of size (0 <= rank < size) */
+    /* Collective: rank r has filled bytes [offsets[r], offsets[r] + counts[r]) of buf; on
+     * return every rank's part is in buf on every rank. 0 on success; a failure ends the
+     * job (the implementation does not return it). */
+    int (*allgather)(void *ctx, void *buf, const size_t *counts, const size_t *offsets);
+    void *ctx;
+} ins_comm;
+
+/* Sets the job's processes (NULL: this process alone), before any work; copied. */
+void ins_set_comm(const ins_comm *c);
+/* The job's processes (never NULL; size 1 by default). */
+const ins_comm *ins_get_comm(void);
+/* Every rank gets rank 0's `bytes` bytes of buf (a collective; nothing to do alone). */
+void ins_comm_from_root(void *buf, size_t bytes);
+/* The same from another rank. */
+void ins_comm_from(int rank, void *buf, size_t bytes);
+/* Waits until every rank has called it (a collective). */
+void ins_comm_barrier(void);
 
 /* Number of threads used by the parallel passes (OpenMP); 0 leaves the default. */
 void ins_set_threads(int n);

@@ -294,6 +294,73 @@ ins_status ins_query(const ins_model *m, const ins_pose *pose, const ins_real *x
     return INS_OK;
 }
 
+/* Slot sl's gradients, pose-code gradients, loss and stats, packed into or out of one
+ * block of a byte buffer (the unit ranks exchange). */
+typedef struct {
+    size_t np, nz, bytes; /* reals of each kind, and the block's size */
+} slot_block;
+
+static slot_block slot_block_for(size_t np, size_t nz)
+{
+    slot_block b = {np, nz, 0};
+    size_t reals = sizeof(ins_real) * (np + nz);
+    b.bytes = (reals + 7) / 8 * 8 + sizeof(double) + sizeof(ins_query_stats);
+    return b;
+}
+
+static void slot_pack(unsigned char *dst, const slot_block *b, const ins_real *g, const ins_real *dz,
+                      double loss, const ins_query_stats *st)
+{
+    size_t off = sizeof(ins_real) * b->np;
+    memcpy(dst, g, off);
+    memcpy(dst + off, dz, sizeof(ins_real) * b->nz);
+    off = (off + sizeof(ins_real) * b->nz + 7) / 8 * 8;
+    memcpy(dst + off, &loss, sizeof loss);
+    memcpy(dst + off + sizeof loss, st, sizeof *st);
+}
+
+static void slot_unpack(const unsigned char *src, const slot_block *b, ins_real *g, ins_real *dz,
+                        double *loss, ins_query_stats *st)
+{
+    size_t off = sizeof(ins_real) * b->np;
+    memcpy(g, src, off);
+    memcpy(dz, src + off, sizeof(ins_real) * b->nz);
+    off = (off + sizeof(ins_real) * b->nz + 7) / 8 * 8;
+    memcpy(loss, src + off, sizeof *loss);
+    memcpy(st, src + off + sizeof *loss, sizeof *st);
+}
+
+/* Every rank's slots to every rank. Rank r owns the slots s with s % size == r; they lie
+ * together in the buffer (rank after rank, each rank's in slot order), as an allgather
+ * wants them. Returns 0, or -1 when out of memory. */
+static int exchange_slots(const ins_comm *c, size_t np, int F, int Pd, ins_real *slot_g, ins_real *slot_dz,
+                          double *slot_loss, ins_query_stats *slot_stats)
+{
+    slot_block b = slot_block_for(np, (size_t)F * Pd);
+    unsigned char *buf = malloc(b.bytes * INS_GRAD_SLOTS);
+    size_t *counts = calloc((size_t)c->size, sizeof *counts), *offsets = calloc((size_t)c->size, sizeof *offsets);
+    int at[INS_GRAD_SLOTS], k = 0;
+    if (!buf || !counts || !offsets) {
+        free(buf), free(counts), free(offsets);
+        return -1;
+    }
+    for (int r = 0; r < c->size; r++) {
+        offsets[r] = b.bytes * (size_t)k;
+        for (int sl = r; sl < INS_GRAD_SLOTS; sl += c->size) at[sl] = k++;
+        counts[r] = b.bytes * (size_t)k - offsets[r];
+    }
+    for (int sl = c->rank; sl < INS_GRAD_SLOTS; sl += c->size)
+        slot_pack(buf + b.bytes * at[sl], &b, slot_g + (size_t)sl * np, slot_dz + (size_t)sl * b.nz, slot_loss[sl],
+                  &slot_stats[sl]);
+    c->allgather(c->ctx, buf, counts, offsets);
+    for (int sl = 0; sl < INS_GRAD_SLOTS; sl++)
+        if (sl % c->size != c->rank)
+            slot_unpack(buf + b.bytes * at[sl], &b, slot_g + (size_t)sl * np, slot_dz + (size_t)sl * b.nz,
+                        &slot_loss[sl], &slot_stats[sl]);
+    free(buf), free(counts), free(offsets);
+    return 0;
+}
+
 ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const ins_real *points,
                              const ins_real *labels, int n, const ins_query_opts *opts,
                              double *loss, ins_query_stats *stats)
@@ -330,8 +397,10 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
         return ins_fail(INS_ERR_NOMEM, "out of memory for gradient buffers");
     }
     ins_real inv_total = (ins_real)(1.0 / ((double)F * n));
+    const ins_comm *comm = ins_get_comm();
 #pragma omp parallel for schedule(dynamic, 1)
     for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) {
+        if (sl % comm->size != comm->rank) continue; /* another rank's slot */
         ins_arena *ar = ins_thread_arena();
         memset(slot_g + (size_t)sl * np, 0, sizeof(ins_real) * np);
         for (int t = sl; t < n_tiles; t += INS_GRAD_SLOTS) {
@@ -349,7 +418,13 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
             slot_loss[sl] += j.loss;
         }
     }
-    /* reduce the slots in a fixed order: the same bits for any thread count */
+    if (comm->size > 1 && exchange_slots(comm, np, F, Pd, slot_g, slot_dz, slot_loss, slot_stats)) {
+        free(slot_dz);
+        for (int f = 0; f < F; f++) ins_pose_free(&poses[f]);
+        free(poses);
+        return ins_fail(INS_ERR_NOMEM, "out of memory for the gradient exchange");
+    }
+    /* reduce the slots in a fixed order: the same bits for any thread or rank count */
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < np; i++) {
         ins_real acc = 0;

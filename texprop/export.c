@@ -328,6 +328,131 @@ static void sink_free(sink *k)
     k->vat_pos = k->vat_nrm = NULL;
 }
 
+/* ---- the frame loop on several ranks ---------------------------------------------------- */
+
+/* Every rank's status; the first failing one (in rank order) becomes every rank's, so all
+ * stop together. A rank that did not fail gets a message naming the one that did. */
+static ins_status agree(const ins_comm *c, ins_status mine, const char *what)
+{
+    int32_t *all = calloc((size_t)c->size, sizeof *all);
+    size_t *counts = malloc(sizeof(size_t) * (size_t)c->size), *offsets = malloc(sizeof(size_t) * (size_t)c->size);
+    TEXPROP_ASSERT(all && counts && offsets);
+    for (int r = 0; r < c->size; r++) counts[r] = sizeof *all, offsets[r] = sizeof *all * (size_t)r;
+    all[c->rank] = (int32_t)mine;
+    c->allgather(c->ctx, all, counts, offsets);
+    ins_status s = INS_OK;
+    for (int r = 0; r < c->size && !s; r++)
+        if (all[r]) s = r == c->rank ? mine : ins_fail((ins_status)all[r], "%s failed on rank %d", what, r);
+    free(all), free(counts), free(offsets);
+    return s;
+}
+
+/* What each rank tells the others about its frame of a round; its positions and normals
+ * [V, 3] each follow it in the exchange. */
+typedef struct {
+    int32_t status;
+    int32_t has_frame;
+    uint64_t failed;
+    double repose_seconds;
+} frame_head;
+
+typedef struct {
+    const ins_comm *c;
+    unsigned char *buf; /* [size] blocks */
+    size_t block;
+    size_t *counts, *offsets;
+} round_buf;
+
+static frame_head *round_head(const round_buf *b, int r)
+{
+    return (frame_head *)(b->buf + b->block * (size_t)r);
+}
+
+static float *round_positions(const round_buf *b, int r)
+{
+    return (float *)(round_head(b, r) + 1);
+}
+
+/* Frames in rounds of `size`: rank r reposes frame round * size + r, the frames are
+ * exchanged, and written in frame order: each per-frame file by the rank that made it, a
+ * one-file format (anim-glb, vat) by rank 0. A vertex whose repose fails keeps its
+ * position in the frame before, as in one process: the rank of such a frame reposes it
+ * again from the previous frame's positions, in frame order. The same files as one
+ * process, byte for byte. */
+static ins_status frames_on_ranks(sink *k, ins_texprop *tp, const ins_texprop_motion *motion,
+                                  ins_texprop_export_report *rep)
+{
+    const ins_comm *c = ins_get_comm();
+    int P = c->size, me = c->rank, gathered = !ins_texprop_format_is_folder(k->opt->format) ||
+                                             k->opt->format == INS_TEXPROP_FORMAT_VAT;
+    size_t V = k->V;
+    round_buf b = {c, NULL, sizeof(frame_head) + sizeof(float) * 6 * V, NULL, NULL};
+    b.buf = malloc(b.block * (size_t)P);
+    b.counts = malloc(sizeof(size_t) * (size_t)P);
+    b.offsets = malloc(sizeof(size_t) * (size_t)P);
+    ins_status s = b.buf && b.counts && b.offsets ? INS_OK : ins_fail(INS_ERR_NOMEM, "out of memory");
+    s = agree(c, s, "memory for the frame exchange");
+    for (int r = 0; !s && r < P; r++) b.counts[r] = b.block, b.offsets[r] = b.block * (size_t)r;
+    float bones[INS_MAX_BONES * 12];
+    for (int f0 = 0; !s && f0 < k->F; f0 += P) {
+        int f = f0 + me, n = k->F - f0 < P ? k->F - f0 : P;
+        frame_head *h = round_head(&b, me);
+        float *mp = round_positions(&b, me);
+        memset(h, 0, sizeof *h);
+        size_t failed = 0;
+        if (f < k->F) {
+            double r0 = now_seconds();
+            h->has_frame = 1;
+            if ((s = ins_texprop_motion_bones(motion, f, bones)) || (s = ins_texprop_frame(tp, bones, mp, mp + 3 * V, &failed)))
+                s = ins_fail(s, "frame %d: %s", f, ins_last_error());
+            h->status = (int32_t)s;
+            h->failed = failed;
+            h->repose_seconds = now_seconds() - r0;
+        }
+        c->allgather(c->ctx, b.buf, b.counts, b.offsets);
+        for (int r = 0; !s && r < n; r++)
+            if (round_head(&b, r)->status) s = ins_fail((ins_status)round_head(&b, r)->status, "frame %d failed on rank %d", f0 + r, r);
+        if (s) break;
+        /* failed vertices of a frame but the round's first keep the previous frame's positions */
+        for (int r = 1; r < n; r++) {
+            if (!round_head(&b, r)->failed) continue;
+            if (r == me) {
+                ins_texprop_set_last(tp, round_positions(&b, r - 1));
+                ins_texprop_motion_bones(motion, f, bones); /* it succeeded a moment ago */
+                s = ins_texprop_frame(tp, bones, mp, mp + 3 * V, &failed);
+            }
+            ins_comm_from(r, round_head(&b, r), b.block);
+        }
+        s = agree(c, s, "a repeated repose");
+        ins_status w = INS_OK;
+        for (int r = 0; !s && r < n; r++) {
+            if (gathered ? me == 0 : r == me) {
+                if ((w = sink_frame(k, f0 + r, round_positions(&b, r), round_positions(&b, r) + 3 * V))) break;
+            }
+            rep->failed_vertices += round_head(&b, r)->failed;
+            rep->failed_frames += round_head(&b, r)->failed > 0;
+            rep->repose_seconds += round_head(&b, r)->repose_seconds;
+        }
+        if (!s && (s = agree(c, w, "writing a frame"))) break;
+        ins_texprop_set_last(tp, round_positions(&b, n - 1));
+        rep->frames = f0 + n;
+        if (me == 0 && k->opt->progress) k->opt->progress(k->opt->progress_ctx, f0 + n, k->F);
+    }
+    /* bytes of the per-frame files, each counted by its writer: rank 0 reports their sum */
+    if (!s && !gathered) {
+        uint64_t *bytes = calloc((size_t)P, sizeof *bytes);
+        TEXPROP_ASSERT(bytes);
+        for (int r = 0; r < P; r++) b.counts[r] = sizeof *bytes, b.offsets[r] = sizeof *bytes * (size_t)r;
+        bytes[me] = k->bytes;
+        c->allgather(c->ctx, bytes, b.counts, b.offsets);
+        k->bytes = 0;
+        for (int r = 0; r < P; r++) k->bytes += bytes[r];
+        free(bytes);
+    }
+    free(b.buf), free(b.counts), free(b.offsets);
+    return s;
+}
+
 ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_texprop_canonical *mesh,
                               const ins_texprop_motion *motion, const ins_texprop_export_options *opt,
                               ins_texprop_export_report *report)
@@ -357,8 +482,11 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
     int have_tmp = 0;
     double fps = opt->fps > 0 ? opt->fps : ins_texprop_motion_fps(motion) > 0 ? ins_texprop_motion_fps(motion) : 30;
     sink k = {mesh, opt, path, ins_texprop_motion_num_frames(motion), (float)fps, V, 0, NULL, NULL, NULL};
+    const ins_comm *comm = ins_get_comm();
+    int root = comm->rank == 0, ranks = comm->size > 1;
     if (!pos || !nrm) s = ins_fail(INS_ERR_NOMEM, "out of memory");
-    if (!s && folder) {
+    if (ranks) s = agree(comm, s, "memory for a frame");
+    if (!s && folder && root) {
         snprintf(tmp, sizeof tmp, "%s.tmp-XXXXXX", path);
         if (!mkdtemp(tmp)) s = ins_fail(INS_ERR_IO, "cannot create a folder beside %s: %s", path, strerror(errno));
         else {
@@ -368,9 +496,19 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
             have_tmp = 1, k.path = tmp;
         }
     }
+    if (ranks && folder) { /* rank 0's temporary folder, where every rank writes its frames */
+        s = agree(comm, s, "creating the temporary folder");
+        if (!s) {
+            ins_comm_from_root(tmp, sizeof tmp);
+            k.path = tmp;
+        }
+    }
     double t0 = now_seconds();
-    if (!s) s = sink_open(&k);
-    for (int f = 0; !s && f < k.F; f++) {
+    if (!s && root) s = sink_open(&k);
+    if (ranks) {
+        if (!(s = agree(comm, s, "opening the output"))) s = frames_on_ranks(&k, tp, motion, &rep);
+    }
+    for (int f = 0; !s && !ranks && f < k.F; f++) {
         size_t failed = 0;
         if ((s = ins_texprop_motion_bones(motion, f, bones))) break;
         double r0 = now_seconds();
@@ -385,12 +523,17 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
         rep.frames = f + 1;
         if (opt->progress) opt->progress(opt->progress_ctx, f + 1, k.F);
     }
-    if (!s) s = sink_close(&k);
+    if (!s && root) s = sink_close(&k);
     sink_free(&k);
-    if (!s && folder) {
+    if (!s && folder && root) {
         if (!(s = commit_folder(tmp, path))) have_tmp = 0;
     }
     if (have_tmp) remove_export_folder(tmp);
+    if (ranks) { /* rank 0 alone closed and committed: every rank returns its outcome */
+        int32_t st = (int32_t)s;
+        ins_comm_from_root(&st, sizeof st);
+        if (st && !s) s = ins_fail((ins_status)st, "writing the export failed on rank 0");
+    }
     rep.seconds = now_seconds() - t0;
     rep.vertices = V;
     rep.bytes = k.bytes;

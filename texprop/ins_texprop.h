@@ -52,6 +52,9 @@ size_t ins_texprop_num_vertices(const ins_texprop *t);
  * computed per vertex in parallel. */
 ins_status ins_texprop_frame(ins_texprop *t, const float *bones, float *positions, float *normals,
                              size_t *failed);
+/* Sets every vertex's last good position (what a failed vertex keeps) to positions [V, 3]:
+ * a frame-parallel export gives each rank the frame before the one it reposes. */
+void ins_texprop_set_last(ins_texprop *t, const float *positions);
 
 /* ---- where the bones of each frame come from ------------------------------------------- */
 

@@ -135,3 +135,9 @@ ins_status ins_texprop_frame(ins_texprop *t, const float *bones, float *position
     if (failed) *failed = bad;
     return INS_OK;
 }
+
+void ins_texprop_set_last(ins_texprop *t, const float *positions)
+{
+    TEXPROP_ASSERT(t && positions);
+    memcpy(t->last, positions, sizeof *t->last * 3 * t->nv);
+}

@@ -101,6 +101,19 @@ ins_status ins_frame_samples_set(ins_frame_samples *fs, int frame, const float *
     return INS_OK;
 }
 
+ins_status ins_frame_samples_prepare(ins_frame_samples *fs, const int *frames, int n)
+{
+    const ins_comm *c = ins_get_comm();
+    if (c->size < 2) return INS_OK;
+    if (!frames) n = ins_dataset_num_frames(fs->d);
+    for (int i = c->rank; i < n; i += c->size) {
+        ins_status s = load(fs, frames ? frames[i] : i);
+        if (s) return s; /* the job ends on it: the others wait in the barrier below */
+    }
+    ins_comm_barrier();
+    return INS_OK;
+}
+
 void ins_frame_samples_on_open_mesh(ins_frame_samples *fs, ins_open_mesh_fn fn, void *ctx)
 {
     fs->on_open = fn;

@@ -26,6 +26,12 @@ ins_status ins_frame_samples_get(void *ctx, int frame, const float **points,
 ins_status ins_frame_samples_set(ins_frame_samples *fs, int frame, const float **points,
                                  const unsigned char **labels, const unsigned char **kinds,
                                  size_t *n);
+/* Makes sure every one of the frames (n of them; NULL: all) has its cache file, the work
+ * split over the ranks of the job (ins_get_comm): frame i of the list is sampled by rank
+ * i % size, which writes its cache (atomically) and keeps it loaded; then every rank waits
+ * for all (a collective), so that no two ranks ever write one cache file and the others
+ * read them as made. With one rank it does nothing (frames load as training draws them). */
+ins_status ins_frame_samples_prepare(ins_frame_samples *fs, const int *frames, int n);
 /* Sets the callback for the first open frame (NULL: none, the default). */
 void ins_frame_samples_on_open_mesh(ins_frame_samples *fs, ins_open_mesh_fn fn, void *ctx);
 /* How many of the frames loaded so far have a mesh that is not watertight; *first (may be

@@ -4,6 +4,7 @@
 
 #include <glob.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -231,6 +232,16 @@ static void progress(long step, long total, long first, double loss, double pps,
     fflush(stderr);
 }
 
+/* A test's stand-in for a rank killed mid-run: INS_TEST_KILL_RANK="RANK:STEP" kills that
+ * rank with SIGKILL once it has taken that step (tests/mpi). */
+static void test_kill_point(int rank, long step)
+{
+    const char *e = getenv("INS_TEST_KILL_RANK");
+    int r;
+    long at;
+    if (e && sscanf(e, "%d:%ld", &r, &at) == 2 && r == rank && at == step) raise(SIGKILL);
+}
+
 /* Everything written at a checkpoint; the checkpoint last, so the log never runs behind it
  * when both are there... and a resumed run drops log rows past the checkpoint's step. */
 static ins_status save_all(const ins_model *m, const train_log *l, const char *out,
@@ -268,11 +279,22 @@ static void draw_points(ins_real *pts, ins_real *lab, int per, const float *P, c
     }
 }
 
+/* Seconds of training on rank 0's clock (only a time limit needs every rank to agree). */
+static double agreed_seconds(double seconds, double time_limit)
+{
+    if (time_limit > 0) ins_comm_from_root(&seconds, sizeof seconds);
+    return seconds;
+}
+
 ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samples, void *ctx,
                          const ins_train_opts *o, ins_train_report *report)
 {
     const ins_config *c = ins_model_config(m);
     int J = c->n_bones;
+    /* Several ranks take the same steps (ins_loss_backward splits each); rank 0 alone
+     * writes the checkpoint, logs and progress, and its clock decides a time limit. */
+    const ins_comm *comm = ins_get_comm();
+    int root = comm->rank == 0;
     if (!o->out) return ins_fail(INS_ERR_INVALID, "no output checkpoint given");
     if (ins_dataset_num_bones(d) != J)
         return ins_fail(INS_ERR_MISMATCH, "the model has %d bones, the dataset %d", J, ins_dataset_num_bones(d));
@@ -301,16 +323,21 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
     ins_query_opts qo = {.init_bones = init, .n_init = c->train_init_bones, .combine = INS_COMBINE_BLEND};
     long first = ins_model_step(m), every = o->checkpoint_every > 0 ? o->checkpoint_every : CHECKPOINT_EVERY;
     long boot_steps = o->bootstrap < 0 ? 0 : c->bootstrap_steps;
-    if (!s && first > 0 && csv_path && *csv_path) log_load(&log, csv_path, first);
-    if (!s && first > 0 && o->eval && eval_path && *eval_path) eval_load(&elog, eval_path, first);
-    remove_stale_temps(o->out);
-    remove_stale_temps(csv_path);
-    remove_stale_temps(png_path);
-    if (o->eval) remove_stale_temps(eval_path);
+    ins_eval_fn eval = root ? o->eval : NULL;
+    if (!s && root && first > 0 && csv_path && *csv_path) log_load(&log, csv_path, first);
+    if (!s && first > 0 && eval && eval_path && *eval_path) eval_load(&elog, eval_path, first);
+    if (root) {
+        remove_stale_temps(o->out);
+        remove_stale_temps(csv_path);
+        remove_stale_temps(png_path);
+        if (eval) remove_stale_temps(eval_path);
+    }
     /* training seconds continue a resumed run's count; evaluations are not counted */
     double t0 = now(), spent0 = log.n ? log.rows[log.n - 1].seconds : 0, eval_time = 0;
     double loss = NAN, no_root = 0;
-#define TRAIN_SECONDS() (spent0 + now() - t0 - eval_time)
+    ins_comm_from_root(&spent0, sizeof spent0);
+    /* rank 0's clock, so that every rank stops at the same step and decays alike */
+#define TRAIN_SECONDS() (spent0 + agreed_seconds(now() - t0 - eval_time, o->time_limit))
     long last_step = first;
     while (!s && ins_model_step(m) < o->steps && !(o->time_limit > 0 && spent0 >= o->time_limit)) {
         long step = ins_model_step(m) + 1;
@@ -355,34 +382,37 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
         }
         double dt = now() - ts;
         no_root = st.points ? (double)st.no_root / st.points : 0;
-        log_row row = {step, loss, gn, (double)B * per / dt, no_root, TRAIN_SECONDS(),
+        double trained = TRAIN_SECONDS();
+        log_row row = {step, loss, gn, (double)B * per / dt, no_root, trained,
                        INS_BOOTSTRAP_OCC_WEIGHT * boot_occ + INS_BOOTSTRAP_SKIN_WEIGHT * boot_w,
                        st.valid ? (double)st.capped / st.valid : 0};
         if (!log_push(&log, row)) s = ins_fail(INS_ERR_NOMEM, "out of memory");
-        if (o->progress) progress(step, o->steps, first, loss, row.points_per_s, t0);
-        int out_of_time = o->time_limit > 0 && TRAIN_SECONDS() >= o->time_limit;
+        test_kill_point(comm->rank, step);
+        if (o->progress && root) progress(step, o->steps, first, loss, row.points_per_s, t0);
+        int out_of_time = o->time_limit > 0 && trained >= o->time_limit;
         int last = step == o->steps || out_of_time;
-        if (!s && o->eval && (step == 1 || step % (o->eval_every > 0 ? o->eval_every : every) == 0 || last)) {
+        if (!s && eval && (step == 1 || step % (o->eval_every > 0 ? o->eval_every : every) == 0 || last)) {
             double te = now(), ib = 0, is = 0;
-            if (!(s = o->eval(o->eval_ctx, m, &ib, &is))) {
+            if (!(s = eval(o->eval_ctx, m, &ib, &is))) {
                 eval_row er = {step, row.seconds, ib, is};
                 if (!eval_push(&elog, er)) s = ins_fail(INS_ERR_NOMEM, "out of memory");
             }
             eval_time += now() - te;
         }
-        if (!s && (step % every == 0 || last)) {
+        if (!s && root && (step % every == 0 || last)) {
             s = save_all(m, &log, o->out, csv_path, png_path);
-            if (!s && o->eval) s = eval_write(&elog, eval_path);
+            if (!s && eval) s = eval_write(&elog, eval_path);
         }
         last_step = step;
         if (out_of_time) break;
     }
-    if (!s && ins_model_step(m) == first) s = save_all(m, &log, o->out, csv_path, png_path); /* nothing to do: still a checkpoint */
+    if (!s && root && ins_model_step(m) == first) s = save_all(m, &log, o->out, csv_path, png_path); /* nothing to do: still a checkpoint */
     if (report) {
         report->steps_done = ins_model_step(m) - first;
         report->last_loss = loss;
         report->seconds = now() - t0;
-        report->train_seconds = last_step > first ? TRAIN_SECONDS() : spent0;
+        /* this rank's clock: no exchange here, a rank may have stopped on an error */
+        report->train_seconds = last_step > first ? spent0 + now() - t0 - eval_time : spent0;
         report->no_root_fraction = no_root;
     }
 #undef TRAIN_SECONDS
