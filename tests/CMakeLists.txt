@@ -32,7 +32,7 @@ function(ins_add_check_test name)
     TIMEOUT 1200 SKIP_RETURN_CODE 77)
 endfunction()
 
-foreach(dir IN ITEMS io libins mesher train sample synth reference draw curves atlas texprop export baseline metrics bad-input faults)
+foreach(dir IN ITEMS io libins mesher train sample synth reference draw curves atlas texprop export baseline metrics bad-input faults mpi)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
