@@ -16,6 +16,7 @@ packages=(
   libdraco-dev libeigen3-dev           # Draco compression; its headers include Eigen
   libopenexr-dev                       # vertex-animation textures (OpenEXR 3 C API)
   libopenmesh-dev                      # PLY / OBJ
+  libopenmpi-dev openmpi-bin           # several processes: mpirun -np N ins train/export (optional)
   python3-numpy python3-torch          # reference dumps for gradient tests
   python3-skimage                      # reference marching cubes for benchmarks
   assimp-testmodels                    # CMU motion-capture BVH clips
