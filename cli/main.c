@@ -37,9 +37,13 @@ static void usage(FILE *f)
 {
     fprintf(f, "usage: ins COMMAND [OPTIONS]   (ins COMMAND --help for each; ins --version)\n\ncommands:\n");
     for (size_t i = 0; i < sizeof commands / sizeof *commands; i++)
-        fprintf(f, "  %-12s %s%s\n", commands[i].name, commands[i].summary, commands[i].ranks ? " [MPI]" : "");
-    fprintf(f, "\n%s: [MPI] commands split their work over the ranks of `mpirun -np N ins ...`\n",
-            ins_dist_describe());
+        fprintf(f, "  %-12s %s%s\n", commands[i].name, commands[i].summary,
+                commands[i].ranks && ins_dist_built_in() ? " [MPI]" : "");
+    if (ins_dist_built_in())
+        fprintf(f, "\n%s: [MPI] commands split their work over the ranks of `mpirun -np N ins ...`\n",
+                ins_dist_describe());
+    else
+        fprintf(f, "\n%s: every command runs as one process\n", ins_dist_describe());
 }
 
 /* A command's exit code, with MPI ended as the job needs (ins_dist_finish). A command that

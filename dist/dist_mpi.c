@@ -91,3 +91,8 @@ const char *ins_dist_describe(void)
     snprintf(text, sizeof text, "MPI: built in (%s)", lib);
     return text;
 }
+
+int ins_dist_built_in(void)
+{
+    return 1;
+}
