@@ -8,8 +8,12 @@ if [ "$(id -u)" = 0 ]; then # Open MPI refuses root unless told twice
 fi
 export OMP_NUM_THREADS=1 # one thread a rank; the 1-process references use the same
 # Open MPI keeps some allocations to process exit: under ASan, LeakSanitizer is told which
-# (its libraries only, lsan.supp); nothing of ins is suppressed.
+# (its libraries only, lsan.supp); nothing of ins is suppressed. For the suppressions to
+# see whose they are, the stacks must be whole (the slow unwinder: Open MPI's libraries
+# have no frame pointers) and its plugins stay loaded (no dlclose at MPI_Finalize).
 export LSAN_OPTIONS="suppressions=$(dirname "${BASH_SOURCE[0]}")/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}fast_unwind_on_malloc=0"
+export OMPI_MCA_mca_base_component_disable_dlclose=1
 ranks() {
   local n=$1
   shift
