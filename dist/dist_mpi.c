@@ -5,6 +5,7 @@
 #include <mpi.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <unistd.h>
 
 #include "ins.h"
 
@@ -70,7 +71,15 @@ int ins_dist_finish(int rc)
     MPI_Comm_size(MPI_COMM_WORLD, &size);
     fflush(stdout);
     fflush(stderr);
-    if (rc && size > 1) MPI_Abort(MPI_COMM_WORLD, rc);
+    if (rc && size > 1) {
+        /* An error every rank meets (a bad argument) would have all of them abort at once,
+         * and their messages collide in mpirun: rank 0 goes first, the others a second later
+         * (rank 0's abort ends them before that when it failed too). */
+        int rank;
+        MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+        if (rank != 0) sleep(1);
+        MPI_Abort(MPI_COMM_WORLD, rc);
+    }
     MPI_Finalize();
     started = 0;
     ins_set_comm(NULL);
