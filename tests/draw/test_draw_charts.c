@@ -6,6 +6,7 @@
 
 #include "ins_draw.h"
 #include "ins_test.h"
+#include "ink.h"
 
 /* Height in pixels of the tallest column of pixels with colour rgb, and how many columns. */
 static int bar_height(const ins_io_image8 *im, const uint8_t *rgb, int *columns)
@@ -23,18 +24,6 @@ static int bar_height(const ins_io_image8 *im, const uint8_t *rgb, int *columns)
             best = h;
     }
     return best;
-}
-
-/* Pixels that are not white in box b. */
-static long ink_in(const ins_io_image8 *im, ins_draw_box b)
-{
-    long n = 0;
-    for (int y = b.y0 < 0 ? 0 : b.y0; y < b.y1 && y < im->height; y++)
-        for (int x = b.x0 < 0 ? 0 : b.x0; x < b.x1 && x < im->width; x++) {
-            const uint8_t *p = im->pixels + ((size_t)y * im->width + x) * im->num_channels;
-            n += p[0] != 255 || p[1] != 255 || p[2] != 255;
-        }
-    return n;
 }
 
 START_TEST(test_bars_proportional)

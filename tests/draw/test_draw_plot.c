@@ -7,6 +7,7 @@
 
 #include "ins_draw.h"
 #include "ins_test.h"
+#include "ink.h"
 
 static void check_ticks(const ins_draw_ticks *t, const double *want, int n)
 {
@@ -154,18 +155,6 @@ START_TEST(test_lines_in_their_colours)
     free(im.pixels);
 }
 END_TEST
-
-/* Pixels that are not white in box b. */
-static long ink_in(const ins_io_image8 *im, ins_draw_box b)
-{
-    long n = 0;
-    for (int y = b.y0 < 0 ? 0 : b.y0; y < b.y1 && y < im->height; y++)
-        for (int x = b.x0 < 0 ? 0 : b.x0; x < b.x1 && x < im->width; x++) {
-            const uint8_t *p = im->pixels + ((size_t)y * im->width + x) * im->num_channels;
-            n += p[0] != 255 || p[1] != 255 || p[2] != 255;
-        }
-    return n;
-}
 
 static int box_inside(ins_draw_box in, ins_draw_box out)
 {

@@ -7,17 +7,7 @@
 
 #include "ins_test.h"
 #include "loss_plot.h"
-
-static long ink_in(const ins_io_image8 *im, ins_draw_box b)
-{
-    long n = 0;
-    for (int y = b.y0 < 0 ? 0 : b.y0; y < b.y1 && y < im->height; y++)
-        for (int x = b.x0 < 0 ? 0 : b.x0; x < b.x1 && x < im->width; x++) {
-            const uint8_t *p = im->pixels + ((size_t)y * im->width + x) * im->num_channels;
-            n += p[0] != 255 || p[1] != 255 || p[2] != 255;
-        }
-    return n;
-}
+#include "ink.h"
 
 START_TEST(test_loss_plot)
 {
