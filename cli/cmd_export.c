@@ -19,7 +19,7 @@
 
 static const char *help =
     "usage: ins export --model MODEL.safetensors --mesh CANONICAL.glb|.ply|.obj --motion SPEC\n"
-    "                  [--data DIR] [--frames N] [--fps F] --format anim-glb|glb-seq|vat|ply\n"
+    "                  [--data DIR] [--frames N] [--fps F] --format anim-glb|glb-seq|vat|ply|rig-glb\n"
     "                  [--draco] [--embed-texture] --out PATH [--viewer] [--seed S] [--linear]\n"
     "                  [--progress] [--json]\n"
     "Repose the canonical mesh (from `ins extract`) into every frame of a motion with the\n"
@@ -52,6 +52,16 @@ static const char *help =
     "                           min(vertices, 4096), R = ceil(vertices / W), at most 16384\n"
     "                           rows) and vat.glb (layout in its extras) that plays them\n"
     "                 ply:      folder of frame_000000.ply ...\n"
+    "                 rig-glb:  one .glb: the canonical mesh as a glTF skin on the model's rest\n"
+    "                           skeleton (JOINTS_0/WEIGHTS_0: the LBS network's 4 largest weights\n"
+    "                           at the rest pose's code, renormalised), any motion as joint\n"
+    "                           rotations (and the root's translation), and the PINs' pose\n"
+    "                           correctives as morph targets with per-frame weights. --motion is\n"
+    "                           optional here (without it: the bind pose only, no correctives)\n"
+    "  --correctives N  rig-glb: at most N corrective morph targets (default 16, 0: none),\n"
+    "                 fitted on the motion's frames, the --data poses and random poses\n"
+    "  --corrective-bound MM  rig-glb: the fewest targets whose RMS bind-pose residual over the\n"
+    "                 fit poses is at most MM millimetres (model units / 1000; default 0.5)\n"
     "  --draco        glb-seq only: KHR_draco_mesh_compression, sequential (vertex order kept),\n"
     "                 14 position bits, UV bits for half a texel of the texture (>= 12), 10 normal bits\n"
     "  --embed-texture  glb-seq only: the texture in every frame (self-contained files) instead\n"
@@ -69,7 +79,10 @@ static const char *help =
     "  --progress     progress (frames, fps, ETA) on standard error even when not a terminal\n"
     "  --json         one JSON object on standard output: frames, vertices, seconds,\n"
     "                 seconds_per_frame, bytes (the export's), failed_vertices, viewer_bytes\n"
-    "                 (the viewer and its copy of three.js, 0 without --viewer)\n"
+    "                 (the viewer and its copy of three.js, 0 without --viewer); rig-glb adds\n"
+    "                 joints, targets, fit_poses and error_mm: the rig's vertex distance to the\n"
+    "                 INS repose (mean, max, per frame; with and without correctives) on the\n"
+    "                 motion and on 60 unseen random poses (model units x 1000: mm for metres)\n"
     "Vertices whose repose comes out non-finite keep their last good position; they are\n"
     "counted (failed_vertices) and reported on standard error.\n";
 
@@ -138,6 +151,115 @@ static void free_mesh(canonical_mesh *cm)
     ins_io_mesh_free(&cm->plain);
 }
 
+/* ---- rig-glb: its own branch (one file, an optional motion, errors in the JSON) ---------- */
+
+static json_t *mm_array(const double *v, int n)
+{
+    json_t *a = json_array();
+    for (int i = 0; v && i < n; i++) json_array_append_new(a, json_real(1000 * v[i]));
+    return a;
+}
+
+static double mean_of(const double *v, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; i++) s += v[i];
+    return n ? s / n : 0;
+}
+
+static double max_of(const double *v, int n)
+{
+    double m = 0;
+    for (int i = 0; i < n; i++) m = v[i] > m ? v[i] : m;
+    return m;
+}
+
+/* {mean, max, mean_corrected, max_corrected, frames: {...}} in millimetres (model units x 1000). */
+static json_t *errors_json(const ins_texprop_rig_errors *e)
+{
+    int n = e->frames;
+    json_t *o = json_pack("{s:i,s:f,s:f}", "frames", n, "mean", 1000 * mean_of(e->mean, n), "max", 1000 * max_of(e->max, n));
+    if (e->mean_corr) {
+        json_object_set_new(o, "mean_corrected", json_real(1000 * mean_of(e->mean_corr, n)));
+        json_object_set_new(o, "max_corrected", json_real(1000 * max_of(e->max_corr, n)));
+    }
+    json_t *pf = json_pack("{s:o,s:o}", "mean", mm_array(e->mean, n), "max", mm_array(e->max, n));
+    if (e->mean_corr) {
+        json_object_set_new(pf, "mean_corrected", mm_array(e->mean_corr, n));
+        json_object_set_new(pf, "max_corrected", mm_array(e->max_corr, n));
+    }
+    json_object_set_new(o, "per_frame", pf);
+    return o;
+}
+
+typedef struct {
+    const char *model, *mesh, *motion, *data, *out, *three;
+    long frames, seed, correctives;
+    double fps, bound_mm;
+    int progress, json;
+} rig_args;
+
+static int export_rig(const rig_args *a)
+{
+    ins_model *m;
+    ins_status s;
+    if ((s = ins_checkpoint_load(&m, a->model))) return cli_status_error("export", s);
+    canonical_mesh cm;
+    int rc = load_mesh(&cm, a->mesh);
+    ins_texprop_motion *mo = NULL, *fit[2] = {NULL, NULL}, *unseen = NULL;
+    int nfit = 0;
+    ins_texprop_motion_options mopt = {.data_dir = a->data, .num_frames = (int)a->frames, .seed = (uint64_t)a->seed};
+    if (!rc && a->motion && (s = ins_texprop_motion_open(&mo, m, a->motion, &mopt))) rc = cli_status_error("export", s);
+    if (!rc && a->correctives > 0) {
+        /* the poses the correctives are fitted on besides the motion's: the training poses
+         * (--data) and random ones; and random ones they are not fitted on, to measure */
+        ins_texprop_motion_options fo = {.data_dir = a->data, .num_frames = 120, .seed = (uint64_t)a->seed + 1};
+        if (a->data && !ins_texprop_motion_open(&fit[nfit], m, "data", &(ins_texprop_motion_options){.data_dir = a->data}))
+            nfit++;
+        if (!ins_texprop_motion_open(&fit[nfit], m, "random", &fo)) nfit++;
+        else fprintf(stderr, "ins export: note: no random poses for the correctives (%s)\n", ins_last_error());
+    }
+    if (!rc) {
+        ins_texprop_motion_options uo = {.data_dir = a->data, .num_frames = 60, .seed = (uint64_t)a->seed + 1000};
+        if (ins_texprop_motion_open(&unseen, m, "random", &uo)) unseen = NULL;
+    }
+    ins_texprop_rig_report rep = {0};
+    progress_state ps = {now_seconds(), 0};
+    if (!rc) {
+        ins_texprop_rig_options ro = {.fps = (float)a->fps, .max_targets = (int)a->correctives,
+                                      .target_bound = a->bound_mm / 1000, .fit = (const ins_texprop_motion *const *)fit,
+                                      .num_fit = nfit, .unseen = unseen, .viewer_three_dir = a->three,
+                                      .progress = a->progress ? show_progress : NULL, .progress_ctx = &ps};
+        s = ins_texprop_rig_export(a->out, m, &cm.c, mo, &ro, &rep);
+        if (s && ps.shown) fputc('\n', stderr);
+        if (s) rc = cli_status_error("export", s);
+    }
+    if (!rc && a->json) {
+        json_t *err = json_pack("{s:o}", "motion", errors_json(&rep.motion));
+        if (rep.unseen.frames) json_object_set_new(err, "unseen", errors_json(&rep.unseen));
+        json_t *o = json_pack("{s:s,s:I,s:I,s:i,s:i,s:i,s:f,s:f,s:f,s:I,s:I,s:o}", "format", "rig-glb", "frames",
+                              (json_int_t)rep.frames, "vertices", (json_int_t)rep.vertices, "joints", rep.joints,
+                              "targets", rep.targets, "fit_poses", rep.fit_poses, "fit_rms_mm", 1000 * rep.fit_rms,
+                              "fit_rms_corrected_mm", 1000 * rep.fit_rms_corr, "seconds", rep.seconds, "bytes",
+                              (json_int_t)rep.bytes, "viewer_bytes", (json_int_t)rep.viewer_bytes, "error_mm", err);
+        char *t = o ? json_dumps(o, JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(6)) : NULL;
+        if (t) puts(t);
+        else rc = cli_status_error("export", ins_fail(INS_ERR_NOMEM, "out of memory"));
+        free(t);
+        json_decref(o);
+    } else if (!rc && a->progress) {
+        fprintf(stderr, "ins export: %s: rig of %zu vertices, %d joints, %d frames, %d correctives, %.2f s, %llu bytes\n",
+                a->out, rep.vertices, rep.joints, rep.frames, rep.targets, rep.seconds, (unsigned long long)rep.bytes);
+    }
+    ins_texprop_rig_report_free(&rep);
+    ins_texprop_motion_free(mo);
+    for (int i = 0; i < nfit; i++) ins_texprop_motion_free(fit[i]);
+    ins_texprop_motion_free(unseen);
+    free_mesh(&cm);
+    ins_model_free(m);
+    return rc;
+}
+
 int cmd_export(int argc, char **argv)
 {
     static const struct option opts[] = {{"model", required_argument, 0, 'm'},
@@ -155,11 +277,13 @@ int cmd_export(int argc, char **argv)
                                          {"linear", no_argument, 0, 'l'},
                                          {"progress", no_argument, 0, 'P'},
                                          {"json", no_argument, 0, 'j'},
+                                         {"correctives", required_argument, 0, 'C'},
+                                         {"corrective-bound", required_argument, 0, 'B'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *model = NULL, *mesh = NULL, *motion = NULL, *data = NULL, *format = NULL, *out = NULL;
-    long frames = 0, seed = 1;
-    double fps = 0;
+    long frames = 0, seed = 1, correctives = -1;
+    double fps = 0, bound_mm = -1;
     int draco = 0, embed = 0, viewer = 0, linear = 0, progress = isatty(2), json = 0, c;
     optind = 1;
     opterr = 0;
@@ -192,11 +316,35 @@ int cmd_export(int argc, char **argv)
                 return cli_usage_error("export", "--fps must be a number above 0 and at most 1000, not '%s'", optarg);
             break;
         }
+        case 'C':
+            if (!cli_parse_int(optarg, 0, 256, &correctives))
+                return cli_usage_error("export", "--correctives must be an integer from 0 to 256, not '%s'", optarg);
+            break;
+        case 'B': {
+            char *end;
+            bound_mm = strtod(optarg, &end);
+            if (*end || end == optarg || !isfinite(bound_mm) || bound_mm <= 0)
+                return cli_usage_error("export", "--corrective-bound must be a positive number of millimetres, not '%s'", optarg);
+            break;
+        }
         case 'h': fputs(help, stdout); return CLI_EXIT_OK;
         default: return cli_usage_error("export", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
         }
     }
     if (optind < argc) return cli_usage_error("export", "unexpected argument '%s'", argv[optind]);
+    if (format && !strcmp(format, "rig-glb")) { /* a separate branch: one file, --motion optional */
+        if (!model || !mesh || !out) return cli_usage_error("export", "--model, --mesh, --format and --out are required");
+        if (!cli_has_ext(out, ".glb")) return cli_usage_error("export", "--format rig-glb writes one file: --out must end in .glb");
+        if (draco || embed || linear) return cli_usage_error("export", "--draco, --embed-texture and --linear are not for rig-glb");
+        const char *three = viewer ? ins_texprop_viewer_three_dir() : NULL;
+        if (viewer && (!three || access(three, R_OK) != 0))
+            return cli_usage_error("export", "--viewer needs three.js: run 'npm ci --prefix tools/viewer' or set INS_THREE_DIR (%s)",
+                                   three ? three : "no default");
+        rig_args ra = {model, mesh, motion, data, out, three, frames, seed, correctives < 0 ? 16 : correctives,
+                       fps, bound_mm < 0 ? 0.5 : bound_mm, progress, json};
+        return export_rig(&ra);
+    }
+    if (correctives >= 0 || bound_mm >= 0) return cli_usage_error("export", "--correctives and --corrective-bound are for rig-glb");
     if (!model || !mesh || !motion || !format || !out)
         return cli_usage_error("export", "--model, --mesh, --motion, --format and --out are required");
     ins_texprop_format fmt;

@@ -1068,3 +1068,302 @@ ins_io_status ins_io_anim_glb_commit(ins_io_anim_glb *w)
     ins_io_anim_glb_abort(w);
     return status;
 }
+
+/* ------------------------------------------------------------ skinned rig */
+
+/* A float [count, c] accessor over bytes [offset, offset + count c 4) of an existing piece,
+ * with its own view; min/max from `data` (the piece's memory there) when asked. */
+static size_t piece_accessor(glb *g, size_t offset, const float *data, size_t count, int c,
+                             const char *type, int with_min_max, int target)
+{
+    size_t view = glb_view(g, offset, count * c * sizeof(float), target);
+    float min[4], max[4];
+    for (int k = 0; k < c; k++) {
+        min[k] = INFINITY, max[k] = -INFINITY;
+    }
+    for (size_t i = 0; with_min_max && i < count; i++) {
+        for (int k = 0; k < c; k++) {
+            min[k] = fminf(min[k], data[c * i + k]), max[k] = fmaxf(max[k], data[c * i + k]);
+        }
+    }
+    return glb_accessor(g, (long)view, GL_FLOAT, count, type, with_min_max ? min : NULL,
+                        with_min_max ? max : NULL, c);
+}
+
+static ins_io_status check_rig(const ins_io_rig_glb *r, const char *path)
+{
+    ins_io_status status = check_mesh(&r->mesh, path);
+    if (status != INS_IO_STATUS_OK) {
+        return status;
+    }
+    int J = r->num_joints;
+    size_t nv = r->mesh.num_vertices, bad;
+    if (J < 1 || J > INS_IO_RIG_MAX_JOINTS) {
+        return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: %d joints (1 to %d)", path, J,
+                           INS_IO_RIG_MAX_JOINTS);
+    }
+    INS_IO_ASSERT(r->joints && r->weights && r->parents && r->rest_joints);
+    for (int j = 0; j < J; j++) {
+        if (r->parents[j] >= j || r->parents[j] < -1) {
+            return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: joint %d has parent %d (must precede it)",
+                               path, j, r->parents[j]);
+        }
+    }
+    if (!finite_all(r->rest_joints, 3 * (size_t)J, &bad)) {
+        return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: rest joint %zu is not finite", path, bad / 3);
+    }
+    for (size_t v = 0; v < nv; v++) {
+        double sum = 0;
+        for (int k = 0; k < 4; k++) {
+            float w = r->weights[4 * v + k];
+            if (!(w >= 0) || !isfinite(w) || r->joints[4 * v + k] >= J) {
+                return ins_io_fail(INS_IO_STATUS_BAD_INPUT,
+                                   "%s: vertex %zu has skin weight %g on joint %d of %d", path, v,
+                                   (double)w, r->joints[4 * v + k], J);
+            }
+            sum += w;
+        }
+        if (fabs(sum - 1) > 1e-3) {
+            return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: the skin weights of vertex %zu sum to %g",
+                               path, v, sum);
+        }
+    }
+    if (r->num_targets < 0 || r->num_frames < 0 || (r->num_frames > 0 && !(r->fps > 0 && isfinite(r->fps)))) {
+        return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: %d targets, %d frames at %g fps", path,
+                           r->num_targets, r->num_frames, (double)r->fps);
+    }
+    size_t K = (size_t)r->num_targets, F = (size_t)r->num_frames;
+    INS_IO_ASSERT(K == 0 || r->target_positions);
+    if (K && !finite_all(r->target_positions, K * nv * 3, &bad)) {
+        return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: target %zu is not finite", path, bad / (3 * nv));
+    }
+    if (F) {
+        INS_IO_ASSERT(r->rotations && r->translations && r->animate_translation);
+        INS_IO_ASSERT(K == 0 || r->target_weights);
+        if (!finite_all(r->translations, F * J * 3, &bad) ||
+            (K && !finite_all(r->target_weights, F * K, &bad))) {
+            return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: a translation or target weight is not finite", path);
+        }
+        for (size_t i = 0; i < F * J; i++) {
+            const float *q = r->rotations + 4 * i;
+            double n = (double)q[0] * q[0] + (double)q[1] * q[1] + (double)q[2] * q[2] + (double)q[3] * q[3];
+            if (!isfinite(n) || fabs(n - 1) > 1e-3) {
+                return ins_io_fail(INS_IO_STATUS_BAD_INPUT,
+                                   "%s: frame %zu: the rotation of joint %zu is not a unit quaternion",
+                                   path, i / J, i % J);
+            }
+        }
+    }
+    return INS_IO_STATUS_OK;
+}
+
+/* The skin (0): joints are nodes 1 .. J, inverse bind matrices translations by -rest. */
+static json_t *add_skin(glb *g, const ins_io_rig_glb *r)
+{
+    int J = r->num_joints;
+    float *ibm = glb_own(g, calloc(16 * (size_t)J, sizeof(float)));
+    if (!ibm) {
+        return NULL;
+    }
+    json_t *joints = json_array(), *nodes = json_object_get(g->root, "nodes");
+    json_t *scene_nodes = json_object_get(json_array_get(json_object_get(g->root, "scenes"), 0), "nodes");
+    int roots = 0, root = 0;
+    for (int j = 0; j < J; j++) {
+        float *m = ibm + 16 * j; /* column-major */
+        m[0] = m[5] = m[10] = m[15] = 1;
+        const float *p = r->rest_joints + 3 * j;
+        for (int a = 0; a < 3; a++) {
+            m[12 + a] = -p[a];
+        }
+        json_t *node = json_object();
+        char name[32];
+        snprintf(name, sizeof name, "joint_%d", j);
+        const char *n = r->joint_names && r->joint_names[j] ? r->joint_names[j] : name;
+        json_t *ns = json_string(n);
+        set(g, node, "name", ns ? ns : json_string(name));
+        int par = r->parents[j];
+        float t[3];
+        for (int a = 0; a < 3; a++) {
+            t[a] = p[a] - (par >= 0 ? r->rest_joints[3 * par + a] : 0.0f);
+        }
+        if (t[0] != 0 || t[1] != 0 || t[2] != 0) {
+            set(g, node, "translation", float_array(t, 3));
+        }
+        append(g, nodes, node);
+        append(g, joints, json_integer(1 + j));
+        if (par < 0) {
+            append(g, scene_nodes, json_integer(1 + j));
+            roots++, root = j;
+        } else {
+            json_t *parent = json_array_get(nodes, 1 + par), *children = json_object_get(parent, "children");
+            if (!children) {
+                children = json_array();
+                set(g, parent, "children", children);
+            }
+            append(g, children, json_integer(1 + j));
+        }
+    }
+    size_t size = 16 * (size_t)J * sizeof(float);
+    size_t view = glb_view(g, glb_memory(g, ibm, size), size, 0);
+    json_t *skin = json_object();
+    set(g, skin, "inverseBindMatrices", integer(glb_accessor(g, (long)view, GL_FLOAT, J, "MAT4", NULL, NULL, 0)));
+    set(g, skin, "joints", joints);
+    if (roots == 1) {
+        set(g, skin, "skeleton", json_integer(1 + root));
+    }
+    set(g, skin, "name", json_string("ins"));
+    json_t *skins = json_array();
+    append(g, skins, skin);
+    set(g, g->root, "skins", skins);
+    return skin;
+}
+
+/* One channel of the animation: sampler over `input` with `output`, driving node.path. */
+static void add_channel(glb *g, json_t *channels, json_t *samplers, size_t input, size_t output, int node,
+                        const char *path)
+{
+    json_t *sampler = json_pack("{s:I,s:s,s:I}", "input", (json_int_t)input, "interpolation", "LINEAR",
+                                "output", (json_int_t)output);
+    append(g, samplers, sampler);
+    json_t *channel = json_pack("{s:I,s:{s:i,s:s}}", "sampler", (json_int_t)(json_array_size(samplers) - 1),
+                                "target", "node", node, "path", path);
+    append(g, channels, channel);
+}
+
+/* The animation: keys 0 .. F - 1 and a closing key F repeating the last frame. */
+static ins_io_status add_rig_animation(glb *g, const ins_io_rig_glb *r, const char *path)
+{
+    size_t F = (size_t)r->num_frames, J = (size_t)r->num_joints, K = (size_t)r->num_targets, nk = F + 1;
+    size_t nt = 0;
+    for (size_t j = 0; j < J; j++) {
+        nt += r->animate_translation[j] != 0;
+    }
+    float *times = glb_own(g, malloc(nk * sizeof(float)));
+    float *rot = glb_own(g, malloc(J * nk * 4 * sizeof(float)));      /* [J, F + 1, 4] */
+    float *tra = glb_own(g, malloc((nt ? nt : 1) * nk * 3 * sizeof(float))); /* [nt, F + 1, 3] */
+    float *tw = K ? glb_own(g, malloc(nk * K * sizeof(float))) : NULL; /* [F + 1, K] */
+    if (!times || !rot || !tra || (K && !tw)) {
+        return ins_io_fail(INS_IO_STATUS_NO_MEMORY, "%s: out of memory", path);
+    }
+    for (size_t k = 0; k < nk; k++) {
+        size_t f = k < F ? k : F - 1;
+        times[k] = (float)((double)k / r->fps);
+        for (size_t j = 0, ti = 0; j < J; j++) {
+            const float *q = r->rotations + 4 * (f * J + j);
+            double n = sqrt((double)q[0] * q[0] + (double)q[1] * q[1] + (double)q[2] * q[2] + (double)q[3] * q[3]);
+            for (int a = 0; a < 4; a++) {
+                rot[4 * (j * nk + k) + a] = (float)(q[a] / n);
+            }
+            if (r->animate_translation[j]) {
+                memcpy(tra + 3 * (ti * nk + k), r->translations + 3 * (f * J + j), 3 * sizeof(float));
+                ti++;
+            }
+        }
+        if (K) {
+            memcpy(tw + k * K, r->target_weights + f * K, K * sizeof(float));
+        }
+    }
+    size_t input = glb_float_accessor(g, times, nk, 1, "SCALAR", 1, 0);
+    json_t *channels = json_array(), *samplers = json_array();
+    size_t rot_at = glb_memory(g, rot, J * nk * 4 * sizeof(float));
+    size_t tra_at = nt ? glb_memory(g, tra, nt * nk * 3 * sizeof(float)) : 0;
+    for (size_t j = 0, ti = 0; j < J; j++) {
+        if (r->animate_translation[j]) {
+            size_t out = piece_accessor(g, tra_at + ti * nk * 3 * sizeof(float), NULL, nk, 3, "VEC3", 0, 0);
+            add_channel(g, channels, samplers, input, out, (int)(1 + j), "translation");
+            ti++;
+        }
+        size_t out = piece_accessor(g, rot_at + j * nk * 4 * sizeof(float), NULL, nk, 4, "VEC4", 0, 0);
+        add_channel(g, channels, samplers, input, out, (int)(1 + j), "rotation");
+    }
+    if (K) {
+        size_t out = piece_accessor(g, glb_memory(g, tw, nk * K * sizeof(float)), NULL, nk * K, 1, "SCALAR", 0, 0);
+        add_channel(g, channels, samplers, input, out, 0, "weights");
+    }
+    json_t *animation = json_object();
+    set(g, animation, "name", json_string("ins"));
+    set(g, animation, "channels", channels);
+    set(g, animation, "samplers", samplers);
+    json_t *animations = json_array();
+    append(g, animations, animation);
+    set(g, g->root, "animations", animations);
+    return INS_IO_STATUS_OK;
+}
+
+ins_io_status ins_io_rig_glb_write(const char *path, const ins_io_rig_glb *r)
+{
+    INS_IO_ASSERT(path && r);
+    ins_io_status status = check_rig(r, path);
+    if (status != INS_IO_STATUS_OK) {
+        return status;
+    }
+    json_t *extras = NULL;
+    if (r->extras_json) {
+        extras = json_loads(r->extras_json, 0, NULL);
+        if (!json_is_object(extras)) {
+            json_decref(extras);
+            return ins_io_fail(INS_IO_STATUS_BAD_INPUT, "%s: the extras are not a JSON object", path);
+        }
+    }
+    const ins_io_glb_mesh *m = &r->mesh;
+    size_t nv = m->num_vertices, K = (size_t)r->num_targets;
+    glb g;
+    glb_init(&g);
+    prepared p;
+    status = prepare(&g, m, &p, path);
+    if (status == INS_IO_STATUS_OK) {
+        json_t *primitive = add_primitive(&g, &p, nv, 3 * m->num_faces, NULL);
+        json_t *attributes = json_object_get(primitive, "attributes");
+        size_t jsize = nv * 4;
+        size_t jv = glb_view(&g, glb_memory(&g, r->joints, jsize), jsize, GL_ARRAY_BUFFER);
+        set(&g, attributes, "JOINTS_0", integer(glb_accessor(&g, (long)jv, 5121 /* UNSIGNED_BYTE */, nv, "VEC4", NULL, NULL, 0)));
+        set(&g, attributes, "WEIGHTS_0", integer(glb_float_accessor(&g, r->weights, nv, 4, "VEC4", 0, GL_ARRAY_BUFFER)));
+        if (!extras) {
+            extras = json_object();
+        }
+        if (K) {
+            size_t tsize = nv * 3 * sizeof(float);
+            size_t base = glb_memory(&g, r->target_positions, K * tsize);
+            json_t *targets = json_array(), *weights = json_array(), *names = json_array();
+            for (size_t k = 0; k < K; k++) {
+                json_t *target = json_object();
+                set(&g, target, "POSITION", integer(piece_accessor(&g, base + k * tsize, r->target_positions + k * nv * 3,
+                                                                   nv, 3, "VEC3", 1, GL_ARRAY_BUFFER)));
+                append(&g, targets, target);
+                append(&g, weights, json_real(0.0));
+                char name[32];
+                snprintf(name, sizeof name, "corrective_%02zu", k);
+                json_t *ns = r->target_names && r->target_names[k] ? json_string(r->target_names[k]) : NULL;
+                append(&g, names, ns ? ns : json_string(name));
+            }
+            set(&g, primitive, "targets", targets);
+            set(&g, extras, "targetNames", names);
+            json_t *mesh = mesh_with(&g, primitive);
+            set(&g, mesh, "weights", weights);
+            set(&g, mesh, "extras", extras);
+            add_material(&g, m);
+            add_scene(&g, mesh);
+        } else {
+            json_t *mesh = mesh_with(&g, primitive);
+            set(&g, mesh, "extras", extras);
+            add_material(&g, m);
+            add_scene(&g, mesh);
+        }
+        extras = NULL;
+        json_t *node = json_array_get(json_object_get(g.root, "nodes"), 0);
+        set(&g, node, "name", json_string("ins_mesh"));
+        set(&g, node, "skin", json_integer(0));
+        if (!add_skin(&g, r)) {
+            status = ins_io_fail(INS_IO_STATUS_NO_MEMORY, "%s: out of memory", path);
+        }
+        if (status == INS_IO_STATUS_OK && r->num_frames > 0) {
+            status = add_rig_animation(&g, r, path);
+        }
+        if (status == INS_IO_STATUS_OK) {
+            status = glb_write(&g, path);
+        }
+    }
+    json_decref(extras);
+    glb_free(&g);
+    return status;
+}

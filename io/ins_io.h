@@ -421,6 +421,44 @@ ins_io_status ins_io_vat_glb_write(const char *path, const ins_io_glb_mesh *mesh
                                    int num_frames, float fps, const char *positions_exr,
                                    const char *normals_exr);
 
+/* A skinned character (a rig): the mesh bound to a skeleton as a glTF skin, its joints
+ * animated by node TRS channels, with optional morph targets (pose correctives) whose
+ * weights are animated too. Scene: node 0 holds the mesh and the skin (at the scene's
+ * root, no transform, as glTF requires of a skinned mesh), nodes 1 .. J the joints (node
+ * 1 + j is joint j, named), their rest pose rotation-free: translation = rest joint minus
+ * its parent's, so joint j's inverse bind matrix is a translation by -rest_joints[j].
+ * JOINTS_0 is UNSIGNED_BYTE (J <= 256), WEIGHTS_0 FLOAT. With frames, one animation
+ * "ins" whose keys are at k / fps, k = 0 .. frames - 1, plus a closing key at frames /
+ * fps repeating the last (so the clip lasts frames / fps, as anim-glb's), LINEAR: every
+ * joint's rotation, the translations of the joints `animate_translation` marks, and the
+ * mesh node's morph weights when there are targets. The default pose (no animation) is
+ * the rest pose, which is the mesh as given. Checks as ins_io_glb_write, plus: weights
+ * finite and >= 0 summing to 1 within 1e-3 per vertex, joint indices < J, parents[j] < j,
+ * unit quaternions and finite values (INS_IO_STATUS_BAD_INPUT). Written atomically. */
+#define INS_IO_RIG_MAX_JOINTS 256
+typedef struct ins_io_rig_glb {
+    ins_io_glb_mesh mesh;          /* positions in the bind (rest) pose */
+    const uint8_t *joints;         /* [V,4] joint indices */
+    const float *weights;          /* [V,4] */
+    int num_joints;                /* J, 1 .. INS_IO_RIG_MAX_JOINTS */
+    const int *parents;            /* [J] -1 for a root; parents[j] < j */
+    const float *rest_joints;      /* [J,3] joint positions in the bind pose */
+    const char *const *joint_names; /* [J] or NULL ("joint_J") */
+    int num_targets;               /* K >= 0 morph targets */
+    const float *target_positions; /* [K,V,3] position deltas in the bind pose */
+    const char *const *target_names; /* [K] or NULL; in mesh.extras.targetNames */
+    int num_frames;                /* F >= 0; 0: no animation */
+    float fps;                     /* > 0 when F > 0 */
+    const float *rotations;        /* [F,J,4] local rotations, unit quaternions x, y, z, w */
+    const float *translations;     /* [F,J,3] local translations */
+    const uint8_t *animate_translation; /* [J] nonzero: a translation channel */
+    const float *target_weights;   /* [F,K] per-frame morph weights (K > 0) */
+    const char *extras_json;       /* a JSON object for the mesh's extras (merged beside
+                                    * targetNames), or NULL */
+} ins_io_rig_glb;
+
+ins_io_status ins_io_rig_glb_write(const char *path, const ins_io_rig_glb *rig);
+
 /* ------------------------------------------------------ skeleton, motion */
 
 /* Transforms are affine 3x4 matrices, row-major, rows of [A | t]: a point p maps to

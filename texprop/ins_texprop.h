@@ -83,6 +83,9 @@ void ins_texprop_motion_free(ins_texprop_motion *mo);
 int ins_texprop_motion_num_frames(const ins_texprop_motion *mo);
 double ins_texprop_motion_fps(const ins_texprop_motion *mo); /* 0 when unknown */
 int ins_texprop_motion_num_bones(const ins_texprop_motion *mo);
+/* Joint j's name in the motion's skeleton (the dataset's or the retargeting skeleton's), or
+ * NULL where the motion has none. */
+const char *ins_texprop_motion_joint_name(const ins_texprop_motion *mo, int j);
 /* bones [J, 3, 4] (overwritten) of frame 0 <= frame < num_frames (contract). A non-finite
  * transform gives INS_ERR_INVALID naming the frame and bone. */
 ins_status ins_texprop_motion_bones(const ins_texprop_motion *mo, int frame, float *bones);
@@ -163,6 +166,74 @@ typedef struct ins_texprop_export_report {
 ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_texprop_canonical *mesh,
                               const ins_texprop_motion *motion, const ins_texprop_export_options *opt,
                               ins_texprop_export_report *report);
+
+/* ---- the learned character as a skinned rig (rig.c) ------------------------------------ */
+
+/* Skin weights for a rig: the learned LBS network's w(q) at q = H_c^-1(x_c; z_rest), the
+ * rest pose's code (the pose the canonical mesh is in; DESIGN.md "rig-glb"), the 4 largest
+ * per vertex, renormalised to sum 1 (in float, as the file stores them). joints [V, 4],
+ * weights [V, 4], overwritten; slots are sorted by weight, largest first. */
+ins_status ins_texprop_rig_weights(const ins_model *m, const float *positions, size_t num_vertices,
+                                   uint8_t *joints, float *weights);
+
+/* What the rig of a model does to canonical positions [V, 3] under bones [J, 3, 4]: linear
+ * blend skinning with 4 weights per vertex, of positions plus deltas [V, 3] (bind-pose
+ * morph offsets, or NULL), into out [V, 3] (computed in double). */
+void ins_texprop_rig_skin(float *out, const float *positions, const float *deltas, const uint8_t *joints,
+                          const float *weights, size_t num_vertices, const float *bones);
+
+typedef struct ins_texprop_rig_options { /* all zero: defaults */
+    float fps;               /* 0: the motion's, else 30 */
+    int max_targets;         /* correctives: at most this many morph targets; 0: none */
+    double target_bound;     /* the RMS vertex error (model units) the targets must reach on
+                                the fit poses; the fewest targets that do are kept; 0: 5e-4 */
+    /* Poses the correctives are fitted on besides the exported motion's (training and
+     * random poses), and held-out poses the errors are also measured on; NULL: none. */
+    const ins_texprop_motion *const *fit;
+    int num_fit;
+    const ins_texprop_motion *unseen;
+    int max_fit_poses;       /* the fit set is subsampled evenly to at most this; 0: 256 */
+    int plain_weights;       /* nonzero: the top-4 weights only renormalised, not refitted */
+    const char *viewer_three_dir; /* not NULL: also the viewer beside the .glb */
+    void (*progress)(void *ctx, int done, int total);
+    void *progress_ctx;
+} ins_texprop_rig_options;
+
+/* Per-frame vertex distance between the rig and the INS repose (model units). */
+typedef struct ins_texprop_rig_errors {
+    int frames;
+    double *mean, *max;           /* [frames] the rig's skinning alone */
+    double *mean_corr, *max_corr; /* [frames] with the correctives (NULL without) */
+} ins_texprop_rig_errors;
+
+typedef struct ins_texprop_rig_report {
+    int frames;                 /* exported (0 without a motion) */
+    size_t vertices;
+    int joints;
+    int targets;                /* correctives kept */
+    int fit_poses;              /* poses they were fitted on */
+    double fit_rms, fit_rms_corr; /* RMS bind-space residual over the fit poses, without/with */
+    double seconds;
+    uint64_t bytes, viewer_bytes;
+    ins_texprop_rig_errors motion; /* on the exported frames */
+    ins_texprop_rig_errors unseen; /* on opt->unseen's frames (0 frames without) */
+} ins_texprop_rig_report;
+
+void ins_texprop_rig_report_free(ins_texprop_rig_report *r);
+
+/* Writes the canonical mesh as a skinned glTF rig to the .glb `path` (ins_io_rig_glb_write):
+ * joints the model's rest skeleton, named from `motion` when it has names, skin weights
+ * ins_texprop_rig_weights' joints with their 4 weights refitted per vertex (least squares,
+ * sum 1, >= 0) so the 4-joint skinning best reproduces the full network's over up to 64 of
+ * the motion's and fit poses (unless opt->plain_weights or there are no poses), and with a motion (may be NULL) its frames as joint rotations
+ * (and the root's translation, and any joint's whose offset changes) plus the correctives'
+ * per-frame weights. Correctives (opt->max_targets > 0): bind-space residuals of the INS
+ * repose minus the rig's skinning over the fit poses, their leading principal directions
+ * (uncentred) as morph targets; a frame's weights are its residual's projection on them.
+ * Atomic. report (may be NULL) gets the errors; free it with ins_texprop_rig_report_free. */
+ins_status ins_texprop_rig_export(const char *path, const ins_model *m, const ins_texprop_canonical *mesh,
+                                  const ins_texprop_motion *motion, const ins_texprop_rig_options *opt,
+                                  ins_texprop_rig_report *report);
 
 /* ---- the browser viewer --------------------------------------------------------------- */
 

@@ -252,3 +252,10 @@ ins_status ins_texprop_motion_open(ins_texprop_motion **out, const ins_model *m,
     *out = mo;
     return INS_OK;
 }
+
+const char *ins_texprop_motion_joint_name(const ins_texprop_motion *mo, int j)
+{
+    TEXPROP_ASSERT(mo && j >= 0 && j < mo->J);
+    if (mo->data) return ins_dataset_joint_name(mo->data, j);
+    return mo->skeleton.names && j < mo->skeleton.num_joints ? mo->skeleton.names[j] : NULL;
+}

@@ -8,3 +8,6 @@ target_link_libraries(ins_export_fixture PUBLIC ins ins_io PRIVATE ins_synth m)
 # (OpenEXR::OpenEXR, from the same libopenexr-dev as the C API io/ uses).
 ins_add_check_test(test_texprop SOURCES test_texprop.c exr_rgba.cpp
                    LIBS ins_texprop ins_export_fixture ins_io OpenEXR::OpenEXR ins::jansson)
+
+# rig-glb: the skinned rig read back through io/gltf_skin.cpp and compared to the repose.
+ins_add_check_test(test_rig SOURCES test_rig.c LIBS ins_texprop ins_export_fixture ins_io)
