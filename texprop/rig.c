@@ -551,6 +551,8 @@ ins_status ins_texprop_rig_export(const char *path, const ins_model *m, const in
         if (!s && P > 0) s = refine_weights(&c, full, J, poses, P, weights);
         free(poses), free(xc), free(full);
     }
+    for (size_t i = 0; !s && i < 4 * V; i++) /* glTF: a slot of no weight names joint 0 */
+        if (weights[i] == 0) joints[i] = 0;
     if (!s && opt->max_targets > 0) s = fit_correctives(&c, motion, opt, &U, &K, &rep);
     if (!s && K && F) {
         tw = calloc((size_t)F * K, sizeof *tw);
