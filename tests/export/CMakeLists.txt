@@ -10,3 +10,6 @@ set_tests_properties(cli_export_viewer PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 7
 add_test(NAME cli_export_rig COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rig.sh $<TARGET_FILE:ins_cli>
                                      $<TARGET_FILE:make_export_fixture> ${PROJECT_SOURCE_DIR}/tools/validator)
 set_tests_properties(cli_export_rig PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+add_test(NAME cli_export_rig_viewer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_viewer.sh $<TARGET_FILE:ins_cli>
+                                            $<TARGET_FILE:make_export_fixture>)
+set_tests_properties(cli_export_rig_viewer PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
