@@ -25,6 +25,7 @@ packages=(
   valgrind                             # scripts/valgrind.py (memcheck over the whole test suite)
   chromium                             # headless browser for the export viewer's test
   python3-pil                          # reads its screenshots (tests/export/check_viewer.sh)
+  blender                              # imports rig-glb headless (tests/export/check_rig_blender.sh)
 )
 
 missing=()

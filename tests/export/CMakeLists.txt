@@ -13,3 +13,6 @@ set_tests_properties(cli_export_rig PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 add_test(NAME cli_export_rig_viewer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_viewer.sh $<TARGET_FILE:ins_cli>
                                             $<TARGET_FILE:make_export_fixture>)
 set_tests_properties(cli_export_rig_viewer PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+add_test(NAME cli_export_rig_blender COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_blender.sh $<TARGET_FILE:ins_cli>
+                                             $<TARGET_FILE:make_export_fixture>)
+set_tests_properties(cli_export_rig_blender PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
