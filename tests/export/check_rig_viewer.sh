@@ -14,7 +14,7 @@ browser=$(command -v chromium || command -v chromium-browser || true)
 [ -n "$browser" ] || { echo "check_rig_viewer: skipped: no chromium (scripts/install-deps.sh installs it)"; exit 77; }
 command -v node > /dev/null || { echo "check_rig_viewer: skipped: no node (scripts/install-deps.sh installs it)"; exit 77; }
 tmp=$(mktemp -d)
-[ -n "${KEEP:-}" ] || trap 'rm -rf "$tmp"' EXIT; echo "tmp $tmp"
+trap 'rm -rf "$tmp"' EXIT
 fail() { echo "check_rig_viewer: $*"; exit 1; }
 "$fixture" "$tmp"
 mkdir "$tmp/rig"
