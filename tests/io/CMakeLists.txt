@@ -20,6 +20,8 @@ ins_add_check_test(test_io_gltf_skin SOURCES test_gltf_skin.c LIBS ins_io m)
 ins_add_check_test(test_io_gltf_write
   SOURCES test_gltf_write.c gltf_write_fixture.c gltf_write_readback.cpp
   LIBS ins_io ins::gltf ins::draco ins::jansson m)
+# The skinned rig writer (rig-glb) read back through the skinned-character reader.
+ins_add_check_test(test_io_gltf_rig_write SOURCES test_gltf_rig_write.c LIBS ins_io m)
 add_executable(gltf_write_samples gltf_write_samples.c gltf_write_fixture.c)
 target_link_libraries(gltf_write_samples PRIVATE ins_io m)
 add_test(NAME check_gltf_validator
