@@ -56,6 +56,9 @@ def ctest_tests(build):
     out = subprocess.run(["ctest", "--test-dir", build, "--show-only=json-v1"],
                          check=True, capture_output=True, text=True).stdout
     for t in json.loads(out)["tests"]:
+        if "command" not in t:  # ctest names no command for a test whose program is not built
+            print(f"{t['name']}: its program is not built; not run", file=sys.stderr)
+            continue
         props = {p["name"]: p["value"] for p in t.get("properties", [])}
         env = {}
         for kv in props.get("ENVIRONMENT", []):
