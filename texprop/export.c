@@ -41,7 +41,7 @@ const char *ins_texprop_format_name(ins_texprop_format f)
 
 int ins_texprop_format_is_folder(ins_texprop_format f) { return f != INS_TEXPROP_FORMAT_ANIM_GLB; }
 
-static ins_status io_fail(ins_io_status s)
+ins_status ins_texprop_io_fail(ins_io_status s)
 {
     ins_status r = s == INS_IO_STATUS_NO_MEMORY ? INS_ERR_NOMEM
                    : s == INS_IO_STATUS_BAD_INPUT || s == INS_IO_STATUS_UNSUPPORTED ? INS_ERR_INVALID
@@ -50,14 +50,14 @@ static ins_status io_fail(ins_io_status s)
     return ins_fail(r, "%s", ins_io_last_error());
 }
 
-static double now_seconds(void)
+double ins_texprop_now_seconds(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static uint64_t file_size(const char *path)
+uint64_t ins_texprop_file_size(const char *path)
 {
     struct stat st;
     return stat(path, &st) == 0 ? (uint64_t)st.st_size : 0;
@@ -238,7 +238,7 @@ static float *canonical_normals(const sink *k, ins_status *s)
     ins_io_status is = n ? ins_io_mesh_normals(n, &m) : INS_IO_STATUS_NO_MEMORY;
     if (is) {
         free(n);
-        *s = is == INS_IO_STATUS_NO_MEMORY ? ins_fail(INS_ERR_NOMEM, "out of memory") : io_fail(is);
+        *s = is == INS_IO_STATUS_NO_MEMORY ? ins_fail(INS_ERR_NOMEM, "out of memory") : ins_texprop_io_fail(is);
         return NULL;
     }
     return n;
@@ -255,7 +255,7 @@ static ins_status sink_open(sink *k)
     ins_texprop_format f = k->opt->format;
     if (f == INS_TEXPROP_FORMAT_VAT) {
         ins_io_status is = ins_io_vat_layout_make(&k->vat, k->V, k->F);
-        if (is) return io_fail(is);
+        if (is) return ins_texprop_io_fail(is);
         /* zeroed: the texels past the last vertex of each frame's rows */
         size_t n = (size_t)k->vat.height * k->vat.width * 3;
         k->vat_pos = calloc(n, sizeof(float));
@@ -266,7 +266,7 @@ static ins_status sink_open(sink *k)
         char file[4200];
         snprintf(file, sizeof file, "%s/" SEQUENCE_TEXTURE, k->path);
         ins_io_status is = ins_io_atomic_write(file, k->mesh->texture_png, k->mesh->texture_png_size);
-        if (is) return io_fail(is);
+        if (is) return ins_texprop_io_fail(is);
         k->bytes += k->mesh->texture_png_size;
         k->texture_uri = SEQUENCE_TEXTURE;
     }
@@ -278,7 +278,7 @@ static ins_status sink_open(sink *k)
         ins_io_anim_glb_options ao = {k->fps, k->opt->linear};
         ins_io_status is = ins_io_anim_glb_open(&k->anim, k->path, &g, k->F, &ao);
         free(n0);
-        if (is) return io_fail(is);
+        if (is) return ins_texprop_io_fail(is);
     }
     return INS_OK;
 }
@@ -317,11 +317,11 @@ static ins_status sink_frame(sink *k, int frame, const float *positions, const f
     }
     case INS_TEXPROP_FORMAT_ANIM_GLB:
         is = ins_io_anim_glb_add_frame(k->anim, positions, normals);
-        return is ? io_fail(is) : INS_OK;
+        return is ? ins_texprop_io_fail(is) : INS_OK;
     default: TEXPROP_ASSERT(0);
     }
-    if (is) return io_fail(is);
-    k->bytes += file_size(file);
+    if (is) return ins_texprop_io_fail(is);
+    k->bytes += ins_texprop_file_size(file);
     return INS_OK;
 }
 
@@ -346,7 +346,7 @@ static ins_status write_sequence_index(sink *k)
     size_t n = strlen(text);
     ins_io_status is = ins_io_atomic_write(file, text, n);
     free(text);
-    if (is) return io_fail(is);
+    if (is) return ins_texprop_io_fail(is);
     k->bytes += n;
     return INS_OK;
 }
@@ -362,13 +362,13 @@ static ins_status sink_close(sink *k)
         ins_io_image img = {k->vat_pos, k->vat.width, k->vat.height, 3};
         snprintf(file, sizeof file, "%s/positions.exr", k->path);
         if (!(is = ins_io_exr_write(file, &img, xyz))) {
-            k->bytes += file_size(file);
+            k->bytes += ins_texprop_file_size(file);
             img.pixels = k->vat_nrm;
             snprintf(file, sizeof file, "%s/normals.exr", k->path);
             is = ins_io_exr_write(file, &img, xyz);
         }
         if (!is) {
-            k->bytes += file_size(file);
+            k->bytes += ins_texprop_file_size(file);
             ins_status s = INS_OK;
             float *n0 = canonical_normals(k, &s);
             if (!n0) return s;
@@ -381,11 +381,11 @@ static ins_status sink_close(sink *k)
     if (k->opt->format == INS_TEXPROP_FORMAT_ANIM_GLB) {
         is = ins_io_anim_glb_commit(k->anim);
         k->anim = NULL;
-        if (!is) k->bytes += file_size(k->path);
-        return is ? io_fail(is) : INS_OK;
+        if (!is) k->bytes += ins_texprop_file_size(k->path);
+        return is ? ins_texprop_io_fail(is) : INS_OK;
     }
-    if (is) return io_fail(is);
-    if (k->opt->format == INS_TEXPROP_FORMAT_VAT) k->bytes += file_size(file);
+    if (is) return ins_texprop_io_fail(is);
+    if (k->opt->format == INS_TEXPROP_FORMAT_VAT) k->bytes += ins_texprop_file_size(file);
     if (k->opt->format == INS_TEXPROP_FORMAT_GLB_SEQ) return write_sequence_index(k);
     return INS_OK;
 }
@@ -471,13 +471,13 @@ static ins_status frames_on_ranks(sink *k, ins_texprop *tp, const ins_texprop_mo
         memset(h, 0, sizeof *h);
         size_t failed = 0;
         if (f < k->F) {
-            double r0 = now_seconds();
+            double r0 = ins_texprop_now_seconds();
             h->has_frame = 1;
             if ((s = ins_texprop_motion_bones(motion, f, bones)) || (s = ins_texprop_frame(tp, bones, mp, mp + 3 * V, &failed)))
                 s = ins_fail(s, "frame %d: %s", f, ins_last_error());
             h->status = (int32_t)s;
             h->failed = failed;
-            h->repose_seconds = now_seconds() - r0;
+            h->repose_seconds = ins_texprop_now_seconds() - r0;
         }
         c->allgather(c->ctx, b.buf, b.counts, b.offsets);
         for (int r = 0; !s && r < n; r++)
@@ -579,7 +579,7 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
             k.path = tmp;
         }
     }
-    double t0 = now_seconds();
+    double t0 = ins_texprop_now_seconds();
     if (!s && root) s = sink_open(&k);
     if (!root && shares_texture(&k)) k.texture_uri = SEQUENCE_TEXTURE;
     if (ranks) {
@@ -588,12 +588,12 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
     for (int f = 0; !s && !ranks && f < k.F; f++) {
         size_t failed = 0;
         if ((s = ins_texprop_motion_bones(motion, f, bones))) break;
-        double r0 = now_seconds();
+        double r0 = ins_texprop_now_seconds();
         if ((s = ins_texprop_frame(tp, bones, pos, nrm, &failed))) {
             s = ins_fail(s, "frame %d: %s", f, ins_last_error());
             break;
         }
-        rep.repose_seconds += now_seconds() - r0;
+        rep.repose_seconds += ins_texprop_now_seconds() - r0;
         rep.failed_vertices += failed;
         rep.failed_frames += failed > 0;
         if ((s = sink_frame(&k, f, pos, nrm))) break;
@@ -620,7 +620,7 @@ ins_status ins_texprop_export(const char *path, const ins_model *m, const ins_te
         ins_comm_from_root(&st, sizeof st);
         if (st && !s) s = ins_fail((ins_status)st, "writing the export failed on rank 0");
     }
-    rep.seconds = now_seconds() - t0;
+    rep.seconds = ins_texprop_now_seconds() - t0;
     rep.vertices = V;
     rep.bytes = k.bytes;
     free(pos), free(nrm);

@@ -8,7 +8,6 @@
 #include <jansson.h>
 #include <math.h>
 #include <string.h>
-#include <time.h>
 
 /* Defaults: the fit set's size and the RMS bound (model units: 0.5 mm for metres). */
 #define DEFAULT_MAX_FIT_POSES 256
@@ -20,25 +19,27 @@
 /* Its pull towards the renormalised weights, relative to the mean squared joint motion. */
 #define RIDGE 1e-8
 
-static double now_seconds(void)
+/* The LBS network's weights [nv, J] at the canonical vertices, at the rest pose's code (the
+ * pose the canonical mesh was extracted in); *out is the caller's to free. */
+static ins_status full_skin_weights(const ins_model *m, const float *positions, size_t nv, ins_real **out)
 {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-ins_status ins_texprop_rig_weights(const ins_model *m, const float *positions, size_t nv, uint8_t *joints,
-                                   float *weights)
-{
-    TEXPROP_ASSERT(m && positions && joints && weights);
     int J = ins_model_config(m)->n_bones;
+    *out = NULL;
     if (nv > (size_t)INT32_MAX / 4) return ins_fail(INS_ERR_INVALID, "too many vertices for a rig (%zu)", nv);
     ins_real *xc = malloc(sizeof *xc * 3 * nv), *w = malloc(sizeof *w * (size_t)J * nv);
     ins_status s = xc && w ? INS_OK : ins_fail(INS_ERR_NOMEM, "out of memory for %zu x %d skin weights", nv, J);
     for (size_t i = 0; !s && i < 3 * nv; i++) xc[i] = positions[i];
-    /* NULL: the rest pose's code, the pose the canonical mesh was extracted in */
-    if (!s) s = ins_skin_weights(m, NULL, xc, (int)nv, w);
-    for (size_t v = 0; !s && v < nv; v++) {
+    if (!s) s = ins_skin_weights(m, NULL, xc, (int)nv, w); /* NULL: the rest pose's code */
+    free(xc);
+    if (s) free(w);
+    else *out = w;
+    return s;
+}
+
+/* The 4 largest of each vertex's weights w [nv, J], renormalised. */
+static void top4_weights(const ins_real *w, int J, size_t nv, uint8_t *joints, float *weights)
+{
+    for (size_t v = 0; v < nv; v++) {
         const ins_real *row = w + (size_t)J * v;
         int best[4] = {0, 0, 0, 0};
         double bw[4] = {-1, -1, -1, -1}, sum = 0;
@@ -60,7 +61,16 @@ ins_status ins_texprop_rig_weights(const ins_model *m, const float *positions, s
         f[0] += 1.0f - fs; /* the float sum exactly 1 where rounding allows */
         for (int k = 0; k < 4; k++) joints[4 * v + k] = (uint8_t)best[k], weights[4 * v + k] = f[k];
     }
-    free(xc), free(w);
+}
+
+ins_status ins_texprop_rig_weights(const ins_model *m, const float *positions, size_t nv, uint8_t *joints,
+                                   float *weights)
+{
+    TEXPROP_ASSERT(m && positions && joints && weights);
+    ins_real *w;
+    ins_status s = full_skin_weights(m, positions, nv, &w);
+    if (!s) top4_weights(w, ins_model_config(m)->n_bones, nv, joints, weights);
+    free(w);
     return s;
 }
 
@@ -524,7 +534,7 @@ ins_status ins_texprop_rig_export(const char *path, const ins_model *m, const in
     for (int i = 0; i < nm; i++)
         if (ins_texprop_motion_num_bones(all[i]) != J)
             return ins_fail(INS_ERR_MISMATCH, "a motion has %d bones, the model %d", ins_texprop_motion_num_bones(all[i]), J);
-    double t0 = now_seconds();
+    double t0 = ins_texprop_now_seconds();
     size_t V = mesh->num_vertices;
     int F = motion ? ins_texprop_motion_num_frames(motion) : 0;
     rig_ctx c = {.m = m, .mesh = mesh, .V = V};
@@ -540,17 +550,17 @@ ins_status ins_texprop_rig_export(const char *path, const ins_model *m, const in
                        ? INS_OK
                        : ins_fail(INS_ERR_NOMEM, "out of memory for the rig");
     if (!s) s = ins_texprop_create(&c.tp, m, mesh->positions, V, mesh->faces, mesh->num_faces);
-    if (!s) s = ins_texprop_rig_weights(m, mesh->positions, V, joints, weights);
+    ins_real *full = NULL; /* the network's weights, once: the top 4 and their refit */
+    if (!s) s = full_skin_weights(m, mesh->positions, V, &full);
+    if (!s) top4_weights(full, J, V, joints, weights);
     if (!s && !opt->plain_weights) {
         int P;
         pose_ref *poses = collect_poses(motion, opt, REFINE_POSES, &P);
-        ins_real *xc = malloc(sizeof *xc * 3 * V), *full = malloc(sizeof *full * (size_t)J * V);
-        if (P > 0 && (!poses || !xc || !full)) s = ins_fail(INS_ERR_NOMEM, "out of memory for the skin weights");
-        for (size_t i = 0; !s && P > 0 && i < 3 * V; i++) xc[i] = mesh->positions[i];
-        if (!s && P > 0) s = ins_skin_weights(m, NULL, xc, (int)V, full);
+        if (P > 0 && !poses) s = ins_fail(INS_ERR_NOMEM, "out of memory for the skin weights");
         if (!s && P > 0) s = refine_weights(&c, full, J, poses, P, weights);
-        free(poses), free(xc), free(full);
+        free(poses);
     }
+    free(full);
     for (size_t i = 0; !s && i < 4 * V; i++) /* glTF: a slot of no weight names joint 0 */
         if (weights[i] == 0) joints[i] = 0;
     if (!s && opt->max_targets > 0) s = fit_correctives(&c, motion, opt, &U, &K, &rep);
@@ -598,13 +608,9 @@ ins_status ins_texprop_rig_export(const char *path, const ins_model *m, const in
                             .num_frames = F, .fps = (float)fps, .rotations = rot, .translations = tra,
                             .animate_translation = animate, .target_weights = tw, .extras_json = extras};
         ins_io_status is = ins_io_rig_glb_write(path, &r);
-        if (is) s = ins_fail(is == INS_IO_STATUS_NO_MEMORY ? INS_ERR_NOMEM : is == INS_IO_STATUS_BAD_INPUT ? INS_ERR_INVALID : INS_ERR_IO,
-                             "%s", ins_io_last_error());
+        if (is) s = ins_texprop_io_fail(is);
     }
-    if (!s) {
-        FILE *fp = fopen(path, "rb");
-        if (fp) fseek(fp, 0, SEEK_END), rep.bytes = (uint64_t)ftell(fp), fclose(fp);
-    }
+    if (!s) rep.bytes = ins_texprop_file_size(path);
     if (!s && opt->viewer_three_dir) s = ins_texprop_viewer_write(path, opt->viewer_three_dir, &rep.viewer_bytes);
     free(extras);
     free(joints), free(animate), free(weights), free(c.ins_pos), free(c.rig_pos), free(delta), free(corr);
@@ -612,7 +618,7 @@ ins_status ins_texprop_rig_export(const char *path, const ins_model *m, const in
     ins_texprop_free(c.tp);
     rep.frames = s ? 0 : F;
     rep.vertices = V, rep.joints = J, rep.targets = K;
-    rep.seconds = now_seconds() - t0;
+    rep.seconds = ins_texprop_now_seconds() - t0;
     if (s || !report) ins_texprop_rig_report_free(&rep);
     if (report) *report = s ? (ins_texprop_rig_report){0} : rep;
     return s;
