@@ -71,8 +71,7 @@ static ins_io_status load(const char *path, ins_io_glb_mesh_data *g, ins_io_gltf
     *mesh = &g->mesh;
     *normals = g->normals;
     if (!g->texture || !g->mesh.uvs) return INS_IO_STATUS_OK;
-    int jpeg = g->texture_size >= 2 && g->texture[0] == 0xFF && g->texture[1] == 0xD8;
-    return jpeg ? ins_io_jpeg_decode(g->texture, g->texture_size, tex) : ins_io_png_decode(g->texture, g->texture_size, tex);
+    return !strcmp(g->texture_mime, "image/jpeg") ? ins_io_jpeg_decode(g->texture, g->texture_size, tex) : ins_io_png_decode(g->texture, g->texture_size, tex);
 }
 
 int cmd_render(int argc, char **argv)

@@ -245,7 +245,7 @@ static ins_draw_box plot_legend(cairo_t *cr, const ins_draw_line_chart *c, const
     cairo_save(cr);
     cairo_rectangle(cr, b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0);
     cairo_clip(cr);
-    int y = b.y0 + pad, index = 0;
+    int y = b.y0 + pad;
     for (int k = 0; k < c->num_series; k++) {
         const ins_draw_series *sr = &c->series[k];
         if (!sr->name || !sr->name[0])
@@ -269,7 +269,6 @@ static ins_draw_box plot_legend(cairo_t *cr, const ins_draw_line_chart *c, const
         draw_set_rgb(cr, plot_ink);
         draw_label(cr, sx1 + 5 * s, y, &st, sr->name);
         y += row;
-        index++;
     }
     cairo_restore(cr);
     return b;

@@ -427,7 +427,6 @@ typedef struct {
 } frame_head;
 
 typedef struct {
-    const ins_comm *c;
     unsigned char *buf; /* [size] blocks */
     size_t block;
     size_t *counts, *offsets;
@@ -456,7 +455,7 @@ static ins_status frames_on_ranks(sink *k, ins_texprop *tp, const ins_texprop_mo
     int P = c->size, me = c->rank, gathered = !ins_texprop_format_is_folder(k->opt->format) ||
                                              k->opt->format == INS_TEXPROP_FORMAT_VAT;
     size_t V = k->V;
-    round_buf b = {c, NULL, sizeof(frame_head) + sizeof(float) * 6 * V, NULL, NULL};
+    round_buf b = {NULL, sizeof(frame_head) + sizeof(float) * 6 * V, NULL, NULL};
     b.buf = malloc(b.block * (size_t)P);
     b.counts = malloc(sizeof(size_t) * (size_t)P);
     b.offsets = malloc(sizeof(size_t) * (size_t)P);

@@ -262,21 +262,19 @@ static ins_status measure_body(const ins_dataset *d, double *size, double *reach
         const float *p = mesh.positions + 3 * i;
         for (int a = 0; a < 3; a++) lo[a] = fmin(lo[a], p[a]), hi[a] = fmax(hi[a], p[a]);
         double best = INFINITY;
-        for (int j = 0; reach && j < d->n_bones; j++) {
+        for (int j = 0; j < d->n_bones; j++) {
             int q = d->parents[j] >= 0 ? d->parents[j] : j;
             best = fmin(best, segment_dist2(p, joints + 3 * q, joints + 3 * j));
         }
-        if (reach) worst = fmax(worst, best);
+        worst = fmax(worst, best);
     }
     ins_io_mesh_free(&mesh);
     *size = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
     if (!(*size > 0) || !isfinite(*size)) return ins_fail(INS_ERR_FORMAT, "%s has no extent", path);
-    if (reach) *reach = sqrt(worst);
-    if (reach && !isfinite(*reach)) return ins_fail(INS_ERR_FORMAT, "%s: the body's reach is not finite", path);
+    *reach = sqrt(worst);
+    if (!isfinite(*reach)) return ins_fail(INS_ERR_FORMAT, "%s: the body's reach is not finite", path);
     return INS_OK;
 }
-
-ins_status ins_dataset_body_size(const ins_dataset *d, double *size) { return measure_body(d, size, NULL); }
 
 ins_status ins_dataset_normalize_model(ins_model *m, const ins_dataset *d)
 {

@@ -31,10 +31,6 @@ ins_status ins_dataset_rest_skin(const ins_dataset *d, float **points, float **w
  * malloc'd; an error when the dataset has no rest mesh. */
 ins_status ins_dataset_rest_points(const ins_dataset *d, float **points, int *n);
 
-/* The body's size in dataset units: the largest side of the rest mesh's bounding box
- * (rest/mesh.ply), or of the first frame's mesh when there is no rest mesh. */
-ins_status ins_dataset_body_size(const ins_dataset *d, double *size);
-
 /* The model coordinates a dataset trains in (ins_model_set_normalization): centred on the
  * root's rest position and scaled so the body is INS_BODY_SIZE across, the size SNARF's
  * networks and initialisation were made for (SMPL in metres). */

@@ -18,14 +18,11 @@ trap 'rm -rf "$tmp"' EXIT
 fail() { echo "check_rig_viewer: $*"; exit 1; }
 "$fixture" "$tmp"
 mkdir "$tmp/rig"
-for f in rig; do
-  format=rig-glb
-  if ! "$ins" export --model "$tmp/model.safetensors" --mesh "$tmp/canonical.glb" --motion walk --frames 30 \
-       --format $format --out "$tmp/$f/walk.glb" --viewer > /dev/null 2> "$tmp/err"; then
-    grep -q "three.js" "$tmp/err" && { echo "check_rig_viewer: skipped: $(cat "$tmp/err")"; exit 77; }
-    fail "export $format: $(cat "$tmp/err")"
-  fi
-done
+if ! "$ins" export --model "$tmp/model.safetensors" --mesh "$tmp/canonical.glb" --motion walk --frames 30 \
+     --format rig-glb --out "$tmp/rig/walk.glb" --viewer > /dev/null 2> "$tmp/err"; then
+  grep -q "three.js" "$tmp/err" && { echo "check_rig_viewer: skipped: $(cat "$tmp/err")"; exit 77; }
+  fail "export rig-glb: $(cat "$tmp/err")"
+fi
 node "$here/screenshot.js" "$browser" "$tmp" 320x480 \
   "rig/viewer.html#t=0.1" "$tmp/rig-0.1.png" "rig/viewer.html#t=0.6" "$tmp/rig-0.6.png" \
   rig/viewer.html "$tmp/rig-playing.png" || fail "the viewer did not get ready"
