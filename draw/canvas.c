@@ -75,3 +75,10 @@ void draw_set_rgb(cairo_t *cr, const uint8_t rgb[3])
     assert(rgb);
     cairo_set_source_rgb(cr, rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0);
 }
+
+void draw_fill_box(cairo_t *cr, double x0, double y0, double x1, double y1, const uint8_t rgb[3])
+{
+    draw_set_rgb(cr, rgb);
+    cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
+    cairo_fill(cr);
+}

@@ -10,13 +10,6 @@ static const uint8_t chart_white[3] = {255, 255, 255};
 static const uint8_t chart_ink[3] = {25, 25, 25};
 static const uint8_t chart_grid[3] = {228, 228, 228};
 
-static void fill_box(cairo_t *cr, double x0, double y0, double x1, double y1, const uint8_t rgb[3])
-{
-    draw_set_rgb(cr, rgb);
-    cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
-    cairo_fill(cr);
-}
-
 static void bar_chart_draw(cairo_t *cr, int W, int H, const ins_draw_bar_chart *chart, ins_draw_chart_layout *lay)
 {
     const int n = chart->n;
@@ -29,7 +22,7 @@ static void bar_chart_draw(cairo_t *cr, int W, int H, const ins_draw_bar_chart *
     const double th = draw_label_height(cr, &tick_st), ah = draw_label_height(cr, &axis_st),
                  tih = draw_label_height(cr, &title_st);
     char buf[128], fitted[256];
-    fill_box(cr, 0, 0, W, H, chart_white);
+    draw_fill_box(cr, 0, 0, W, H, chart_white);
     draw_set_rgb(cr, chart_ink);
     if (chart->title && chart->title[0])
         lay->title = draw_label(cr, W / 2.0, 2 * gap, &title_st, chart->title);
@@ -63,7 +56,7 @@ static void bar_chart_draw(cairo_t *cr, int W, int H, const ins_draw_bar_chart *
 #define CHART_Y(v) (py1 - round(((v) - lo) / (hi - lo) * (py1 - py0)))
     for (int i = 0; i < ticks.count; i++) {
         double y = CHART_Y(ticks.values[i]);
-        fill_box(cr, px0, y, px1, y + 1, chart_grid);
+        draw_fill_box(cr, px0, y, px1, y + 1, chart_grid);
         ins_draw_tick_label(buf, sizeof buf, &ticks, ticks.values[i]);
         draw_set_rgb(cr, chart_ink);
         draw_label(cr, px0 - frame - gap, y + 0.5 - th / 2, &tick_st, buf);
@@ -87,9 +80,9 @@ static void bar_chart_draw(cairo_t *cr, int W, int H, const ins_draw_bar_chart *
                 uint8_t rgb[3];
                 ins_draw_palette(i, rgb);
                 if (yv < y0)
-                    fill_box(cr, bx0, yv, bx1, y0, rgb);
+                    draw_fill_box(cr, bx0, yv, bx1, y0, rgb);
                 else
-                    fill_box(cr, bx0, y0 + 1, bx1, yv + 1, rgb);
+                    draw_fill_box(cr, bx0, y0 + 1, bx1, yv + 1, rgb);
                 snprintf(buf, sizeof buf, fmt, v);
                 top_y = fmin(yv, y0);
             } else {
@@ -102,8 +95,8 @@ static void bar_chart_draw(cairo_t *cr, int W, int H, const ins_draw_bar_chart *
             draw_label(cr, cx, py1 + frame + gap, &bar_st, fitted);
         }
     }
-    fill_box(cr, px0 - frame, py0, px0, py1 + frame, chart_ink); /* y axis */
-    fill_box(cr, px0, y0, px1, y0 + 1, chart_ink);               /* zero line */
+    draw_fill_box(cr, px0 - frame, py0, px0, py1 + frame, chart_ink); /* y axis */
+    draw_fill_box(cr, px0, y0, px1, y0 + 1, chart_ink);               /* zero line */
 #undef CHART_Y
 }
 

@@ -36,6 +36,8 @@ void draw_canvas_close(draw_canvas *canvas);
 
 /* The source colour rgb (sRGB bytes), opaque. */
 void draw_set_rgb(cairo_t *cr, const uint8_t rgb[3]);
+/* The rectangle x0..x1, y0..y1 filled with rgb. */
+void draw_fill_box(cairo_t *cr, double x0, double y0, double x1, double y1, const uint8_t rgb[3]);
 
 /* ---- labels on a cairo context (label.c) ---- */
 

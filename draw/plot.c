@@ -59,13 +59,6 @@ static void series_colour(const ins_draw_series *s, int index, uint8_t rgb[3])
         ins_draw_palette(index, rgb);
 }
 
-static void fill_box(cairo_t *cr, double x0, double y0, double x1, double y1, const uint8_t rgb[3])
-{
-    draw_set_rgb(cr, rgb);
-    cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
-    cairo_fill(cr);
-}
-
 /* Widest tick label of ticks t in that style. */
 static double tick_labels_width(cairo_t *cr, const ins_draw_ticks *t, const ins_draw_label_style *st)
 {
@@ -240,8 +233,8 @@ static ins_draw_box plot_legend(cairo_t *cr, const ins_draw_line_chart *c, const
             best = i, best_hits = h;
     }
     ins_draw_box b = corners[best];
-    fill_box(cr, b.x0, b.y0, b.x1, b.y1, plot_legend_edge);
-    fill_box(cr, b.x0 + 1, b.y0 + 1, b.x1 - 1, b.y1 - 1, plot_white);
+    draw_fill_box(cr, b.x0, b.y0, b.x1, b.y1, plot_legend_edge);
+    draw_fill_box(cr, b.x0 + 1, b.y0 + 1, b.x1 - 1, b.y1 - 1, plot_white);
     cairo_save(cr);
     cairo_rectangle(cr, b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0);
     cairo_clip(cr);
@@ -284,7 +277,7 @@ static void line_chart_draw(cairo_t *cr, int W, int H, const ins_draw_line_chart
                  tih = draw_label_height(cr, &title_st);
     const int has_title = c->title && c->title[0], has_x = c->x_label && c->x_label[0],
               has_y = c->y_label && c->y_label[0];
-    fill_box(cr, 0, 0, W, H, plot_white);
+    draw_fill_box(cr, 0, 0, W, H, plot_white);
 
     /* Data ranges (or the ones asked for). */
     double xlo = INFINITY, xhi = -INFINITY, ylo = INFINITY, yhi = -INFINITY;
@@ -348,11 +341,11 @@ static void line_chart_draw(cairo_t *cr, int W, int H, const ins_draw_line_chart
     /* Grid, then the data (clipped to the plot), then the frame and ticks over them. */
     for (int i = 0; i < ax.yt.count; i++) {
         double y = round(axis_pos(&ax.yt, ax.yt.values[i], Y1, Y0));
-        fill_box(cr, X0, y, X1, y + 1, plot_grid);
+        draw_fill_box(cr, X0, y, X1, y + 1, plot_grid);
     }
     for (int i = 0; i < ax.xt.count; i++) {
         double x = round(axis_pos(&ax.xt, ax.xt.values[i], X0, X1));
-        fill_box(cr, x, Y0, x + 1, Y1, plot_grid);
+        draw_fill_box(cr, x, Y0, x + 1, Y1, plot_grid);
     }
     cairo_save(cr);
     cairo_rectangle(cr, X0, Y0, X1 - X0, Y1 - Y0);
@@ -360,22 +353,22 @@ static void line_chart_draw(cairo_t *cr, int W, int H, const ins_draw_line_chart
     for (int k = 0; k < c->num_series; k++)
         plot_series(cr, c, &ax, &c->series[k], k, s);
     cairo_restore(cr);
-    fill_box(cr, X0 - frame, Y0 - frame, X1 + frame, Y0, plot_ink);
-    fill_box(cr, X0 - frame, Y1, X1 + frame, Y1 + frame, plot_ink);
-    fill_box(cr, X0 - frame, Y0, X0, Y1, plot_ink);
-    fill_box(cr, X1, Y0, X1 + frame, Y1, plot_ink);
+    draw_fill_box(cr, X0 - frame, Y0 - frame, X1 + frame, Y0, plot_ink);
+    draw_fill_box(cr, X0 - frame, Y1, X1 + frame, Y1 + frame, plot_ink);
+    draw_fill_box(cr, X0 - frame, Y0, X0, Y1, plot_ink);
+    draw_fill_box(cr, X1, Y0, X1 + frame, Y1, plot_ink);
     ins_draw_label_style right_st = tick_st, centre_st = tick_st;
     right_st.align = INS_DRAW_ALIGN_RIGHT, centre_st.align = INS_DRAW_ALIGN_CENTER;
     for (int i = 0; i < ax.yt.count; i++) {
         double y = round(axis_pos(&ax.yt, ax.yt.values[i], Y1, Y0));
-        fill_box(cr, X0, y - floor(frame / 2), X0 + tick_len, y - floor(frame / 2) + frame, plot_ink);
+        draw_fill_box(cr, X0, y - floor(frame / 2), X0 + tick_len, y - floor(frame / 2) + frame, plot_ink);
         ins_draw_tick_label(buf, sizeof buf, &ax.yt, ax.yt.values[i]);
         draw_set_rgb(cr, plot_ink);
         draw_label(cr, X0 - frame - gap, y + 0.5 - th / 2, &right_st, buf);
     }
     for (int i = 0; i < ax.xt.count; i++) {
         double x = round(axis_pos(&ax.xt, ax.xt.values[i], X0, X1));
-        fill_box(cr, x - floor(frame / 2), Y1 - tick_len, x - floor(frame / 2) + frame, Y1, plot_ink);
+        draw_fill_box(cr, x - floor(frame / 2), Y1 - tick_len, x - floor(frame / 2) + frame, Y1, plot_ink);
         ins_draw_tick_label(buf, sizeof buf, &ax.xt, ax.xt.values[i]);
         draw_set_rgb(cr, plot_ink);
         draw_label(cr, x + 0.5, Y1 + frame + gap, &centre_st, buf);
