@@ -40,6 +40,9 @@ struct ins_dataset;
  * others (nothing when open_frames is 0). */
 void cli_warn_open_frames(const char *cmd, const struct ins_dataset *d, int open_frames, int frame,
                           const struct ins_sample_mesh_report *r);
+/* The same for a frame named by its file. */
+void cli_warn_open_frame_path(const char *cmd, int frame, const char *path, int open_frames,
+                              const struct ins_sample_mesh_report *r);
 /* 1 when path ends in ext (".glb"), ignoring case, and has more before it. */
 int cli_has_ext(const char *path, const char *ext);
 /* Parse a whole decimal integer in [lo, hi]; 0 on failure. */

@@ -389,13 +389,9 @@ int cmd_dataset(int argc, char **argv)
         s = ins_synth_dataset_from_meshes(out, &in, &report);
     }
     int rc = s ? cli_status_error("dataset", s) : CLI_EXIT_OK;
-    if (!s && report.open_frames > 0) {
-        char what[4200], after[96] = "";
-        snprintf(what, sizeof what, "frame %d (%s)", report.first_open, meshes.paths[report.first_open]);
-        if (report.open_frames == 2) snprintf(after, sizeof after, "; so is 1 other frame");
-        else if (report.open_frames > 2) snprintf(after, sizeof after, "; so are %d other frames", report.open_frames - 1);
-        cli_warn_open_mesh("dataset", what, &report.first_open_report, after);
-    }
+    if (!s && report.open_frames > 0)
+        cli_warn_open_frame_path("dataset", report.first_open, meshes.paths[report.first_open], report.open_frames,
+                                 &report.first_open_report);
     /* Units that agree but are wrong give a consistent dataset of a giant or a dwarf. */
     if (!s && (report.size > 5 || report.size < 0.05))
         fprintf(stderr, "ins dataset: warning: frame 0 is %.3g m across (its bounding box's diagonal): are --units "

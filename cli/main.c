@@ -96,8 +96,16 @@ void cli_warn_open_frames(const char *cmd, const struct ins_dataset *d, int open
                           const ins_sample_mesh_report *r)
 {
     if (open_frames < 1) return;
-    char path[4096], what[4200], after[96] = "";
+    char path[4096];
     ins_dataset_frame_path(d, frame, path, sizeof path);
+    cli_warn_open_frame_path(cmd, frame, path, open_frames, r);
+}
+
+void cli_warn_open_frame_path(const char *cmd, int frame, const char *path, int open_frames,
+                              const ins_sample_mesh_report *r)
+{
+    if (open_frames < 1) return;
+    char what[4200], after[96] = "";
     snprintf(what, sizeof what, "frame %d (%s)", frame, path);
     if (open_frames == 2) snprintf(after, sizeof after, "; so is 1 other frame");
     else if (open_frames > 2) snprintf(after, sizeof after, "; so are %d other frames", open_frames - 1);
