@@ -25,11 +25,13 @@ t0=$(date +%s.%N)
 run=$(echo "$(date +%s.%N) - $t0" | bc)
 echo "faults: an uninterrupted run takes ${run}s"
 
-# kill times: uniform over the middle of a run, from the seed
+# kill times from the seed, each a short part of a run: every killed run resumes from the
+# last checkpoint, so the seven together must stay within about one run for most of them to
+# land while the run is still going (longer delays let the later resumes finish first)
 kills=$(/usr/bin/python3 -c '
 import random, sys
 r = random.Random(int(sys.argv[1])); t = float(sys.argv[2])
-print(" ".join("%.3f" % r.uniform(0.05 * t, 0.45 * t) for _ in range(7)))' "$seed" "$run")
+print(" ".join("%.3f" % r.uniform(0.03 * t, 0.15 * t) for _ in range(7)))' "$seed" "$run")
 out=$tmp/b.safetensors
 n_killed=0
 for delay in $kills; do
