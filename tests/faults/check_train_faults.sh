@@ -25,13 +25,14 @@ t0=$(date +%s.%N)
 run=$(echo "$(date +%s.%N) - $t0" | bc)
 echo "faults: an uninterrupted run takes ${run}s"
 
-# kill times from the seed, each a short part of a run: every killed run resumes from the
-# last checkpoint, so the seven together must stay within about one run for most of them to
-# land while the run is still going (longer delays let the later resumes finish first)
+# kill times from the seed, each 15-35% of a run: past the start-up (a few steps in, so most
+# leave a checkpoint) and short enough that the seven resumed runs, each picking up from the
+# last checkpoint, mostly land while the run is still going (with 5-45% the later resumes
+# could finish before their kill on a fast, idle machine)
 kills=$(/usr/bin/python3 -c '
 import random, sys
 r = random.Random(int(sys.argv[1])); t = float(sys.argv[2])
-print(" ".join("%.3f" % r.uniform(0.03 * t, 0.15 * t) for _ in range(7)))' "$seed" "$run")
+print(" ".join("%.3f" % r.uniform(0.15 * t, 0.35 * t) for _ in range(7)))' "$seed" "$run")
 out=$tmp/b.safetensors
 n_killed=0
 for delay in $kills; do
