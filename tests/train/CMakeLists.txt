@@ -12,3 +12,5 @@ add_test(NAME open_meshes_dataset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_open
 add_test(NAME open_meshes_gltf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_open_meshes.sh $<TARGET_FILE:ins_cli> gltf
          ${INS_SHARED_DATA_DIR}/CesiumMan.glb)
 set_tests_properties(open_meshes_gltf PROPERTIES SKIP_RETURN_CODE 77)
+# ins demo --until / --resume: a stopped demo goes on to the same model bytes.
+add_test(NAME demo_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_demo_resume.sh $<TARGET_FILE:ins_cli>)
