@@ -81,7 +81,9 @@ static const char *help =
     "  --json         one JSON object on standard output: frames, vertices, seconds,\n"
     "                 seconds_per_frame, bytes (the export's), failed_vertices, viewer_bytes\n"
     "                 (the viewer and its copy of three.js, 0 without --viewer); rig-glb adds\n"
-    "                 joints, targets, fit_poses and error_mm: the rig's vertex distance to the\n"
+    "                 joints, targets, fit_poses, rig_error_mm (mean and max of the file as an\n"
+    "                 engine plays it, correctives in, on the motion; without one on the\n"
+    "                 unseen poses) and error_mm: the rig's vertex distance to the\n"
     "                 INS repose (mean, max, per frame; with and without correctives) on the\n"
     "                 motion and on 60 unseen random poses (model units x 1000: mm for metres)\n"
     "Vertices whose repose comes out non-finite keep their last good position; they are\n"
@@ -240,11 +242,22 @@ static int export_rig(const rig_args *a)
     if (!rc && a->json) {
         json_t *err = json_pack("{s:o}", "motion", errors_json(&rep.motion));
         if (rep.unseen.frames) json_object_set_new(err, "unseen", errors_json(&rep.unseen));
-        json_t *o = json_pack("{s:s,s:I,s:I,s:i,s:i,s:i,s:f,s:f,s:f,s:I,s:I,s:o}", "format", "rig-glb", "frames",
-                              (json_int_t)rep.frames, "vertices", (json_int_t)rep.vertices, "joints", rep.joints,
-                              "targets", rep.targets, "fit_poses", rep.fit_poses, "fit_rms_mm", 1000 * rep.fit_rms,
-                              "fit_rms_corrected_mm", 1000 * rep.fit_rms_corr, "seconds", rep.seconds, "bytes",
-                              (json_int_t)rep.bytes, "viewer_bytes", (json_int_t)rep.viewer_bytes, "error_mm", err);
+        /* CLI.md's summary: the file as an engine plays it (correctives in where it has
+         * them) against the INS repose, on the exported motion, or on the unseen poses
+         * when there is none. */
+        const ins_texprop_rig_errors *played = rep.motion.frames ? &rep.motion : &rep.unseen;
+        int pn = played->frames;
+        const double *pm = played->mean_corr ? played->mean_corr : played->mean;
+        const double *px = played->max_corr ? played->max_corr : played->max;
+        json_t *summary = pn ? json_pack("{s:f,s:f}", "mean", 1000 * mean_of(pm, pn), "max", 1000 * max_of(px, pn))
+                             : json_null();
+        json_t *o = json_pack("{s:s,s:I,s:I,s:i,s:i,s:i,s:f,s:f,s:f,s:f,s:I,s:I,s:o,s:o}", "format", "rig-glb",
+                              "frames", (json_int_t)rep.frames, "vertices", (json_int_t)rep.vertices, "joints",
+                              rep.joints, "targets", rep.targets, "fit_poses", rep.fit_poses, "fit_rms_mm",
+                              1000 * rep.fit_rms, "fit_rms_corrected_mm", 1000 * rep.fit_rms_corr, "seconds",
+                              rep.seconds, "seconds_per_frame", rep.frames ? rep.seconds / rep.frames : 0.0, "bytes",
+                              (json_int_t)rep.bytes, "viewer_bytes", (json_int_t)rep.viewer_bytes, "rig_error_mm",
+                              summary, "error_mm", err);
         char *t = o ? json_dumps(o, JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(6)) : NULL;
         if (t) puts(t);
         else rc = cli_status_error("export", ins_fail(INS_ERR_NOMEM, "out of memory"));

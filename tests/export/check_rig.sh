@@ -43,10 +43,15 @@ check(len(e['per_frame']['mean']) == 48 and len(e['per_frame']['max']) == 48, 'k
 check(e['mean'] < 0.15 and e['max'] < 10, 'kick: the rig is far from the INS repose: %s' % e)
 check('mean_corrected' not in e, 'kick: corrected errors without correctives')
 check(kick['error_mm']['unseen']['frames'] == 60, 'kick: no unseen poses')
+# CLI.md's keys: rig_error_mm is the file as played (no correctives here) on the motion
+check(kick['rig_error_mm'] == {'mean': e['mean'], 'max': e['max']}, 'kick: rig_error_mm %s' % kick.get('rig_error_mm'))
+check(all(k in kick for k in ('frames', 'vertices', 'seconds', 'seconds_per_frame', 'bytes')), 'kick: CLI.md keys')
 check(walk['targets'] >= 1 and walk['targets'] <= 8, 'walk: targets %d' % walk['targets'])
 w = walk['error_mm']['motion']
 check(w['mean_corrected'] < w['mean'], 'walk: correctives do not help: %s' % {k: w[k] for k in w if k != 'per_frame'})
 check(walk['fit_rms_corrected_mm'] < walk['fit_rms_mm'], 'walk: fit residual not reduced')
+check(walk['rig_error_mm']['max'] == w['max_corrected'], 'walk: rig_error_mm is not the corrected file: %s' % walk['rig_error_mm'])
+check(rest['rig_error_mm']['mean'] == rest['error_mm']['unseen']['mean'], 'rest: rig_error_mm not on the unseen poses')
 check(rest['frames'] == 0 and 'animations' not in gltf('rest.glb'), 'rest: an animation without a motion')
 
 g = gltf('kick.glb')
