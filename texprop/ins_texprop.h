@@ -251,6 +251,12 @@ ins_status ins_texprop_rig_export(const char *path, const ins_model *m, const in
  * NULL). */
 ins_status ins_texprop_viewer_write(const char *glb_path, const char *three_dir, uint64_t *bytes);
 
+/* Copies the three.js modules the viewer pages import (those of ins_texprop_viewer_write,
+ * with the Draco decoder) from three_dir into DIR/three/, each file atomically (folders
+ * made as needed): for another page that imports ./three/ too (ins compare's report.html).
+ * Adds the bytes written to *bytes (may be NULL). */
+ins_status ins_texprop_viewer_three_write(const char *dir, const char *three_dir, uint64_t *bytes);
+
 /* $INS_THREE_DIR when set, else this source tree's tools/viewer/node_modules/three (a
  * build-time path; it may not exist), or NULL. */
 const char *ins_texprop_viewer_three_dir(void);

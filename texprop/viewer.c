@@ -51,6 +51,36 @@ static ins_status io_fail(ins_io_status s)
     return ins_fail(s == INS_IO_STATUS_NO_MEMORY ? INS_ERR_NOMEM : INS_ERR_IO, "%s", ins_io_last_error());
 }
 
+ins_status ins_texprop_viewer_three_write(const char *dir, const char *three_dir, uint64_t *bytes)
+{
+    TEXPROP_ASSERT(dir && three_dir);
+    char path[4400];
+    uint64_t total = 0;
+    ins_status s = INS_OK;
+    for (size_t i = 0; !s && i < sizeof three_dirs / sizeof *three_dirs; i++) {
+        snprintf(path, sizeof path, "%s/%s", dir, three_dirs[i]);
+        if (mkdir(path, 0777) != 0 && errno != EEXIST)
+            s = ins_fail(INS_ERR_IO, "cannot create %s: %s", path, strerror(errno));
+    }
+    for (size_t i = 0; !s && i < sizeof three_files / sizeof *three_files; i++) {
+        ins_io_buffer b = {0};
+        snprintf(path, sizeof path, "%s/%s", three_dir, three_files[i]);
+        ins_io_status is = ins_io_file_read(&b, path);
+        if (is) {
+            s = ins_fail(INS_ERR_IO, "three.js is incomplete (%s): run 'npm ci --prefix tools/viewer' or set INS_THREE_DIR",
+                         ins_io_last_error());
+            break;
+        }
+        snprintf(path, sizeof path, "%s/three/%s", dir, three_files[i]);
+        is = ins_io_atomic_write(path, b.data, b.size);
+        total += b.size;
+        ins_io_buffer_free(&b);
+        if (is) s = io_fail(is);
+    }
+    if (!s && bytes) *bytes += total;
+    return s;
+}
+
 ins_status ins_texprop_viewer_write(const char *glb_path, const char *three_dir, uint64_t *bytes)
 {
     TEXPROP_ASSERT(glb_path && three_dir);
@@ -78,27 +108,7 @@ ins_status ins_texprop_viewer_write(const char *glb_path, const char *three_dir,
     if (!html) return ins_fail(INS_ERR_NOMEM, "out of memory");
     snprintf(html, len + 1, "%.*s%s%s", (int)(mark - tpl), tpl, enc, mark + strlen("@INS_GLB@"));
     uint64_t total = 0;
-    ins_status s = INS_OK;
-    for (size_t i = 0; !s && i < sizeof three_dirs / sizeof *three_dirs; i++) {
-        snprintf(path, sizeof path, "%s/%s", dir, three_dirs[i]);
-        if (mkdir(path, 0777) != 0 && errno != EEXIST)
-            s = ins_fail(INS_ERR_IO, "cannot create %s: %s", path, strerror(errno));
-    }
-    for (size_t i = 0; !s && i < sizeof three_files / sizeof *three_files; i++) {
-        ins_io_buffer b = {0};
-        snprintf(path, sizeof path, "%s/%s", three_dir, three_files[i]);
-        ins_io_status is = ins_io_file_read(&b, path);
-        if (is) {
-            s = ins_fail(INS_ERR_IO, "three.js is incomplete (%s): run 'npm ci --prefix tools/viewer' or set INS_THREE_DIR",
-                         ins_io_last_error());
-            break;
-        }
-        snprintf(path, sizeof path, "%s/three/%s", dir, three_files[i]);
-        is = ins_io_atomic_write(path, b.data, b.size);
-        total += b.size;
-        ins_io_buffer_free(&b);
-        if (is) s = io_fail(is);
-    }
+    ins_status s = ins_texprop_viewer_three_write(dir, three_dir, &total);
     if (!s) {
         snprintf(path, sizeof path, "%s/viewer.html", dir);
         ins_io_status is = ins_io_atomic_write(path, html, len);
