@@ -11,24 +11,50 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-/* Removes the files in dir (not recursing) and dir itself. */
-static void remove_flat_dir(const char *dir)
+/* Removes dir with the files and folders in it (symbolic links are unlinked, never
+ * followed): an output may have folders (ins compare's player/ and three/). */
+static void remove_dir(const char *dir)
 {
     DIR *d = opendir(dir);
     if (d) {
         struct dirent *e;
         char p[4096];
+        struct stat st;
         while ((e = readdir(d)))
             if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
                 snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
-                unlink(p);
+                if (lstat(p, &st) == 0 && S_ISDIR(st.st_mode))
+                    remove_dir(p);
+                else
+                    unlink(p);
             }
         closedir(d);
     }
     rmdir(dir);
 }
 
-/* 1 when dir holds only regular files named with an allowed prefix. */
+/* 1 when dir holds only regular files and folders of them, at any depth. */
+static int only_files(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        return 0;
+    struct dirent *e;
+    int ok = 1;
+    while (ok && (e = readdir(d))) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+            continue;
+        char p[4096];
+        struct stat st;
+        snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+        ok = lstat(p, &st) == 0 && (S_ISREG(st.st_mode) || (S_ISDIR(st.st_mode) && only_files(p)));
+    }
+    closedir(d);
+    return ok;
+}
+
+/* 1 when dir holds only regular files named with an allowed prefix, or folders so named
+ * that hold only files and folders. */
 static int only_allowed(const char *dir, const char *const *allowed, int n)
 {
     DIR *d = opendir(dir);
@@ -45,7 +71,7 @@ static int only_allowed(const char *dir, const char *const *allowed, int n)
         char p[4096];
         struct stat st;
         snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
-        ok = match && lstat(p, &st) == 0 && S_ISREG(st.st_mode);
+        ok = match && lstat(p, &st) == 0 && (S_ISREG(st.st_mode) || (S_ISDIR(st.st_mode) && only_files(p)));
     }
     closedir(d);
     return ok;
@@ -117,7 +143,7 @@ ins_status ins_baseline_folder_commit(ins_baseline_folder *f)
             rename(old, f->path);
     }
     if (old) {
-        remove_flat_dir(old);
+        remove_dir(old);
         free(old);
     }
     if (s) {
@@ -135,7 +161,7 @@ void ins_baseline_folder_abort(ins_baseline_folder *f)
     if (!f)
         return;
     if (f->temp_path)
-        remove_flat_dir(f->temp_path);
+        remove_dir(f->temp_path);
     free(f->path);
     free(f->temp_path);
     memset(f, 0, sizeof *f);

@@ -132,14 +132,15 @@ typedef struct ins_baseline_folder {
 
 /* Creates PATH.tmp-XXXXXX. Refuses (INS_ERR_INVALID) when path exists and is not a folder
  * holding only files whose names start with one of the prefixes in `allowed` (n_allowed
- * strings; a previous output, which commit then replaces). */
+ * strings; a previous output, which commit then replaces), or folders so named holding
+ * only files and folders (no links). */
 ins_status ins_baseline_folder_begin(ins_baseline_folder *f, const char *path,
                                      const char *const *allowed, int n_allowed);
 /* "TEMP/name" in buf (size bytes); 0 when it does not fit. */
 int ins_baseline_folder_file(const ins_baseline_folder *f, const char *name, char *buf, size_t size);
 /* Renames the temporary folder to path (replacing the earlier output) and frees f. */
 ins_status ins_baseline_folder_commit(ins_baseline_folder *f);
-/* Removes the temporary folder with its files and frees f; a zeroed f is a no-op. */
+/* Removes the temporary folder with everything in it and frees f; a zeroed f is a no-op. */
 void ins_baseline_folder_abort(ins_baseline_folder *f);
 
 #ifdef __cplusplus
