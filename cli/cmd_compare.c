@@ -1,8 +1,9 @@
 /* ins compare --data DIR --models NAME=MODEL[,NAME=MODEL...] [--frames LIST] --res R --out DIR
- *             [--points N] [--json]
+ *             [--points N] [--no-player] [--json]
  * Methods side by side on the same dataset frames. Options, the contact sheet and the
  * report files only: every measure is metrics/'s (ins_metrics_eval, as ins eval's). */
 #include "cli.h"
+#include "compare_report_html.h"
 
 #include <getopt.h>
 #include <jansson.h>
@@ -16,6 +17,7 @@
 #include "ins_draw.h"
 #include "ins_io.h"
 #include "ins_metrics.h"
+#include "ins_texprop.h"
 #include "ins_train.h"
 
 #define MAX_METHODS 16
@@ -28,7 +30,7 @@
 
 static const char *help =
     "usage: ins compare --data DIR --models NAME=MODEL[,NAME=MODEL...] [--frames LIST] --res R\n"
-    "                   --out DIR [--points N] [--progress] [--json]\n"
+    "                   --out DIR [--points N] [--no-player] [--progress] [--json]\n"
     "Compare methods on the same dataset frames (docs/DESIGN.md, \"ins compare\"):\n"
     "  MODEL        a checkpoint: variants snarf and snarf-nc are run as the SNARF-style\n"
     "               per-frame baseline (each frame meshed in deformed space, as\n"
@@ -38,8 +40,16 @@ static const char *help =
     "  --frames LIST  e.g. 0-7,12 (default: all frames)\n"
     "  --res R        marching-cubes cells along the longest side (8..2048)\n"
     "  --points N     evaluation points per frame for the IoUs (default 200000)\n"
-    "  --out DIR      report.md, report.json, one bar chart PNG per measure and\n"
-    "                 contact_sheet.png; built beside DIR and renamed at the end\n"
+    "  --out DIR      report.md, report.json, one bar chart PNG per measure,\n"
+    "                 contact_sheet.png and report.html (the tables, the charts and a\n"
+    "                 three.js player of the ground truth and each method side by side\n"
+    "                 over the frames: player/ and three/ beside it; open it through a\n"
+    "                 local web server); built beside DIR and renamed at the end\n"
+    "  --no-player    report.html without the player: saves three.js (about 1.9 MB) and\n"
+    "                 a Draco mesh per frame and column (about 6 bytes per vertex;\n"
+    "                 report.json's player_bytes says what it took). three.js comes from\n"
+    "                 $INS_THREE_DIR when set, else tools/viewer/node_modules/three; without\n"
+    "                 it the player is left out, with a warning\n"
     "Measures per method (metrics/README.md), as ins eval's: iou_bbox, iou_surface (per\n"
     "frame, then the mean over frames), corr_error (frame 0's followed surface points: where\n"
     "the method's surface in each frame puts them against where they are, dataset units;\n"
@@ -71,6 +81,9 @@ typedef struct {
     int *fl, nf;
     float clo[3], chi[3];           /* canonical box, for colours by position */
     ins_baseline_texture *tex;      /* colour source, or NULL */
+    const float *rest;              /* the rest mesh's vertices [nrest, 3] */
+    size_t nrest;
+    compare_player *player;         /* report.html's player, or NULL (--no-player) */
 } compare_ctx;
 
 /* ---- the contact sheet --------------------------------------------------------------- */
@@ -147,25 +160,37 @@ static ins_status sheet_init(sheet *sh, const compare_ctx *cc, const method *ms,
     return INS_OK;
 }
 
+/* A dataset frame's mesh, *colors [V, 3] (malloc'd) by the rest vertex where the frame is in
+ * correspondence with the rest mesh, else by position. */
+static ins_status ground_truth_read(const compare_ctx *cc, int frame, ins_io_mesh *gt, float **colors)
+{
+    char path[4200];
+    ins_dataset_frame_path(cc->d, frame, path, sizeof path);
+    if (ins_io_mesh_read(path, gt)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+    *colors = malloc(sizeof(float) * 3 * (gt->num_vertices ? gt->num_vertices : 1));
+    if (!*colors) {
+        ins_io_mesh_free(gt);
+        return ins_fail(INS_ERR_NOMEM, "out of memory");
+    }
+    colors_of(cc, gt->num_vertices == cc->nrest ? cc->rest : gt->positions, gt->num_vertices, *colors);
+    return INS_OK;
+}
+
 /* The ground-truth row, which also frames each column's camera on the true body. */
-static ins_status sheet_ground_truth(sheet *sh, const compare_ctx *cc, const float *rest, size_t nrest)
+static ins_status sheet_ground_truth(sheet *sh, const compare_ctx *cc)
 {
     ins_status s = INS_OK;
     for (int col = 0; !s && col < sh->cols; col++) {
-        char path[4200];
         ins_io_mesh gt = {0};
-        ins_dataset_frame_path(cc->d, sh->frames[col], path, sizeof path);
-        if (ins_io_mesh_read(path, &gt)) return ins_fail(INS_ERR_IO, "%s", ins_io_last_error());
+        float *colors = NULL;
+        if ((s = ground_truth_read(cc, sh->frames[col], &gt, &colors))) return s;
         float lo[3], hi[3];
         for (int a = 0; a < 3; a++) lo[a] = hi[a] = gt.positions[a];
         for (size_t i = 1; i < gt.num_vertices; i++)
             for (int a = 0; a < 3; a++) lo[a] = fminf(lo[a], gt.positions[3 * i + a]), hi[a] = fmaxf(hi[a], gt.positions[3 * i + a]);
         const float from[3] = {0.35f, 0.15f, 1.0f};
         ins_draw_camera_frame_box(&sh->cams[col], lo, hi, from, SHEET_CELL, SHEET_CELL, 0.95f);
-        float *colors = malloc(sizeof(float) * 3 * gt.num_vertices);
-        if (!colors) s = ins_fail(INS_ERR_NOMEM, "out of memory");
-        else colors_of(cc, gt.num_vertices == nrest ? rest : gt.positions, gt.num_vertices, colors);
-        if (!s) s = sheet_draw(sh, 0, col, gt.positions, colors, gt.num_vertices, gt.faces, gt.num_faces);
+        s = sheet_draw(sh, 0, col, gt.positions, colors, gt.num_vertices, gt.faces, gt.num_faces);
         free(colors);
         ins_io_mesh_free(&gt);
     }
@@ -179,10 +204,34 @@ typedef struct {
     int row;
 } sheet_row;
 
+/* report.html's player: method row - 1's mesh of this frame into its file and, with the
+ * first method's, the ground truth's, so whoever computes a frame writes its files. */
+static ins_status player_frame(const compare_ctx *cc, int row, int frame, const ins_metrics_frame_mesh *fm)
+{
+    if (!cc->player) return INS_OK;
+    ins_status s = INS_OK;
+    float *colors = NULL;
+    if (row == 1) {
+        ins_io_mesh gt = {0};
+        if (!(s = ground_truth_read(cc, frame, &gt, &colors)))
+            s = compare_player_frame(cc->player, 0, frame, gt.positions, colors, gt.num_vertices, gt.faces, gt.num_faces);
+        ins_io_mesh_free(&gt);
+        free(colors);
+    }
+    if (s || fm->num_faces == 0) return s; /* no surface: no file, an empty viewport */
+    if (!(colors = malloc(sizeof(float) * 3 * fm->num_vertices))) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    colors_of(cc, fm->canonical, fm->num_vertices, colors);
+    s = compare_player_frame(cc->player, row, frame, fm->posed, colors, fm->num_vertices, fm->faces, fm->num_faces);
+    free(colors);
+    return s;
+}
+
 static ins_status sheet_method_frame(void *ctx, int frame, const ins_metrics_frame_mesh *fm)
 {
     sheet_row *sr = ctx;
     int col = sheet_column(sr->sh, frame);
+    ins_status ps = player_frame(sr->cc, sr->row, frame, fm);
+    if (ps) return ps;
     if (col < 0 || fm->num_faces == 0) return INS_OK;
     float *colors = malloc(sizeof(float) * 3 * fm->num_vertices);
     if (!colors) return ins_fail(INS_ERR_NOMEM, "out of memory");
@@ -258,8 +307,12 @@ static ins_status write_report(const ins_baseline_folder *folder, method *ms, in
     json_object_set_new(root, "corr_pairs", json_integer((json_int_t)ms[0].r.corr_vertices * cc->nf));
     json_object_set_new(root, "skin_agreement", skin);
     json_object_set_new(root, "corr_error_reason", why); /* why a method's corr_error is null */
+    /* report.html's player: its meshes and three.js on disk (0 with --no-player) */
+    uint64_t player_bytes = 0;
+    ins_status s = cc->player ? compare_player_finish(cc->player, ins_texprop_viewer_three_dir(), &player_bytes) : INS_OK;
+    json_object_set_new(root, "player_bytes", json_integer((json_int_t)player_bytes));
     char *text = json_dumps(root, JSON_PRESERVE_ORDER | JSON_INDENT(2) | JSON_REAL_PRECISION(6));
-    ins_status s = text ? INS_OK : ins_fail(INS_ERR_NOMEM, "out of memory");
+    if (!s && !text) s = ins_fail(INS_ERR_NOMEM, "out of memory");
     if (!s && !ins_baseline_folder_file(folder, "report.json", path, sizeof path)) s = ins_fail(INS_ERR_INVALID, "--out path is too long");
     if (!s) {
         size_t n = strlen(text);
@@ -340,6 +393,8 @@ static ins_status write_report(const ins_baseline_folder *folder, method *ms, in
         if (k >= cap) s = ins_fail(INS_ERR_INVALID, "report too long");
         else if (!ins_baseline_folder_file(folder, "report.md", path, sizeof path)) s = ins_fail(INS_ERR_INVALID, "--out path is too long");
         else s = write_text(path, md);
+        if (!s && !ins_baseline_folder_file(folder, "report.html", path, sizeof path)) s = ins_fail(INS_ERR_INVALID, "--out path is too long");
+        else if (!s) s = compare_report_html_write(path, md, cc->player);
     }
     free(md);
 
@@ -394,6 +449,22 @@ static void method_free(method *me)
     ins_model_free(me->m);
 }
 
+/* report.html's player in the output being built. Without three.js (checked now, not after
+ * the work) report.html is written without it, with a warning. Returns an exit status. */
+static int player_begin(compare_ctx *cc, const ins_baseline_folder *folder, const method *ms, int nm)
+{
+    const char *three = ins_texprop_viewer_three_dir();
+    if (!three || access(three, R_OK) != 0) {
+        fprintf(stderr, "ins compare: warning: no three.js (%s): report.html without its player; run 'npm ci --prefix "
+                        "tools/viewer' or set INS_THREE_DIR (--no-player says this is wanted)\n", three ? three : "none built in");
+        return 0;
+    }
+    const char *names[MAX_METHODS];
+    for (int i = 0; i < nm; i++) names[i] = ms[i].name;
+    ins_status s = compare_player_create(&cc->player, folder->temp_path, names, nm, cc->fl, cc->nf, ins_dataset_fps(cc->d));
+    return s ? cli_status_error("compare", s) : 0;
+}
+
 int cmd_compare(int argc, char **argv)
 {
     static const struct option opts[] = {{"data", required_argument, 0, 'd'},
@@ -403,12 +474,13 @@ int cmd_compare(int argc, char **argv)
                                          {"out", required_argument, 0, 'o'},
                                          {"points", required_argument, 0, 'n'},
                                          {"progress", no_argument, 0, 'p'},
+                                         {"no-player", no_argument, 0, 'P'},
                                          {"json", no_argument, 0, 'j'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *data = NULL, *models = NULL, *frames = NULL, *out = NULL;
     long res = 0, points = 200000;
-    int json = 0, progress = isatty(2), c;
+    int json = 0, progress = isatty(2), player = 1, c;
     optind = 1;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -419,6 +491,7 @@ int cmd_compare(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'j': json = 1; break;
         case 'p': progress = 1; break;
+        case 'P': player = 0; break;
         case 'r':
             if (!cli_parse_int(optarg, 8, 2048, &res)) return cli_usage_error("compare", "--res must be an integer from 8 to 2048");
             break;
@@ -448,6 +521,7 @@ int cmd_compare(int argc, char **argv)
     int nrest = 0;
     if (!rc && (s = ins_dataset_rest_points(cc.d, &rest, &nrest))) rc = cli_status_error("compare", s);
     if (!rc) {
+        cc.rest = rest, cc.nrest = (size_t)nrest;
         ins_baseline_rest_box(rest, nrest, cc.clo, cc.chi);
         if ((s = ins_baseline_texture_from_dataset(&cc.tex, data))) rc = cli_status_error("compare", s);
     }
@@ -475,11 +549,13 @@ int cmd_compare(int argc, char **argv)
             rc = cli_usage_error("compare", "%s: the model has no surface in the dataset's box (train longer?)", me->path);
     }
     sheet sh = {0};
-    if (!rc && ((s = sheet_init(&sh, &cc, ms, nm)) || (s = sheet_ground_truth(&sh, &cc, rest, (size_t)nrest))))
+    if (!rc && ((s = sheet_init(&sh, &cc, ms, nm)) || (s = sheet_ground_truth(&sh, &cc))))
         rc = cli_status_error("compare", s);
     ins_baseline_folder folder = {0};
-    static const char *const allowed[] = {"report", "contact_sheet", "iou_", "corr_", "jitter", "seconds_", "vertices_"};
-    if (!rc && (s = ins_baseline_folder_begin(&folder, out, allowed, 7))) rc = cli_status_error("compare", s);
+    static const char *const allowed[] = {"report", "contact_sheet", "iou_", "corr_", "jitter", "seconds_", "vertices_",
+                                          "player", "three"};
+    if (!rc && (s = ins_baseline_folder_begin(&folder, out, allowed, 9))) rc = cli_status_error("compare", s);
+    if (!rc && player) rc = player_begin(&cc, &folder, ms, nm);
     /* Every measure, frame by frame, each method's sheet row drawn on the way. */
     for (int i = 0; !rc && i < nm; i++) {
         sheet_row sr = {&sh, &cc, i + 1};
@@ -507,6 +583,7 @@ int cmd_compare(int argc, char **argv)
         fprintf(stderr, "ins compare: wrote %s/report.md\n", out);
     }
     json_decref(report);
+    compare_player_free(cc.player);
     free(sh.image.pixels);
     for (int i = 0; i < nm; i++) method_free(&ms[i]);
     free(rest), free(cc.fl);

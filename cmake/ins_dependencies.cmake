@@ -139,3 +139,14 @@ if(NOT OpenMesh_FOUND OR NOT TARGET OpenMeshCore)
   ins_missing("OpenMesh (CMake config)" libopenmesh-dev)
 endif()
 ins_add_dependency(openmesh OpenMeshCore)
+
+# --- cmark-gfm (ins compare's report.html: report.md as HTML, with GitHub's tables); its
+# pkg-config file links the extensions library, which is in a package of its own.
+ins_pkg_config(INS_CMARK_GFM libcmark-gfm libcmark-gfm-dev)
+find_path(INS_CMARK_GFM_EXTENSIONS_INCLUDE cmark-gfm-core-extensions.h)
+find_library(INS_CMARK_GFM_EXTENSIONS_LIB cmark-gfm-extensions)
+if(NOT INS_CMARK_GFM_EXTENSIONS_INCLUDE OR NOT INS_CMARK_GFM_EXTENSIONS_LIB)
+  ins_missing("cmark-gfm's extensions (cmark-gfm-core-extensions.h)" libcmark-gfm-extensions-dev)
+endif()
+ins_add_dependency(cmark_gfm PkgConfig::INS_CMARK_GFM ${INS_CMARK_GFM_EXTENSIONS_LIB})
+target_include_directories(ins_dep_cmark_gfm SYSTEM INTERFACE ${INS_CMARK_GFM_EXTENSIONS_INCLUDE})

@@ -13,6 +13,7 @@ packages=(
   libjansson-dev zlib1g-dev libpng-dev # JSON output, PNG plots and textures
   libjpeg-dev                          # JPEG textures of glTF characters
   libcairo2-dev libfontconfig-dev      # figures: anti-aliased lines and text (draw/)
+  libcmark-gfm-dev libcmark-gfm-extensions-dev # ins compare's report.html (Markdown tables as HTML)
   fonts-dejavu-core                    # the figures' font, DejaVu Sans
   libtinygltf-dev                      # glTF 2.0 read/write
   libdraco-dev libeigen3-dev           # Draco compression; its headers include Eigen
@@ -26,7 +27,7 @@ packages=(
   clang-14 libclang-rt-14-dev          # libFuzzer harnesses (fuzz/, bench/fuzz.sh)
   libomp-14-dev                        # OpenMP for clang (the fuzz build)
   valgrind                             # scripts/valgrind.py (memcheck over the whole test suite)
-  chromium                             # headless browser for the export viewer's test
+  chromium                             # headless browser for the viewer tests (export, compare)
   python3-pil                          # reads its screenshots (tests/export/check_viewer.sh)
   blender                              # imports rig-glb headless (tests/export/check_rig_blender.sh)
 )
