@@ -46,7 +46,7 @@ static const char *help =
     "                 over the frames: player/ and three/ beside it; open it through a\n"
     "                 local web server); built beside DIR and renamed at the end\n"
     "  --no-player    report.html without the player: saves three.js (about 1.9 MB) and\n"
-    "                 a Draco mesh per frame and column (about 6 bytes per vertex;\n"
+    "                 a Draco mesh per frame and column (about 7 bytes per vertex;\n"
     "                 report.json's player_bytes says what it took). three.js comes from\n"
     "                 $INS_THREE_DIR when set, else tools/viewer/node_modules/three; without\n"
     "                 it the player is left out, with a warning\n"
@@ -455,8 +455,8 @@ static int player_begin(compare_ctx *cc, const ins_baseline_folder *folder, cons
 {
     const char *three = ins_texprop_viewer_three_dir();
     if (!three || access(three, R_OK) != 0) {
-        fprintf(stderr, "ins compare: warning: no three.js (%s): report.html without its player; run 'npm ci --prefix "
-                        "tools/viewer' or set INS_THREE_DIR (--no-player says this is wanted)\n", three ? three : "none built in");
+        fprintf(stderr, "ins compare: warning: no three.js (%s): report.html without its player (run 'npm ci --prefix "
+                        "tools/viewer' or set INS_THREE_DIR; --no-player silences this)\n", three ? three : "none built in");
         return 0;
     }
     const char *names[MAX_METHODS];
