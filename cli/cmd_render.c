@@ -48,7 +48,7 @@ static int parse_views(const char *list, int *idx)
 
 /* The mesh to draw, its normals and its texture. A skinned glTF character is drawn as a
  * viewer shows it, in scene space (io reads characters so: standing, at true size); any
- * other file as its first mesh is stored. The texture may be PNG or JPEG. */
+ * other glTF as its first mesh, also in scene space. The texture may be PNG or JPEG. */
 static ins_io_status load(const char *path, ins_io_glb_mesh_data *g, ins_io_gltf_character *ch,
                           ins_io_image8 *tex, const ins_io_mesh **mesh, const float **normals)
 {

@@ -17,6 +17,7 @@ add_library(ins_io STATIC
   weld.c
   bvh.c
   poses_json.c
+  gltf_nodes.cpp
   gltf_skin.cpp
   gltf_read_mesh.cpp
   gltf_write.c

@@ -1,6 +1,9 @@
 // Reading the first mesh of a glTF 2.0 file with TinyGLTF, as a static textured mesh:
 // positions, normals, TEXCOORD_0, triangles, and the base-colour image's encoded bytes
-// as stored (not decoded). Debian's TinyGLTF is built without Draco and refuses the
+// as stored (not decoded). The mesh is placed in scene space (glTF: metres, +Y up), as a
+// viewer shows it: by the world transform of the default scene's node that shows it
+// (normals by its inverse transpose, triangles turned over by a mirroring one), or, for a
+// skinned node, by its skin at the joints' node transforms as stored (see place_mesh). Debian's TinyGLTF is built without Draco and refuses the
 // accessors of KHR_draco_mesh_compression (they have no buffer view), so a .glb that
 // requires it is read here by hand (GLB container, JSON by jansson) and its bitstreams
 // decoded with io's Draco codec. Linking: see gltf_probe.cpp (ins::gltf before
@@ -18,6 +21,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -47,6 +51,107 @@ bool keep_image_bytes(tinygltf::Image *image, const int index, std::string *err,
     return true;
 }
 
+// ------------------------------------------------------------ scene placement
+
+using ins_gltf::affine;
+
+// Where mesh 0 is in the scene: the node that shows it (-1: none, read as stored), its
+// world transform, and its skin (-1: none).
+struct placement {
+    int node = -1;
+    int skin = -1;
+    affine world = ins_gltf::identity();
+    std::vector<affine> joint_world; // [skin joints] each joint node's world transform
+};
+
+bool is_identity(const affine &a)
+{
+    affine i = ins_gltf::identity();
+    return std::memcmp(a.m, i.m, sizeof a.m) == 0;
+}
+
+// The node of the default scene that shows mesh 0. A mesh that no node in the scene shows
+// is read as stored; one shown by several nodes must be shown at one place by one skin (a
+// frame is one body, and which copy it is cannot be told).
+placement place_mesh(const tinygltf::Model &model, const char *path)
+{
+    ins_gltf::node_tree tree;
+    ins_io_status st = ins_gltf::read_node_tree(&tree, model, path);
+    if (st != INS_IO_STATUS_OK) throw read_error{st};
+    placement p;
+    for (int v : ins_gltf::default_scene_nodes(tree, model)) {
+        const tinygltf::Node &node = model.nodes[(size_t)v];
+        if (node.mesh != 0) continue;
+        if (node.skin >= 0 && (size_t)node.skin >= model.skins.size())
+            fail(INS_IO_STATUS_BAD_FILE, "%s: node %d refers to skin %d of %zu", path, v, node.skin,
+                 model.skins.size());
+        affine w = tree.world(v);
+        if (p.node < 0) {
+            p.node = v, p.skin = node.skin, p.world = w;
+        } else if (node.skin != p.skin || (p.skin < 0 && std::memcmp(w.m, p.world.m, sizeof w.m) != 0)) {
+            fail(INS_IO_STATUS_UNSUPPORTED,
+                 "%s: the first mesh is shown by nodes %d and %d at different places; a frame is one "
+                 "mesh: keep one node", path, p.node, v);
+        }
+    }
+    if (p.skin >= 0) {
+        // glTF ignores a skinned node's own transform: the joints place the mesh.
+        p.world = ins_gltf::identity();
+        p.joint_world.clear();
+        const tinygltf::Skin &skin = model.skins[(size_t)p.skin];
+        if (skin.joints.empty()) fail(INS_IO_STATUS_BAD_FILE, "%s: skin %d has no joints", path, p.skin);
+        for (int j : skin.joints) {
+            if (j < 0 || (size_t)j >= model.nodes.size())
+                fail(INS_IO_STATUS_BAD_FILE, "%s: skin %d has joint node %d of %zu", path, p.skin, j,
+                     model.nodes.size());
+            p.joint_world.push_back(tree.world(j));
+        }
+    }
+    return p;
+}
+
+double det3(const double *m) // the linear part of a 3x4
+{
+    return m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
+           m[2] * (m[4] * m[9] - m[5] * m[8]);
+}
+
+// n' = normalise(A^-T n) for A the linear part of m, through A's cofactor matrix
+// (det(A) A^-T), so that the sign of det(A) keeps it pointing outward. Left unchanged
+// when it vanishes (a singular blend of joints).
+void transform_normal(const double *m, float *n)
+{
+    double c[9] = {m[5] * m[10] - m[6] * m[9], m[6] * m[8] - m[4] * m[10], m[4] * m[9] - m[5] * m[8],
+                   m[2] * m[9] - m[1] * m[10], m[0] * m[10] - m[2] * m[8], m[1] * m[8] - m[0] * m[9],
+                   m[1] * m[6] - m[2] * m[5], m[2] * m[4] - m[0] * m[6], m[0] * m[5] - m[1] * m[4]};
+    double sign = det3(m) < 0 ? -1 : 1, r[3];
+    for (int i = 0; i < 3; i++) r[i] = sign * (c[3 * i] * n[0] + c[3 * i + 1] * n[1] + c[3 * i + 2] * n[2]);
+    double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    if (!(len > 0) || !std::isfinite(len)) return;
+    for (int i = 0; i < 3; i++) n[i] = (float)(r[i] / len);
+}
+
+void transform_point(const double *m, float *p)
+{
+    double x = p[0], y = p[1], z = p[2];
+    for (int i = 0; i < 3; i++) p[i] = (float)(m[4 * i] * x + m[4 * i + 1] * y + m[4 * i + 2] * z + m[4 * i + 3]);
+}
+
+// Positions and normals [V,3] by the node's world transform; a mirroring one (det < 0)
+// turns the triangles over, as glTF says, so that they keep facing outward.
+void place_rigid(const placement &p, std::vector<float> &positions, std::vector<float> &normals,
+                 std::vector<uint32_t> &faces, const char *path)
+{
+    if (is_identity(p.world)) return; // the project's own files: exact round trips
+    double d = det3(p.world.m);
+    if (!(std::fabs(d) > 0))
+        fail(INS_IO_STATUS_BAD_FILE, "%s: node %d's world transform is singular (a zero scale)", path, p.node);
+    for (size_t i = 0; i < positions.size(); i += 3) transform_point(p.world.m, &positions[i]);
+    for (size_t i = 0; i < normals.size(); i += 3) transform_normal(p.world.m, &normals[i]);
+    if (d < 0)
+        for (size_t f = 0; f < faces.size(); f += 3) std::swap(faces[f + 1], faces[f + 2]);
+}
+
 // ---------------------------------------------------------------- Draco .glb by hand
 
 uint32_t get_u32(const uint8_t *p)
@@ -64,8 +169,59 @@ struct buffer_ref {
     ~buffer_ref() { ins_io_buffer_free(&b); }
 };
 
+// The nodes, scenes and default scene of a glTF's JSON, as tinygltf would read them, for
+// place_mesh (a Draco .glb is not read by tinygltf). A value of the wrong type becomes a
+// non-finite number or a bad index, which read_node_tree refuses.
+void json_nodes(tinygltf::Model *m, json_t *g)
+{
+    auto numbers = [](json_t *a, std::vector<double> *out) {
+        for (size_t i = 0; i < json_array_size(a); i++) {
+            json_t *v = json_array_get(a, i);
+            out->push_back(json_is_number(v) ? json_number_value(v) : NAN);
+        }
+    };
+    auto indices = [](json_t *a, std::vector<int> *out) {
+        for (size_t i = 0; i < json_array_size(a); i++) {
+            json_t *v = json_array_get(a, i);
+            json_int_t k = json_is_integer(v) ? json_integer_value(v) : -1;
+            out->push_back(k >= 0 && k <= INT32_MAX ? (int)k : -1);
+        }
+    };
+    auto index = [](json_t *v) {
+        json_int_t k = json_is_integer(v) ? json_integer_value(v) : -1;
+        return k >= 0 && k <= INT32_MAX ? (int)k : -1;
+    };
+    json_t *nodes = json_object_get(g, "nodes");
+    for (size_t i = 0; i < json_array_size(nodes); i++) {
+        json_t *n = json_array_get(nodes, i);
+        tinygltf::Node node;
+        indices(json_object_get(n, "children"), &node.children);
+        numbers(json_object_get(n, "matrix"), &node.matrix);
+        numbers(json_object_get(n, "translation"), &node.translation);
+        numbers(json_object_get(n, "rotation"), &node.rotation);
+        numbers(json_object_get(n, "scale"), &node.scale);
+        node.mesh = index(json_object_get(n, "mesh"));
+        node.skin = index(json_object_get(n, "skin"));
+        m->nodes.push_back(node);
+    }
+    json_t *scenes = json_object_get(g, "scenes");
+    for (size_t i = 0; i < json_array_size(scenes); i++) {
+        tinygltf::Scene scene;
+        indices(json_object_get(json_array_get(scenes, i), "nodes"), &scene.nodes);
+        m->scenes.push_back(scene);
+    }
+    m->defaultScene = index(json_object_get(g, "scene"));
+    json_t *skins = json_object_get(g, "skins");
+    for (size_t i = 0; i < json_array_size(skins); i++) {
+        tinygltf::Skin skin;
+        indices(json_object_get(json_array_get(skins, i), "joints"), &skin.joints);
+        m->skins.push_back(skin);
+    }
+}
+
 struct draco_glb {
     const char *path;
+    bool stored_space = false;
     json_t *g = nullptr;
     const uint8_t *bin = nullptr;
     size_t bin_size = 0;
@@ -158,6 +314,19 @@ struct draco_glb {
             }
         }
         if (positions.empty() || faces.empty()) fail(INS_IO_STATUS_BAD_FILE, "%s: the first mesh has no triangles", path);
+        if (!stored_space) {
+            tinygltf::Model nodes;
+            json_nodes(&nodes, g);
+            placement p = place_mesh(nodes, path);
+            if (p.skin >= 0)
+                fail(INS_IO_STATUS_UNSUPPORTED, "%s: a skinned Draco mesh is not read (its joints and weights are "
+                     "in the Draco data); give it uncompressed", path);
+            std::vector<float> no_normals;
+            place_rigid(p, positions, no_normals, faces, path);
+            for (float v : positions)
+                if (!std::isfinite(v)) fail(INS_IO_STATUS_BAD_FILE, "%s: a position is not finite", path);
+            out->node = p.node;
+        }
         if (ins_io_mesh_alloc(&out->mesh, positions.size() / 3, faces.size() / 3, any_uvs) != INS_IO_STATUS_OK)
             throw std::bad_alloc();
         std::memcpy(out->mesh.positions, positions.data(), sizeof(float) * positions.size());
@@ -201,6 +370,11 @@ struct reader {
     std::vector<uint32_t> faces;
     bool any_normals = true, any_uvs = true;
     int texture_material = -1;
+    bool stored_space = false;           // ins_io_glb_mesh_options
+    placement place;                     // identity, no node: read as stored
+    size_t skin_sets = 0;                // JOINTS_n/WEIGHTS_n pairs read per vertex
+    std::vector<uint32_t> skin_joints;   // [V, 4 * skin_sets] skin joint indices
+    std::vector<double> skin_weights;    // [V, 4 * skin_sets]
 
     // The bytes of buffer view `view` from `offset`, holding `count` elements of
     // `element` bytes `stride` apart, checked to lie inside the view and its buffer.
@@ -275,12 +449,87 @@ struct reader {
         return out;
     }
 
+    // JOINTS_n and WEIGHTS_n of a primitive of the skinned mesh, `nv` vertices, as
+    // skin_sets groups of 4 per vertex (sets the primitive lacks weigh 0).
+    void read_skin_attributes(const tinygltf::Primitive &prim, size_t nv)
+    {
+        size_t base = skin_joints.size();
+        skin_joints.resize(base + nv * 4 * skin_sets, 0);
+        skin_weights.resize(base + nv * 4 * skin_sets, 0.0);
+        for (size_t k = 0; k < skin_sets; k++) {
+            std::string j = "JOINTS_" + std::to_string(k), w = "WEIGHTS_" + std::to_string(k);
+            auto ji = prim.attributes.find(j), wi = prim.attributes.find(w);
+            if (ji == prim.attributes.end() || wi == prim.attributes.end()) {
+                if (k == 0)
+                    fail(INS_IO_STATUS_BAD_FILE, "%s: a primitive of the skinned mesh has no JOINTS_0 and WEIGHTS_0", path);
+                continue;
+            }
+            size_t nj, nw;
+            std::vector<double> jv = accessor(ji->second, TINYGLTF_TYPE_VEC4, true, j.c_str(), &nj);
+            std::vector<double> wv = accessor(wi->second, TINYGLTF_TYPE_VEC4, false, w.c_str(), &nw);
+            if (nj != nv || nw != nv)
+                fail(INS_IO_STATUS_BAD_FILE, "%s: %s or %s does not have POSITION's %zu elements", path, j.c_str(),
+                     w.c_str(), nv);
+            for (size_t v = 0; v < nv; v++)
+                for (size_t c = 0; c < 4; c++) {
+                    size_t at = base + v * 4 * skin_sets + 4 * k + c;
+                    skin_joints[at] = (uint32_t)jv[4 * v + c];
+                    skin_weights[at] = wv[4 * v + c];
+                }
+        }
+    }
+
+    // A skinned mesh as a viewer shows it without animation: each vertex by its joints'
+    // world transforms as stored times their inverse bind matrices, blended by its
+    // weights (divided by their sum, which glTF asks to be 1); normals by the inverse
+    // transpose of the blend.
+    void pose_by_skin()
+    {
+        const tinygltf::Skin &skin = model.skins[(size_t)place.skin];
+        size_t J = skin.joints.size();
+        std::vector<affine> joint(J, ins_gltf::identity());
+        if (skin.inverseBindMatrices >= 0) {
+            size_t count;
+            std::vector<double> m = accessor(skin.inverseBindMatrices, TINYGLTF_TYPE_MAT4, false,
+                                             "the inverse bind matrices", &count);
+            if (count < J) fail(INS_IO_STATUS_BAD_FILE, "%s: %zu inverse bind matrices for %zu joints", path, count, J);
+            for (size_t k = 0; k < J; k++) {
+                ins_io_status st = ins_gltf::from_column_major(&joint[k], m.data() + 16 * k, path,
+                                                               "inverse bind matrix", (int)k);
+                if (st != INS_IO_STATUS_OK) throw read_error{st};
+            }
+        }
+        for (size_t k = 0; k < J; k++) joint[k] = place.joint_world[k] * joint[k];
+        size_t nv = positions.size() / 3, per = 4 * skin_sets;
+        for (size_t v = 0; v < nv; v++) {
+            double m[12] = {0}, sum = 0;
+            for (size_t i = v * per; i < (v + 1) * per; i++) {
+                double w = skin_weights[i];
+                if (w == 0) continue;
+                if (w < 0) fail(INS_IO_STATUS_BAD_FILE, "%s: vertex %zu has a negative skin weight", path, v);
+                if (skin_joints[i] >= J)
+                    fail(INS_IO_STATUS_BAD_FILE, "%s: vertex %zu is weighted to joint %u of a skin of %zu", path,
+                         v, skin_joints[i], J);
+                for (int c = 0; c < 12; c++) m[c] += w * joint[skin_joints[i]].m[c];
+                sum += w;
+            }
+            if (!(sum > 0)) fail(INS_IO_STATUS_BAD_FILE, "%s: vertex %zu has no skin weight", path, v);
+            for (double &c : m) c /= sum;
+            transform_point(m, &positions[3 * v]);
+            if (!normals.empty()) transform_normal(m, &normals[3 * v]);
+        }
+    }
+
     void read_mesh(ins_io_glb_mesh_data *out)
     {
         if (model.meshes.empty()) fail(INS_IO_STATUS_BAD_FILE, "%s: no mesh", path);
         const tinygltf::Mesh &mesh = model.meshes[0];
         if (mesh.primitives.empty()) fail(INS_IO_STATUS_BAD_FILE, "%s: the first mesh has no primitives", path);
         out->num_morph_targets = mesh.primitives[0].targets.size();
+        if (place.skin >= 0)
+            for (const tinygltf::Primitive &prim : mesh.primitives)
+                for (size_t k = 0; prim.attributes.count("JOINTS_" + std::to_string(k)); k++)
+                    skin_sets = std::max(skin_sets, k + 1);
         for (const tinygltf::Primitive &prim : mesh.primitives) {
             if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1)
                 fail(INS_IO_STATUS_UNSUPPORTED, "%s: a primitive has mode %d; only triangles (4) are read", path, prim.mode);
@@ -310,6 +559,7 @@ struct reader {
                     if (n != nv) fail(INS_IO_STATUS_BAD_FILE, "%s: TEXCOORD_0 has %zu elements, POSITION %zu", path, n, nv);
                     uvs.insert(uvs.end(), q.begin(), q.end());
                 }
+                if (place.skin >= 0) read_skin_attributes(prim, nv);
                 if (prim.indices >= 0) {
                     std::vector<double> idx = accessor(prim.indices, TINYGLTF_TYPE_SCALAR, true, "the indices", &n);
                     if (n % 3) fail(INS_IO_STATUS_BAD_FILE, "%s: %zu indices do not make triangles", path, n);
@@ -328,6 +578,9 @@ struct reader {
                 texture_material = prim.material;
         }
         if (positions.empty() || faces.empty()) fail(INS_IO_STATUS_BAD_FILE, "%s: the first mesh has no triangles", path);
+        if (!any_normals) normals.clear();
+        if (place.skin >= 0) pose_by_skin();
+        else place_rigid(place, positions, normals, faces, path);
         for (float v : positions)
             if (!std::isfinite(v)) fail(INS_IO_STATUS_BAD_FILE, "%s: a position is not finite", path);
         size_t nv = positions.size() / 3;
@@ -383,8 +636,11 @@ struct reader {
             fail(INS_IO_STATUS_BAD_FILE, "%s: not a readable %s: %s", path, binary ? ".glb" : "glTF file",
                  err.empty() ? "unknown error" : ins_gltf::first_line(err).c_str());
         out->num_animations = model.animations.size();
+        if (!stored_space) place = place_mesh(model, path);
         read_mesh(out);
         read_texture(out);
+        out->node = place.node;
+        out->skinned = place.skin >= 0;
         return INS_IO_STATUS_OK;
     }
 };
@@ -400,18 +656,24 @@ extern "C" void ins_io_glb_mesh_data_free(ins_io_glb_mesh_data *m)
     std::memset(m, 0, sizeof *m);
 }
 
-extern "C" ins_io_status ins_io_glb_mesh_read(const char *path, ins_io_glb_mesh_data *out)
+extern "C" ins_io_status ins_io_glb_mesh_read_with(const char *path, const ins_io_glb_mesh_options *options,
+                                                   ins_io_glb_mesh_data *out)
 {
     INS_IO_ASSERT(path && out);
     std::memset(out, 0, sizeof *out);
+    bool stored = options && options->stored_space;
     ins_io_status st = ins_io_guard(path, [&]() -> ins_io_status {
         try {
             draco_glb d;
             d.path = path;
+            d.stored_space = stored;
+            out->node = -1;
             if (d.load(out)) return INS_IO_STATUS_OK;
             ins_io_glb_mesh_data_free(out);
+            out->node = -1;
             reader r;
             r.path = path;
+            r.stored_space = stored;
             return r.load(out);
         } catch (const read_error &e) {
             return e.status;
@@ -419,4 +681,9 @@ extern "C" ins_io_status ins_io_glb_mesh_read(const char *path, ins_io_glb_mesh_
     });
     if (st != INS_IO_STATUS_OK) ins_io_glb_mesh_data_free(out);
     return st;
+}
+
+extern "C" ins_io_status ins_io_glb_mesh_read(const char *path, ins_io_glb_mesh_data *out)
+{
+    return ins_io_glb_mesh_read_with(path, nullptr, out);
 }

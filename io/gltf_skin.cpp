@@ -61,25 +61,10 @@ using ins_gltf::first_line;
 using ins_gltf::decode_image;
 using ins_gltf::skip_image;
 
-// ------------------------------------------------------------- affine 3x4
-
-struct affine {
-    double m[12];
-};
-
-affine identity()
-{
-    affine a{};
-    ins_io_affine_identity(a.m);
-    return a;
-}
-
-affine operator*(const affine &a, const affine &b)
-{
-    affine r{};
-    ins_io_affine_mul(r.m, a.m, b.m);
-    return r;
-}
+using ins_gltf::affine;
+using ins_gltf::from_trs;
+using ins_gltf::identity;
+using ins_gltf::normalise_quaternion;
 
 // ------------------------------------------------------------ the loader
 
@@ -252,121 +237,32 @@ struct loader {
 
     // ----------------------------------------------------------- nodes
 
-    std::vector<int> parent;           // [nodes] parent node, -1 for a scene root
-    std::vector<affine> node_default;  // [nodes] local transform without animation
-    // The default TRS of each node (for animation); matrix nodes have none.
-    struct trs {
-        double t[3] = {0, 0, 0}, r[4] = {0, 0, 0, 1}, s[3] = {1, 1, 1};
-        bool is_matrix = false;
-    };
-    std::vector<trs> node_trs;
+    // The node hierarchy as stored (gltf_nodes.cpp, shared with gltf_read_mesh.cpp).
+    ins_gltf::node_tree nodes;
+    std::vector<int> &parent = nodes.parent;           // [nodes] -1 for a scene root
+    std::vector<affine> &node_default = nodes.local;   // [nodes] without animation
+    using trs = ins_gltf::node_trs;
+    std::vector<trs> &node_trs = nodes.trs;            // [nodes] matrix nodes: is_matrix
 
-    static affine from_trs(const trs &x)
-    {
-        affine a{};
-        ins_io_affine_from_trs(a.m, x.t, x.r, x.s);
-        return a;
-    }
-
-    static void normalise_quaternion(double q[4])
-    {
-        double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-        if (n > 0) {
-            for (int i = 0; i < 4; i++) {
-                q[i] /= n;
-            }
-        }
-    }
-
-    // A glTF 4x4 column-major matrix as 3x4 row-major, refusing a projective one.
     affine from_column_major(const double *m, const char *what, int index) const
     {
-        for (int i = 0; i < 16; i++) {
-            if (!std::isfinite(m[i])) {
-                fail(INS_IO_STATUS_BAD_FILE, "%s: %s %d has a non-finite matrix", path, what,
-                     index);
-            }
-        }
-        if (std::fabs(m[3]) > 1e-6 || std::fabs(m[7]) > 1e-6 || std::fabs(m[11]) > 1e-6 ||
-            std::fabs(m[15] - 1.0) > 1e-6) {
-            fail(INS_IO_STATUS_BAD_FILE, "%s: %s %d has a matrix that is not affine", path, what,
-                 index);
-        }
         affine a{};
-        for (int i = 0; i < 3; i++) {
-            for (int k = 0; k < 4; k++) {
-                a.m[4 * i + k] = m[i + 4 * k];
-            }
+        ins_io_status st = ins_gltf::from_column_major(&a, m, path, what, index);
+        if (st != INS_IO_STATUS_OK) {
+            throw gltf_error{st};
         }
         return a;
     }
 
     void read_nodes()
     {
-        size_t n = model.nodes.size();
-        parent.assign(n, -1);
-        node_default.assign(n, identity());
-        node_trs.assign(n, trs());
-        for (size_t i = 0; i < n; i++) {
-            const tinygltf::Node &node = model.nodes[i];
-            for (int c : node.children) {
-                if (c < 0 || (size_t)c >= n || (size_t)c == i) {
-                    fail(INS_IO_STATUS_BAD_FILE, "%s: node %zu has a bad child %d", path, i, c);
-                }
-                if (parent[(size_t)c] >= 0) {
-                    fail(INS_IO_STATUS_BAD_FILE, "%s: node %d has two parents (%d and %zu)", path,
-                         c, parent[(size_t)c], i);
-                }
-                parent[(size_t)c] = (int)i;
-            }
-            trs &x = node_trs[i];
-            if (node.matrix.size() == 16) {
-                x.is_matrix = true;
-                node_default[i] = from_column_major(node.matrix.data(), "node", (int)i);
-                continue;
-            }
-            if (!node.matrix.empty() || (!node.translation.empty() && node.translation.size() != 3) ||
-                (!node.rotation.empty() && node.rotation.size() != 4) ||
-                (!node.scale.empty() && node.scale.size() != 3)) {
-                fail(INS_IO_STATUS_BAD_FILE, "%s: node %zu has a malformed transform", path, i);
-            }
-            std::copy(node.translation.begin(), node.translation.end(), x.t);
-            std::copy(node.rotation.begin(), node.rotation.end(), x.r);
-            std::copy(node.scale.begin(), node.scale.end(), x.s);
-            for (double v : {x.t[0], x.t[1], x.t[2], x.r[0], x.r[1], x.r[2], x.r[3], x.s[0],
-                             x.s[1], x.s[2]}) {
-                if (!std::isfinite(v)) {
-                    fail(INS_IO_STATUS_BAD_FILE, "%s: node %zu has a non-finite transform", path,
-                         i);
-                }
-            }
-            if (x.r[0] == 0 && x.r[1] == 0 && x.r[2] == 0 && x.r[3] == 0) {
-                fail(INS_IO_STATUS_BAD_FILE, "%s: node %zu has a zero rotation quaternion", path,
-                     i);
-            }
-            normalise_quaternion(x.r);
-            node_default[i] = from_trs(x);
-        }
-        // The parent links must form a forest: walking up ends within n steps.
-        for (size_t i = 0; i < n; i++) {
-            size_t steps = 0;
-            for (int a = parent[i]; a >= 0; a = parent[(size_t)a]) {
-                if (++steps > n) {
-                    fail(INS_IO_STATUS_BAD_FILE, "%s: the node hierarchy has a cycle through "
-                         "node %zu", path, i);
-                }
-            }
+        ins_io_status st = ins_gltf::read_node_tree(&nodes, model, path);
+        if (st != INS_IO_STATUS_OK) {
+            throw gltf_error{st};
         }
     }
 
-    affine global_default(int node) const
-    {
-        affine g = identity();
-        for (int a = node; a >= 0; a = parent[(size_t)a]) {
-            g = node_default[(size_t)a] * g;
-        }
-        return g;
-    }
+    affine global_default(int node) const { return nodes.world(node); }
 
     // ----------------------------------------------------------- skin
 

@@ -294,13 +294,36 @@ typedef struct ins_io_glb_mesh_data {
     size_t num_animations;
     int draco;                /* 1: a primitive was KHR_draco_mesh_compression (decoded;
                                * normals are then NULL) */
+    int node;                 /* the node of the default scene that shows the mesh and
+                               * placed it in scene space, or -1: none (read as stored) */
+    int skinned;              /* 1: that node has a skin, which posed the mesh */
 } ins_io_glb_mesh_data;
 
+/* How to read it; all zero: the defaults. */
+typedef struct ins_io_glb_mesh_options {
+    int stored_space; /* 1: positions and normals as stored in the mesh, without its node's
+                       * transform or skin (0: in scene space, as a viewer shows it) */
+} ins_io_glb_mesh_options;
+
 /* Reads the first mesh of a .glb (or .gltf with its resources beside it) into `out`
- * (overwritten; zeroed on failure). Errors: INS_IO_STATUS_IO_ERROR (cannot open),
- * INS_IO_STATUS_BAD_FILE (not glTF, no mesh or triangles, accessors out of bounds,
- * non-finite positions), INS_IO_STATUS_UNSUPPORTED (non-triangle primitives, sparse
- * accessors). */
+ * (overwritten; zeroed on failure), in scene space (glTF: metres, +Y up): by the world
+ * transform (matrix or TRS, through every parent) of the node of the default scene
+ * (`scene`, else scene 0, else every root when there are no scenes) that shows it, normals
+ * by its inverse transpose and renormalised, triangles turned over when it mirrors. A
+ * skinned node is posed by its skin at the joints' node transforms as stored (glTF ignores
+ * the skinned node's own transform), as a viewer shows it without animation; morph target
+ * weights are not applied. A mesh no node of the scene shows is read as stored; one shown
+ * by several nodes at different places is refused (UNSUPPORTED). An identity world
+ * transform (the project's own files) leaves every value exactly as stored.
+ * Errors: INS_IO_STATUS_IO_ERROR (cannot open), INS_IO_STATUS_BAD_FILE (not glTF, no mesh
+ * or triangles, accessors out of bounds, non-finite positions, a bad node hierarchy, a
+ * singular world transform, bad skin weights or joints), INS_IO_STATUS_UNSUPPORTED
+ * (non-triangle primitives, sparse accessors, a skinned Draco mesh, the mesh at several
+ * places). `options` may be NULL (defaults). */
+ins_io_status ins_io_glb_mesh_read_with(const char *path, const ins_io_glb_mesh_options *options,
+                                        ins_io_glb_mesh_data *out);
+
+/* ins_io_glb_mesh_read_with with the default options (scene space). */
 ins_io_status ins_io_glb_mesh_read(const char *path, ins_io_glb_mesh_data *out);
 
 /* Releases everything in `data` and zeroes it (no-op when zeroed). */

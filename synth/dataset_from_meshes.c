@@ -62,7 +62,9 @@ static ins_status check_target(const char *dir)
 }
 
 /* Reads a mesh by its extension; `what` starts the error message ("frame 3", "the rest
- * mesh"). */
+ * mesh"). A glTF comes in its scene space (metres, +Y up by its spec), placed by its node
+ * or posed by its skin (ins_io_glb_mesh_read), so a Blender frame under a scaled or
+ * turned node needs no --units or --up. */
 static ins_status read_mesh(const char *path, ins_io_mesh *mesh, const char *what)
 {
     ins_io_status s;

@@ -8,3 +8,7 @@ add_test(NAME cli_dataset_gltf
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_dataset.sh $<TARGET_FILE:ins_cli> ${PROJECT_SOURCE_DIR}/docs/DATASET.md
                  gltf ${INS_SHARED_DATA_DIR}/CesiumMan.glb)
 set_tests_properties(cli_dataset_gltf PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+# glTF frames whose nodes carry a 0.01 scale and a Z-up turn give the PLY frames' dataset.
+add_test(NAME cli_dataset_gltf_nodes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_dataset.sh $<TARGET_FILE:ins_cli> ${PROJECT_SOURCE_DIR}/docs/DATASET.md nodes)
+set_tests_properties(cli_dataset_gltf_nodes PROPERTIES TIMEOUT 600)

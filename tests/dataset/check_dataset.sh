@@ -1,11 +1,12 @@
 #!/bin/sh
 # ins dataset from the command line (docs/DATASET.md, "Building a dataset from your meshes").
-# usage: check_dataset.sh INS DATASET_MD [gltf CHARACTER.glb]
+# usage: check_dataset.sh INS DATASET_MD [gltf CHARACTER.glb | nodes]
 # Round trips: an `ins synth` dataset exported as per-frame meshes plus its motion
 # (POSES.json, BVH; metres and centimetres, +Y and +Z up, matched by index and by name)
 # is rebuilt by `ins dataset` and must equal the original within 1e-5 and train; bad inputs
 # give exit 2, one line that names the frame, and no output. With "gltf", the motion comes
-# from a glTF character's animation instead (skips, exit 77, when the file is absent).
+# from a glTF character's animation instead (skips, exit 77, when the file is absent). With
+# "nodes", only glTF frames whose nodes scale and turn them, against the same PLY frames.
 set -eu
 ins=$1
 doc=$2
@@ -44,6 +45,22 @@ if [ "${3:-}" = gltf ]; then
 fi
 
 "$ins" synth --character limb --motion bend:0:60 --frames 4 --seed 1 --out "$tmp/limb" 2>/dev/null
+
+if [ "${3:-}" = nodes ]; then
+  # glTF frames are read in scene space: stored in centimetres and +Z up, on a node turned
+  # back to +Y up under a root scaled by 0.01 (as Blender writes them), they are in metres
+  # and +Y up, and give the same dataset as PLY frames in centimetres and +Z up read with
+  # --units cm --up z (the motion, POSES.json, in centimetres and +Z up for both).
+  export_dataset "$tmp/limb" "$tmp/cm" --scale 100 --z-up --ply --names
+  export_dataset "$tmp/limb" "$tmp/nodes" --scale 100 --z-up --glb --glb-nodes --names
+  "$ins" dataset --meshes "$tmp/cm/meshes" --motion "$tmp/cm/poses.json" --units cm --up z --out "$tmp/ply"
+  "$ins" dataset --meshes "$tmp/nodes/meshes" --motion "$tmp/nodes/poses.json" --motion-units cm \
+    --motion-up z --out "$tmp/glb"
+  compare "$tmp/ply" "$tmp/glb" 1e-5
+  compare "$tmp/limb" "$tmp/glb" 1e-5
+  echo "dataset cli (glTF frames in scene space): ok"
+  exit 0
+fi
 
 # OBJ meshes and POSES.json in metres, matched by index, no rest mesh.
 export_dataset "$tmp/limb" "$tmp/m"

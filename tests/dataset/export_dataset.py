@@ -5,11 +5,14 @@ per-joint local rotations as quaternions (x, y, z, w). The synthetic skeletons h
 identity rest rotations, so a joint's local rotation is its parent's bone rotation,
 transposed, times its own.
 
-usage: export_dataset.py DATASET OUT_DIR [--scale S] [--z-up] [--ply|--glb] [--names] [--bvh]
+usage: export_dataset.py DATASET OUT_DIR [--scale S] [--z-up] [--ply|--glb [--glb-nodes]] [--names] [--bvh]
   --scale S  multiply every length by S (meshes and motion; 100 writes centimetres)
   --z-up     turn +Y up into +Z up (x, y, z) -> (x, -z, y)
   --ply      ASCII PLY meshes instead of OBJ
   --glb      binary glTF meshes (one mesh, positions and indices) instead of OBJ
+  --glb-nodes  the glTF mesh on a child node turned back to +Y up (-90 degrees about X, if
+             --z-up) under a root node scaled by 1 / S, as Blender writes a Z-up scene in
+             centimetres: in scene space the meshes are in metres and +Y up again
   --names    frame names in POSES.json and scan_NNN file names
   --bvh      the motion as motion.bvh too (rotations Z X Y, the root with positions)
 """
@@ -139,12 +142,18 @@ def write_text_mesh(path, verts, faces, ply):
             f.writelines('f %d %d %d\n' % tuple(i + 1 for i in t) for t in faces)
 
 
-def write_glb(path, verts, faces):
+def write_glb(path, verts, faces, scale=1.0, z_up=False):
+    """A glb of one mesh; with scale != 1 or z_up, its node undoes them (see --glb-nodes)."""
     pos = b''.join(struct.pack('<3f', *v) for v in verts)
     idx = b''.join(struct.pack('<3I', *t) for t in faces)
     lo = [min(v[a] for v in verts) for a in range(3)]
     hi = [max(v[a] for v in verts) for a in range(3)]
-    gltf = {'asset': {'version': '2.0'}, 'scene': 0, 'scenes': [{'nodes': [0]}], 'nodes': [{'mesh': 0}],
+    nodes = [{'mesh': 0}]
+    if scale != 1.0 or z_up:
+        h = math.sqrt(0.5)
+        nodes = [{'name': 'root', 'children': [1], 'scale': [1.0 / scale] * 3},
+                 {'name': 'mesh', 'mesh': 0, 'rotation': [-h, 0, 0, h] if z_up else [0, 0, 0, 1]}]
+    gltf = {'asset': {'version': '2.0'}, 'scene': 0, 'scenes': [{'nodes': [0]}], 'nodes': nodes,
             'meshes': [{'primitives': [{'attributes': {'POSITION': 0}, 'indices': 1}]}],
             'buffers': [{'byteLength': len(pos) + len(idx)}],
             'bufferViews': [{'buffer': 0, 'byteLength': len(pos), 'target': 34962},
@@ -166,7 +175,7 @@ def main():
     src, out = args[0], args[1]
     scale = float(args[args.index('--scale') + 1]) if '--scale' in args else 1.0
     z_up, ply, names, bvh = '--z-up' in args, '--ply' in args, '--names' in args, '--bvh' in args
-    glb = '--glb' in args
+    glb, glb_nodes = '--glb' in args, '--glb-nodes' in args
 
     def conv(p):  # a point, scaled and turned
         x, y, z = (c * scale for c in p)
@@ -188,7 +197,10 @@ def main():
         verts, faces = read_ply(os.path.join(src, 'frames', '%06d.ply' % fr))
         path = os.path.join(out, 'meshes', name + ('.ply' if ply else '.glb' if glb else '.obj'))
         if glb:
-            write_glb(path, [conv(v) for v in verts], faces)
+            if glb_nodes:
+                write_glb(path, [conv(v) for v in verts], faces, scale, z_up)
+            else:
+                write_glb(path, [conv(v) for v in verts], faces)
         else:
             write_text_mesh(path, [conv(v) for v in verts], faces, ply)
         rots = []

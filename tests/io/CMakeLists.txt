@@ -32,3 +32,6 @@ add_test(NAME render_character
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_render_character.sh $<TARGET_FILE:ins_cli>
           $<TARGET_FILE:png_colours> ${INS_SHARED_DATA_DIR}/CesiumMan.glb)
 set_tests_properties(render_character PROPERTIES SKIP_RETURN_CODE 77)
+# The static mesh reader in scene space: small .gltf files written by hand (node
+# hierarchies, matrices, a mirror, instances, a skin) and the project's own glb.
+ins_add_check_test(test_io_gltf_mesh_scene SOURCES test_gltf_mesh_scene.c LIBS ins_io m)
