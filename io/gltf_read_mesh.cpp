@@ -3,11 +3,11 @@
 // as stored (not decoded). The mesh is placed in scene space (glTF: metres, +Y up), as a
 // viewer shows it: by the world transform of the default scene's node that shows it
 // (normals by its inverse transpose, triangles turned over by a mirroring one), or, for a
-// skinned node, by its skin at the joints' node transforms as stored (see place_mesh). Debian's TinyGLTF is built without Draco and refuses the
-// accessors of KHR_draco_mesh_compression (they have no buffer view), so a .glb that
-// requires it is read here by hand (GLB container, JSON by jansson) and its bitstreams
-// decoded with io's Draco codec. Linking: see gltf_probe.cpp (ins::gltf before
-// ins::draco; check_linkage()).
+// skinned node, by its skin at the joints' node transforms as stored (see place_mesh).
+// Debian's TinyGLTF is built without Draco and refuses the accessors of
+// KHR_draco_mesh_compression (they have no buffer view), so a .glb that requires it is read
+// here by hand (GLB container, JSON by jansson) and its bitstreams decoded with io's Draco
+// codec. Linking: see gltf_probe.cpp (ins::gltf before ins::draco; check_linkage()).
 //
 // Errors inside throw read_error after ins_io_fail has recorded the message; the
 // extern "C" functions catch it (and everything else) at the boundary.
@@ -530,6 +530,9 @@ struct reader {
             for (const tinygltf::Primitive &prim : mesh.primitives)
                 for (size_t k = 0; prim.attributes.count("JOINTS_" + std::to_string(k)); k++)
                     skin_sets = std::max(skin_sets, k + 1);
+        if (place.skin >= 0 && skin_sets == 0)
+            fail(INS_IO_STATUS_BAD_FILE, "%s: node %d has a skin but its mesh has no JOINTS_0 and WEIGHTS_0", path,
+                 place.node);
         for (const tinygltf::Primitive &prim : mesh.primitives) {
             if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1)
                 fail(INS_IO_STATUS_UNSUPPORTED, "%s: a primitive has mode %d; only triangles (4) are read", path, prim.mode);

@@ -34,4 +34,4 @@ add_test(NAME render_character
 set_tests_properties(render_character PROPERTIES SKIP_RETURN_CODE 77)
 # The static mesh reader in scene space: small .gltf files written by hand (node
 # hierarchies, matrices, a mirror, instances, a skin) and the project's own glb.
-ins_add_check_test(test_io_gltf_mesh_scene SOURCES test_gltf_mesh_scene.c LIBS ins_io m)
+ins_add_check_test(test_io_gltf_mesh_scene SOURCES test_gltf_mesh_scene.c LIBS ins_io ins::jansson m)

@@ -6,6 +6,7 @@
 #include "ins_io.h"
 #include "ins_test.h"
 
+#include <jansson.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -331,6 +332,87 @@ START_TEST(own_glb_round_trip_is_exact)
 }
 END_TEST
 
+static uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v, p[1] = (uint8_t)(v >> 8), p[2] = (uint8_t)(v >> 16), p[3] = (uint8_t)(v >> 24);
+}
+
+/* Rewrites the .glb at `path` with `edit` applied to its JSON (the BIN chunk kept). */
+static void edit_glb_json(const char *path, void (*edit)(json_t *))
+{
+    FILE *f = fopen(path, "rb");
+    ck_assert_ptr_nonnull(f);
+    uint8_t *b = malloc(1 << 20);
+    ck_assert_ptr_nonnull(b);
+    size_t n = fread(b, 1, 1 << 20, f);
+    fclose(f);
+    ck_assert_uint_gt(n, 20);
+    size_t json_size = get_u32(b + 12), bin_at = 20 + json_size;
+    json_error_t err;
+    json_t *g = json_loadb((const char *)b + 20, json_size, 0, &err);
+    ck_assert_msg(g != NULL, "%s", err.text);
+    edit(g);
+    char *text = json_dumps(g, JSON_COMPACT);
+    json_decref(g);
+    size_t t = strlen(text), padded = (t + 3) & ~(size_t)3, total = 20 + padded + (n - bin_at);
+    uint8_t *out = malloc(total);
+    ck_assert_ptr_nonnull(out);
+    memcpy(out, b, 20);
+    put_u32(out + 8, (uint32_t)total);
+    put_u32(out + 12, (uint32_t)padded);
+    memset(out + 20, ' ', padded);
+    memcpy(out + 20, text, t);
+    memcpy(out + 20 + padded, b + bin_at, n - bin_at);
+    ins_test_write_file(path, out, total);
+    free(text), free(b), free(out);
+}
+
+static void scale_node_by_2(json_t *g)
+{
+    json_t *node = json_array_get(json_object_get(g, "nodes"), 0);
+    json_object_set_new(node, "scale", json_pack("[iii]", 2, 2, 2));
+    json_object_set_new(node, "translation", json_pack("[iii]", 0, 1, 0));
+}
+
+static void give_node_a_skin(json_t *g)
+{
+    json_object_set_new(json_array_get(json_object_get(g, "nodes"), 0), "skin", json_integer(0));
+    json_object_set_new(g, "skins", json_pack("[{s:[i]}]", "joints", 0));
+}
+
+/* A Draco .glb (read by hand, not by tinygltf) is placed by its node too; a skinned one is
+ * refused, its joints and weights being inside the Draco data. */
+START_TEST(draco_glb_is_placed_by_its_node)
+{
+    char *dir = ins_test_temp_dir_make(), *path = ins_test_path_join(dir, "draco.glb");
+    ins_io_glb_mesh m = {tet_positions, tet_normals, NULL, NULL, tet_faces, NV, 4, NULL, 0, NULL};
+    ck_assert_msg(ins_io_glb_draco_write(path, &m, NULL) == INS_IO_STATUS_OK, "%s", ins_io_last_error());
+    edit_glb_json(path, scale_node_by_2);
+    ins_io_glb_mesh_data g, raw;
+    ck_assert_msg(ins_io_glb_mesh_read(path, &g) == INS_IO_STATUS_OK, "%s", ins_io_last_error());
+    ck_assert_int_eq(ins_io_glb_mesh_read_with(path, &(ins_io_glb_mesh_options){1}, &raw), INS_IO_STATUS_OK);
+    ck_assert_int_eq(g.draco, 1);
+    ck_assert_int_eq(g.node, 0);
+    ck_assert_uint_eq(g.mesh.num_vertices, raw.mesh.num_vertices);
+    for (size_t v = 0; v < raw.mesh.num_vertices; v++) {
+        const float *r = raw.mesh.positions + 3 * v;
+        assert_near3(g.mesh.positions + 3 * v, 2 * r[0], 2 * r[1] + 1, 2 * r[2], "position", (int)v);
+    }
+    ins_io_glb_mesh_data_free(&g);
+    ins_io_glb_mesh_data_free(&raw);
+    edit_glb_json(path, give_node_a_skin);
+    ck_assert_int_eq(ins_io_glb_mesh_read(path, &g), INS_IO_STATUS_UNSUPPORTED);
+    ck_assert_msg(strstr(ins_io_last_error(), "a skinned Draco mesh is not read"), "%s", ins_io_last_error());
+    free(path);
+    ins_test_temp_dir_remove(dir);
+}
+END_TEST
+
 static void extent(const ins_io_mesh *m, double e[3])
 {
     float lo[3], hi[3];
@@ -377,6 +459,7 @@ static Suite *gltf_mesh_scene_suite(void)
     tcase_add_test(tc, mesh_at_two_places_is_refused);
     tcase_add_test(tc, skinned_mesh_is_posed_by_its_joints);
     tcase_add_test(tc, own_glb_round_trip_is_exact);
+    tcase_add_test(tc, draco_glb_is_placed_by_its_node);
     tcase_add_test(tc, cesium_man_stands);
     suite_add_tcase(s, tc);
     return s;
