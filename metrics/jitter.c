@@ -15,25 +15,36 @@ ins_status ins_metrics_jitter_init(ins_metrics_jitter *j, size_t n)
     return INS_OK;
 }
 
-ins_status ins_metrics_jitter_frame(ins_metrics_jitter *j, const ins_metrics_frame_mesh *fm, const float *truth)
+ins_status ins_metrics_jitter_lookup(float *k, const ins_metrics_frame_mesh *fm, const float *truth, size_t n)
 {
-    if (fm->num_faces == 0) { /* nothing under the points this frame: the chain breaks */
+    return ins_metrics_closest_values(k, fm->posed, fm->canonical, fm->num_vertices, fm->faces, fm->num_faces, truth, n);
+}
+
+void ins_metrics_jitter_add(ins_metrics_jitter *j, const float *k)
+{
+    if (!k) { /* nothing under the points this frame: the chain breaks */
         j->unplaced += (long)j->n;
         j->have_prev = 0;
+        return;
+    }
+    for (size_t i = 0; j->have_prev && i < j->n; i++) {
+        j->sum += ins_metrics_dist3(k + 3 * i, j->prev + 3 * i);
+        j->count++;
+    }
+    memcpy(j->prev, k, sizeof(float) * 3 * j->n);
+    j->have_prev = 1;
+}
+
+ins_status ins_metrics_jitter_frame(ins_metrics_jitter *j, const ins_metrics_frame_mesh *fm, const float *truth)
+{
+    if (fm->num_faces == 0) {
+        ins_metrics_jitter_add(j, NULL);
         return INS_OK;
     }
     float *k = malloc(sizeof(float) * 3 * (j->n ? j->n : 1));
     if (!k) return ins_fail(INS_ERR_NOMEM, "out of memory");
-    ins_status s = ins_metrics_closest_values(k, fm->posed, fm->canonical, fm->num_vertices, fm->faces, fm->num_faces,
-                                              truth, j->n);
-    for (size_t i = 0; !s && j->have_prev && i < j->n; i++) {
-        j->sum += ins_metrics_dist3(k + 3 * i, j->prev + 3 * i);
-        j->count++;
-    }
-    if (!s) {
-        memcpy(j->prev, k, sizeof(float) * 3 * j->n);
-        j->have_prev = 1;
-    }
+    ins_status s = ins_metrics_jitter_lookup(k, fm, truth, j->n);
+    if (!s) ins_metrics_jitter_add(j, k);
     free(k);
     return s;
 }
