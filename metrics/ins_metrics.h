@@ -85,6 +85,13 @@ typedef struct ins_metrics_method ins_metrics_method;
  * (an INS method then has an empty canonical mesh). Errors: the extraction's. */
 ins_status ins_metrics_method_model(ins_metrics_method **out, const ins_model *m,
                                     const ins_dataset *d, int res);
+/* The same as a collective of every rank of the job (ins_get_comm()), each with the same
+ * checkpoint and arguments: rank 0 alone extracts INS's canonical mesh and every rank gets
+ * its bits and rank 0's extract_seconds (the other ranks would only wait as long, and
+ * every rank reposes the very same mesh). A failure on any rank is every rank's, with its
+ * message (ins_dist_agree). With one rank, ins_metrics_method_model. */
+ins_status ins_metrics_method_model_shared(ins_metrics_method **out, const ins_model *m,
+                                           const ins_dataset *d, int res);
 /* The dataset's rest mesh skinned by LBS with its rest skin weights and each frame's bones.
  * Errors: ins_dataset_rest_skin's, INS_ERR_IO for an unreadable rest/mesh.ply. */
 ins_status ins_metrics_method_lbs(ins_metrics_method **out, const ins_dataset *d);
@@ -195,6 +202,13 @@ typedef struct {
 ins_status ins_metrics_jitter_init(ins_metrics_jitter *j, size_t n);
 ins_status ins_metrics_jitter_frame(ins_metrics_jitter *j, const ins_metrics_frame_mesh *fm,
                                     const float *truth);
+/* ins_metrics_jitter_frame in two halves, for frames measured apart (on other ranks) and
+ * added in frame order, with the same sums: the lookup k [n, 3] (overwritten) of the
+ * frame's truth [n, 3] on its mesh (F >= 1), then the add of each listed frame in turn, k
+ * NULL for a frame whose mesh is empty. */
+ins_status ins_metrics_jitter_lookup(float *k, const ins_metrics_frame_mesh *fm,
+                                     const float *truth, size_t n);
+void ins_metrics_jitter_add(ins_metrics_jitter *j, const float *k);
 double ins_metrics_jitter_mean(const ins_metrics_jitter *j); /* NaN without a pair */
 void ins_metrics_jitter_free(ins_metrics_jitter *j);
 
@@ -211,7 +225,8 @@ ins_status ins_metrics_closest_values(float *out, const float *positions, const 
 /* The seed of the evaluation points: not training's, so evaluation never reuses them. */
 #define INS_METRICS_SAMPLE_SEED 2
 
-/* Called with each listed frame's mesh (ins compare's contact sheet). */
+/* Called with each listed frame's mesh (ins compare's contact sheet), in a split
+ * evaluation on the rank that made it. */
 typedef ins_status (*ins_metrics_frame_fn)(void *ctx, int frame, const ins_metrics_frame_mesh *fm);
 
 typedef struct {               /* all zero: defaults */
@@ -220,6 +235,15 @@ typedef struct {               /* all zero: defaults */
     int progress;              /* one line per frame on standard error */
     ins_metrics_frame_fn on_frame; /* may be NULL */
     void *on_frame_ctx;
+    /* nonzero: the frames split over the ranks of the job (ins_get_comm()), a collective
+     * every rank calls with the same method, frames and options: frame fl[i] is measured on
+     * rank i % ranks (its samples, its mesh, on_frame, its correspondence and jitter
+     * lookups), then every rank gets every frame's values and adds them up in frame order,
+     * so every rank returns the one-process result (bit for bit, but for the measured
+     * seconds), and any rank's failure as every rank's (the first failing frame's). The
+     * frames must be distinct (each frame's sample cache has one writer). Progress is rank
+     * 0's. With one rank it changes nothing. */
+    int split_ranks;
 } ins_metrics_eval_opts;
 
 typedef struct {

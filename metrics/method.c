@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "ins_baseline.h"
+#include "ins_dist_gather.h"
 #include "ins_io.h"
 #include "ins_sample.h"
 #include "metrics_impl.h"
@@ -82,8 +83,14 @@ static ins_status extract_canonical(ins_metrics_method *me)
     return INS_OK;
 }
 
-ins_status ins_metrics_method_model(ins_metrics_method **out, const ins_model *m,
-                                    const ins_dataset *d, int res)
+static ins_metrics_method_kind model_kind(const ins_model *m)
+{
+    ins_variant v = ins_model_config(m)->variant;
+    return v == INS_VARIANT_SNARF || v == INS_VARIANT_SNARF_NC ? INS_METRICS_METHOD_PER_FRAME : INS_METRICS_METHOD_INS;
+}
+
+/* A model's method without its canonical mesh yet. */
+static ins_status method_model_new(ins_metrics_method **out, const ins_model *m, const ins_dataset *d, int res)
 {
     *out = NULL;
     if (ins_model_config(m)->n_bones != ins_dataset_num_bones(d))
@@ -91,13 +98,63 @@ ins_status ins_metrics_method_model(ins_metrics_method **out, const ins_model *m
                         ins_dataset_num_bones(d));
     ins_metrics_method *me = calloc(1, sizeof *me);
     if (!me) return ins_fail(INS_ERR_NOMEM, "out of memory");
-    ins_variant v = ins_model_config(m)->variant;
-    me->kind = v == INS_VARIANT_SNARF || v == INS_VARIANT_SNARF_NC ? INS_METRICS_METHOD_PER_FRAME : INS_METRICS_METHOD_INS;
+    me->kind = model_kind(m);
     me->m = m, me->res = res, me->J = ins_dataset_num_bones(d);
     canonical_box(me, d);
-    ins_status s = me->kind == INS_METRICS_METHOD_INS && res > 0 ? extract_canonical(me) : INS_OK;
-    if (s) ins_metrics_method_free(me);
-    else *out = me;
+    *out = me;
+    return INS_OK;
+}
+
+ins_status ins_metrics_method_model(ins_metrics_method **out, const ins_model *m,
+                                    const ins_dataset *d, int res)
+{
+    ins_status s = method_model_new(out, m, d, res);
+    if (!s && (*out)->kind == INS_METRICS_METHOD_INS && res > 0) s = extract_canonical(*out);
+    if (s) {
+        ins_metrics_method_free(*out);
+        *out = NULL;
+    }
+    return s;
+}
+
+/* Rank 0's canonical mesh to every other rank, in two exchanges: its size, then (once
+ * every rank has room for it) the mesh. me may be NULL where s failed. */
+static ins_status share_canonical(ins_metrics_method *me, ins_status s)
+{
+    int root = ins_get_comm()->rank == 0;
+    struct {
+        uint64_t cv, cf;
+        double seconds;
+    } head = {0};
+    if (root && !s) head.cv = me->cv, head.cf = me->cf, head.seconds = me->extract_seconds;
+    if ((s = ins_dist_agree(s))) return s;
+    ins_comm_from_root(&head, sizeof head);
+    if (!root && head.cv) {
+        me->cpos = malloc(sizeof(float) * 3 * head.cv), me->cfaces = malloc(sizeof(uint32_t) * 3 * head.cf);
+        if (!me->cpos || !me->cfaces) s = ins_fail(INS_ERR_NOMEM, "out of memory for the canonical mesh");
+        me->cv = head.cv, me->cf = head.cf;
+    }
+    me->extract_seconds = head.seconds;
+    if ((s = ins_dist_agree(s)) || !head.cv) return s;
+    ins_comm_from_root(me->cpos, sizeof(float) * 3 * head.cv);
+    ins_comm_from_root(me->cfaces, sizeof(uint32_t) * 3 * head.cf);
+    return INS_OK;
+}
+
+ins_status ins_metrics_method_model_shared(ins_metrics_method **out, const ins_model *m,
+                                           const ins_dataset *d, int res)
+{
+    if (ins_get_comm()->size < 2) return ins_metrics_method_model(out, m, d, res);
+    ins_status s = method_model_new(out, m, d, res);
+    /* every rank has the same checkpoint: all of them share, or none (whatever failed) */
+    int extracts = model_kind(m) == INS_METRICS_METHOD_INS && res > 0;
+    if (!s && extracts && ins_get_comm()->rank == 0) s = extract_canonical(*out);
+    if (extracts) s = share_canonical(*out, s);
+    else s = ins_dist_agree(s);
+    if (s) {
+        ins_metrics_method_free(*out);
+        *out = NULL;
+    }
     return s;
 }
 
