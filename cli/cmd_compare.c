@@ -50,7 +50,11 @@ static const char *help =
     "vertices_per_frame; skin_agreement for models where the dataset has skin weights.\n"
     "A dataset of scans (no skin weights, not in correspondence) is fine: corr_error and\n"
     "jitter are then null, with the reason in corr_error_reason; only lbs needs the weights.\n"
-    "  --json         report.json's object on standard output\n";
+    "  --json         report.json's object on standard output\n"
+    "Under `mpirun -np N` (a build with MPI) the listed frames are split over the N ranks\n"
+    "(the i-th on rank i mod N, for every method; INS's canonical mesh is extracted once, by\n"
+    "rank 0, and sent to the others); rank 0 writes the folder, the same files as one process\n"
+    "but for the measured times (docs/SCALING.md).\n";
 
 static const char *const kind_names[] = {"INS: canonical mesh once, reposed per frame",
                                          "SNARF-style: per-frame extraction in deformed space",
@@ -190,6 +194,27 @@ static ins_status sheet_method_frame(void *ctx, int frame, const ins_metrics_fra
     ins_status s = sheet_draw(sr->sh, sr->row, col, fm->posed, colors, fm->num_vertices, fm->faces, fm->num_faces);
     free(colors);
     return s;
+}
+
+/* Several ranks: each drew its own frames' cells of a row; rank 0 gets the others' (the
+ * same pixels one process draws: the same meshes, cameras and colours). A collective. */
+static void sheet_gather_row(sheet *sh, const compare_ctx *cc, int row, unsigned char *cell)
+{
+    const ins_comm *c = ins_get_comm();
+    const size_t line = SHEET_CELL * 3;
+    for (int col = 0; col < sh->cols; col++) {
+        int at = 0; /* the frame's place in the list decides its rank */
+        while (cc->fl[at] != sh->frames[col]) at++;
+        int owner = at % c->size;
+        if (owner == 0) continue;
+        unsigned char *corner = sh->image.pixels + ((size_t)(SHEET_TOP + row * SHEET_CELL) * sh->image.width +
+                                                    SHEET_LEFT + (size_t)col * SHEET_CELL) * 3;
+        for (int y = 0; c->rank == owner && y < SHEET_CELL; y++)
+            memcpy(cell + y * line, corner + (size_t)y * sh->image.width * 3, line);
+        ins_comm_from(owner, cell, line * SHEET_CELL);
+        for (int y = 0; c->rank == 0 && y < SHEET_CELL; y++)
+            memcpy(corner + (size_t)y * sh->image.width * 3, cell + y * line, line);
+    }
 }
 
 /* ---- outputs ----------------------------------------------------------------------------- */
@@ -394,6 +419,42 @@ static void method_free(method *me)
     ins_model_free(me->m);
 }
 
+/* An error every rank has, with the same message (a collective's): rank 0 says it. */
+static int shared_error(ins_status s)
+{
+    if (ins_get_comm()->rank == 0) return cli_status_error("compare", s);
+    return s == INS_ERR_NOMEM || s == INS_ERR_NUMERIC ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+}
+
+/* Loads and makes one method on every rank (a collective: INS's canonical mesh is
+ * extracted by rank 0 and sent to the others, who would only wait as long). */
+static int prepare_method(method *me, const compare_ctx *cc, int res, int progress)
+{
+    int root = ins_get_comm()->rank == 0, lbs = !strcmp(me->path, "lbs"), rc = 0;
+    ins_status s = INS_OK;
+    me->skin = NAN;
+    if (!lbs && (s = ins_checkpoint_load(&me->m, me->path))) rc = cli_status_error("compare", s);
+    else if (!lbs && ins_model_config(me->m)->n_bones != ins_dataset_num_bones(cc->d))
+        rc = cli_usage_error("compare", "%s has %d bones, the dataset %d", me->path, ins_model_config(me->m)->n_bones,
+                             ins_dataset_num_bones(cc->d));
+    if ((rc = cli_ranks_agree(rc))) return rc;
+    if (lbs) {
+        if ((s = ins_metrics_method_lbs(&me->mm, cc->d))) rc = cli_status_error("compare", s);
+    } else {
+        if (progress) fprintf(stderr, "  %s: preparing...\n", me->name);
+        if ((s = ins_metrics_method_model_shared(&me->mm, me->m, cc->d, res))) return shared_error(s);
+        /* the report's alone: rank 0's */
+        if (root && (s = ins_metrics_model_skin_agreement(&me->skin, me->m, cc->d))) rc = cli_status_error("compare", s);
+    }
+    if (!rc) {
+        me->info = ins_metrics_method_get_info(me->mm);
+        if (me->info.kind == INS_METRICS_METHOD_INS && me->info.canonical_vertices == 0) /* so on every rank */
+            rc = root ? cli_usage_error("compare", "%s: the model has no surface in the dataset's box (train longer?)", me->path)
+                      : CLI_EXIT_USAGE;
+    }
+    return cli_ranks_agree(rc);
+}
+
 int cmd_compare(int argc, char **argv)
 {
     static const struct option opts[] = {{"data", required_argument, 0, 'd'},
@@ -438,7 +499,8 @@ int cmd_compare(int argc, char **argv)
 
     compare_ctx cc = {0};
     ins_status s;
-    int rc = 0;
+    int rc = 0, root = ins_get_comm()->rank == 0, ranks = ins_get_comm()->size;
+    if (!root) progress = 0; /* rank 0 alone reports */
     if ((s = ins_dataset_open(&cc.d, data))) rc = cli_status_error("compare", s);
     if (!rc && (s = cli_frame_list(cc.d, frames, &cc.fl, &cc.nf))) rc = cli_status_error("compare", s);
     /* Without correspondence corr_error and jitter are null, with the reason (metrics/). */
@@ -451,59 +513,62 @@ int cmd_compare(int argc, char **argv)
         ins_baseline_rest_box(rest, nrest, cc.clo, cc.chi);
         if ((s = ins_baseline_texture_from_dataset(&cc.tex, data))) rc = cli_status_error("compare", s);
     }
-    /* Methods: load, make (INS: its canonical mesh is extracted here). */
-    for (int i = 0; !rc && i < nm; i++) {
-        method *me = &ms[i];
-        me->skin = NAN;
-        if (!strcmp(me->path, "lbs")) s = ins_metrics_method_lbs(&me->mm, cc.d);
-        else if (!(s = ins_checkpoint_load(&me->m, me->path))) {
-            if (ins_model_config(me->m)->n_bones != ins_dataset_num_bones(cc.d)) {
-                rc = cli_usage_error("compare", "%s has %d bones, the dataset %d", me->path, ins_model_config(me->m)->n_bones,
-                                     ins_dataset_num_bones(cc.d));
-                break;
-            }
-            if (progress) fprintf(stderr, "  %s: preparing...\n", me->name);
-            if (!(s = ins_metrics_method_model(&me->mm, me->m, cc.d, (int)res)))
-                s = ins_metrics_model_skin_agreement(&me->skin, me->m, cc.d);
-        }
-        if (s) {
-            rc = cli_status_error("compare", s);
-            break;
-        }
-        me->info = ins_metrics_method_get_info(me->mm);
-        if (me->info.kind == INS_METRICS_METHOD_INS && me->info.canonical_vertices == 0)
-            rc = cli_usage_error("compare", "%s: the model has no surface in the dataset's box (train longer?)", me->path);
-    }
+    rc = cli_ranks_agree(rc);
+    /* Methods: load, make (INS: its canonical mesh is extracted here, by rank 0). */
+    for (int i = 0; !rc && i < nm; i++) rc = prepare_method(&ms[i], &cc, (int)res, progress);
     sheet sh = {0};
     if (!rc && ((s = sheet_init(&sh, &cc, ms, nm)) || (s = sheet_ground_truth(&sh, &cc, rest, (size_t)nrest))))
         rc = cli_status_error("compare", s);
+    unsigned char *cell = ranks > 1 && !rc ? malloc(SHEET_CELL * SHEET_CELL * 3) : NULL;
+    if (ranks > 1 && !rc && !cell) rc = cli_status_error("compare", ins_fail(INS_ERR_NOMEM, "out of memory"));
     ins_baseline_folder folder = {0};
     static const char *const allowed[] = {"report", "contact_sheet", "iou_", "corr_", "jitter", "seconds_", "vertices_"};
-    if (!rc && (s = ins_baseline_folder_begin(&folder, out, allowed, 7))) rc = cli_status_error("compare", s);
-    /* Every measure, frame by frame, each method's sheet row drawn on the way. */
+    if (!rc && root && (s = ins_baseline_folder_begin(&folder, out, allowed, 7))) rc = cli_status_error("compare", s);
+    /* every rank knows rank 0's temporary folder: a per-frame file made on any rank can go there */
+    if ((rc = cli_ranks_agree(rc)) == 0 && ranks > 1) {
+        char temp[4200] = "";
+        if (root) snprintf(temp, sizeof temp, "%s", folder.temp_path);
+        ins_comm_from_root(temp, sizeof temp);
+        if (!root && (!(folder.temp_path = strdup(temp)) || !(folder.path = strdup(out))))
+            rc = cli_status_error("compare", ins_fail(INS_ERR_NOMEM, "out of memory"));
+        rc = cli_ranks_agree(rc);
+    }
+    /* Every measure, frame by frame (split over the ranks), each method's sheet row drawn
+     * on the way by the ranks that made its frames. */
     for (int i = 0; !rc && i < nm; i++) {
         sheet_row sr = {&sh, &cc, i + 1};
         ins_metrics_eval_opts eo = {.points = (size_t)points, .progress = progress, .on_frame = sheet_method_frame,
-                                    .on_frame_ctx = &sr};
+                                    .on_frame_ctx = &sr, .split_ranks = 1};
         if (progress) fprintf(stderr, "  %s:\n", ms[i].name);
-        if ((s = ins_metrics_eval(&ms[i].r, ms[i].mm, cc.d, cc.fl, cc.nf, &eo))) rc = cli_status_error("compare", s);
-        else if (i == 0) /* every method is measured on the same frames: one warning */
+        if ((s = ins_metrics_eval(&ms[i].r, ms[i].mm, cc.d, cc.fl, cc.nf, &eo))) {
+            rc = shared_error(s);
+            break;
+        }
+        if (ranks > 1) sheet_gather_row(&sh, &cc, i + 1, cell);
+        if (i == 0 && root) /* every method is measured on the same frames: one warning */
             cli_warn_open_frames("compare", cc.d, ms[i].r.open_frames, ms[i].r.first_open_frame, &ms[i].r.first_open);
     }
+    free(cell);
+    /* Rank 0 alone writes and commits the folder. */
     json_t *report = NULL;
     char path[4200];
-    if (!rc && (s = write_report(&folder, ms, nm, &cc, data, (int)res, &report))) rc = cli_status_error("compare", s);
-    if (!rc) {
+    if (!rc && root && (s = write_report(&folder, ms, nm, &cc, data, (int)res, &report))) rc = cli_status_error("compare", s);
+    if (!rc && root) {
         if (!ins_baseline_folder_file(&folder, "contact_sheet.png", path, sizeof path)) rc = cli_usage_error("compare", "--out path is too long");
         else if (ins_io_png_write(path, &sh.image)) rc = (fprintf(stderr, "ins compare: %s\n", ins_io_last_error()), CLI_EXIT_USAGE);
     }
-    if (!rc && (s = ins_baseline_folder_commit(&folder))) rc = cli_status_error("compare", s);
-    if (rc) ins_baseline_folder_abort(&folder);
-    if (!rc && json) {
+    if (root) {
+        if (!rc && (s = ins_baseline_folder_commit(&folder))) rc = cli_status_error("compare", s);
+        if (rc) ins_baseline_folder_abort(&folder);
+    } else { /* rank 0's folder: only rank 0 commits or removes it */
+        free(folder.temp_path), free(folder.path);
+    }
+    rc = cli_ranks_agree(rc);
+    if (!rc && root && json) {
         char *t = json_dumps(report, JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(6));
         puts(t);
         free(t);
-    } else if (!rc && isatty(2)) {
+    } else if (!rc && root && isatty(2)) {
         fprintf(stderr, "ins compare: wrote %s/report.md\n", out);
     }
     json_decref(report);

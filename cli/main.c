@@ -23,7 +23,7 @@ static const command commands[] = {
     {"model-info", cmd_model_info, "parameter counts of a preset and variant", 0},
     {"train", cmd_train, "train a model on a dataset", 1},
     {"snarf-extract", cmd_snarf_extract, "the SNARF-style baseline: every frame meshed in deformed space", 1},
-    {"compare", cmd_compare, "compare methods on a dataset: metrics, charts, contact sheet", 0},
+    {"compare", cmd_compare, "compare methods on a dataset: metrics, charts, contact sheet", 1},
     {"extract", cmd_extract, "the canonical mesh, once, by marching cubes on the occupancy", 0},
     {"eval", cmd_eval, "IoU and correspondence error of a model on dataset frames", 0},
     {"synth", cmd_synth, "write a synthetic dataset (procedural or glTF character)", 0},
@@ -55,7 +55,7 @@ static int run(const command *c, int argc, char **argv)
     const ins_comm *comm = ins_get_comm();
     int rc;
     if (comm->size > 1 && !c->ranks)
-        rc = cli_usage_error(c->name, "runs as one process, not %d MPI ranks (train, export and snarf-extract split their work)",
+        rc = cli_usage_error(c->name, "runs as one process, not %d MPI ranks (train, export, snarf-extract and compare split their work)",
                              comm->size);
     else
         rc = c->run(argc - 1, argv + 1);
