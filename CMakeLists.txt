@@ -30,14 +30,14 @@ endif()
 # Every third-party library, found once, as ins::<name> targets (see the file).
 include(cmake/ins_dependencies.cmake)
 
-# MPI is optional: with it `ins train`, `ins export` and `ins snarf-extract` run on several
+# MPI is optional: with it `ins train`, `export`, `snarf-extract` and `compare` run on several
 # processes under mpirun/srun (dist/, docs/SCALING.md); without it everything else works.
 option(INS_MPI "Use MPI for multi-process training and export when it is found" ON)
 if(INS_MPI)
   find_package(MPI COMPONENTS C)
 endif()
 if(INS_MPI AND MPI_C_FOUND)
-  message(STATUS "MPI: found (MPI ${MPI_C_VERSION}); multi-process train, export and snarf-extract built in")
+  message(STATUS "MPI: found (MPI ${MPI_C_VERSION}); multi-process train, export, snarf-extract and compare built in")
 else()
   message(STATUS "MPI: not found or off (apt-get install libopenmpi-dev openmpi-bin); one process only")
 endif()
