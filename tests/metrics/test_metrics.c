@@ -157,6 +157,34 @@ START_TEST(jitter_known)
 }
 END_TEST
 
+START_TEST(jitter_halves_are_the_whole)
+{
+    /* frames measured apart (on other ranks) and added in order: the same sums, bit for bit */
+    float c2[9];
+    memcpy(c2, canon, sizeof c2);
+    for (int v = 0; v < 3; v++) c2[3 * v] += 0.1f, c2[3 * v + 1] -= 0.03f;
+    ins_metrics_frame_mesh a = triangle(), b = triangle(), empty = {0};
+    b.canonical = c2;
+    const ins_metrics_frame_mesh *seq[5] = {&a, &b, &empty, &b, &a};
+    const float truth[6] = {1.25f, 2.25f, 3.0f, 1.1f, 2.4f, 3.0f};
+    ins_metrics_jitter whole, halves;
+    ck_assert_int_eq(ins_metrics_jitter_init(&whole, 2), INS_OK);
+    ck_assert_int_eq(ins_metrics_jitter_init(&halves, 2), INS_OK);
+    float k[5][6];
+    for (int f = 4; f >= 0; f--) /* lookups in any order */
+        if (seq[f]->num_faces) ck_assert_int_eq(ins_metrics_jitter_lookup(k[f], seq[f], truth, 2), INS_OK);
+    for (int f = 0; f < 5; f++) {
+        ck_assert_int_eq(ins_metrics_jitter_frame(&whole, seq[f], truth), INS_OK);
+        ins_metrics_jitter_add(&halves, seq[f]->num_faces ? k[f] : NULL);
+    }
+    ck_assert(whole.count == 4 && whole.unplaced == 2 && whole.sum > 0);
+    ck_assert(halves.count == whole.count && halves.unplaced == whole.unplaced);
+    ck_assert(memcmp(&halves.sum, &whole.sum, sizeof whole.sum) == 0);
+    ins_metrics_jitter_free(&whole);
+    ins_metrics_jitter_free(&halves);
+}
+END_TEST
+
 static Suite *metrics_suite(void)
 {
     Suite *s = suite_create("metrics");
@@ -168,6 +196,7 @@ static Suite *metrics_suite(void)
     tcase_add_test(tc, corr_error_known);
     tcase_add_test(tc, corr_unplaced_counted);
     tcase_add_test(tc, jitter_known);
+    tcase_add_test(tc, jitter_halves_are_the_whole);
     suite_add_tcase(s, tc);
     return s;
 }
