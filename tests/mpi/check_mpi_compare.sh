@@ -3,7 +3,8 @@
 # 2 and 3 ranks give the folder of one process: report.json the same but for its measured
 # times, every chart but the seconds' and the contact sheet the same bytes, report.md the
 # same but for its times. The evaluation's sample caches are made anew by the ranks each
-# time. A frame that fails on a rank other than 0 ends the job with one process's one-line
+# time. The same for a dataset of scans (no correspondence); an empty model is refused
+# once; a frame that fails on a rank other than 0 ends the job with one process's one-line
 # error, said once, and no folder.
 # usage: check_mpi_compare.sh INS MAKE_TOY_DATASET
 set -euo pipefail
@@ -63,6 +64,51 @@ PY
 done
 ls "$tmp" | grep -q 'tmp-' && fail "a temporary folder was left: $(ls "$tmp")"
 echo "mpi_compare: 2 and 3 ranks: the files of one process (but for the measured times)"
+
+# a dataset of scans (not in correspondence: no correspondence or jitter to gather)
+cp -r "$tmp/toy" "$tmp/scans"
+/usr/bin/python3 - "$tmp/scans/dataset.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1])); d["correspondence"] = False; json.dump(d, open(sys.argv[1], "w"))
+PY
+s=(compare --data "$tmp/scans" --models "ins=$tmp/ins.safetensors" --res 16 --points 4000)
+"$ins" "${s[@]}" --out "$tmp/scans-1" >/dev/null
+ranks 2 "$ins" "${s[@]}" --out "$tmp/scans-2" >/dev/null
+/usr/bin/python3 - "$tmp/scans-1/report.json" "$tmp/scans-2/report.json" <<'PY' || fail "scans on 2 ranks: the reports differ"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+for r in (a, b):
+    del r["extract_seconds"], r["methods"]["ins"]["seconds_per_frame"]
+assert a["methods"]["ins"]["corr_error"] is None and "correspondence" in a["corr_error_reason"]["ins"], a
+assert a == b, (a, b)
+PY
+cmp -s "$tmp/scans-1/contact_sheet.png" "$tmp/scans-2/contact_sheet.png" || fail "scans on 2 ranks: the contact sheet differs"
+
+# a model with no surface (its occupancy's last bias far outside): refused by every rank,
+# said once (rank 0), no folder
+/usr/bin/python3 - "$tmp/ins.safetensors" "$tmp/empty.safetensors" <<'PY'
+import json, struct, sys, zlib
+data = bytearray(open(sys.argv[1], "rb").read())
+n = struct.unpack("<Q", data[:8])[0]
+meta = json.loads(data[8:8 + n])
+last = max(int(k.split(".")[1]) for k in meta if k.startswith("occupancy.") and k.endswith(".bias"))
+lo, hi = meta["occupancy.%d.bias" % last]["data_offsets"]
+data[8 + n + lo:8 + n + hi] = struct.pack("<f", -1000.0) * ((hi - lo) // 4)
+crc = 0
+for lo, hi in sorted(tuple(t["data_offsets"]) for k, t in meta.items() if k != "__metadata__"):
+    crc = zlib.crc32(bytes(data[8 + n + lo:8 + n + hi]), crc)
+meta["__metadata__"]["crc32"] = "%08x" % crc
+h = json.dumps(meta).encode()
+h += b" " * ((8 - len(h) % 8) % 8)
+open(sys.argv[2], "wb").write(struct.pack("<Q", len(h)) + h + bytes(data[8 + n:]))
+PY
+set +e
+ranks 2 "$ins" compare --data "$tmp/toy" --models "e=$tmp/empty.safetensors" --res 16 --out "$tmp/none" 2>"$tmp/err-e"
+rc=$?
+set -e
+[ $rc != 0 ] && [ "$(grep -c "no surface in the dataset's box" "$tmp/err-e")" = 1 ] && [ ! -e "$tmp/none" ] ||
+  fail "an empty model on 2 ranks: exit $rc: $(cat "$tmp/err-e")"
+echo "mpi_compare: scans, and an empty model refused, on 2 ranks"
 
 # frame 3 unreadable: on rank 1 of 2 (the 4th listed frame), not on the contact sheet
 echo "ply broken" >"$tmp/toy/frames/000003.ply"
