@@ -53,9 +53,10 @@ static const char *help =
     "                           rows) and vat.glb (layout in its extras) that plays them\n"
     "                 ply:      folder of frame_000000.ply ...\n"
     "                 rig-glb:  one .glb: the canonical mesh as a glTF skin on the model's rest\n"
-    "                           skeleton (JOINTS_0/WEIGHTS_0: the LBS network's 4 largest weights\n"
-    "                           at the rest pose's code, refitted to its full skinning over the\n"
-    "                           poses), any motion as joint rotations (and the root's\n"
+    "                           skeleton (JOINTS_0/WEIGHTS_0: of the LBS network's 8 largest weights\n"
+    "                           at the rest pose's code, the 4 whose skinning, refitted, best\n"
+    "                           reproduces its full skinning over the motion's, the --data and\n"
+    "                           random poses), any motion as joint rotations (and the root's\n"
     "                           translation), and the PINs' pose correctives as morph targets\n"
     "                           with per-frame weights. --motion is optional here (without it:\n"
     "                           no animation; correctives, if any, at weight 0)\n"
@@ -213,9 +214,10 @@ static int export_rig(const rig_args *a)
     int nfit = 0;
     ins_texprop_motion_options mopt = {.data_dir = a->data, .num_frames = (int)a->frames, .seed = (uint64_t)a->seed};
     if (!rc && a->motion && (s = ins_texprop_motion_open(&mo, m, a->motion, &mopt))) rc = cli_status_error("export", s);
-    if (!rc && a->correctives > 0) {
-        /* the poses the correctives are fitted on besides the motion's: the training poses
-         * (--data) and random ones; and random ones they are not fitted on, to measure */
+    if (!rc) {
+        /* the poses the skin weights and correctives are fitted on besides the motion's: the
+         * training poses (--data) and random ones; and random ones they are not fitted on,
+         * to measure */
         ins_texprop_motion_options fo = {.data_dir = a->data, .num_frames = 120, .seed = (uint64_t)a->seed + 1};
         if (a->data && !ins_texprop_motion_open(&fit[nfit], m, "data", &(ins_texprop_motion_options){.data_dir = a->data}))
             nfit++;

@@ -1,6 +1,6 @@
 # ins_texprop: the canonical mesh reposed per frame, motions, export to files, and the
 # browser viewer (README.md).
-add_library(ins_texprop STATIC texprop.c motion.c export.c rig.c viewer.c)
+add_library(ins_texprop STATIC texprop.c motion.c export.c rig.c rig_weights.c viewer.c)
 target_include_directories(ins_texprop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(ins_texprop PUBLIC ins ins_io PRIVATE ins_synth ins_train ins::openmp ins::jansson m)
 # three.js for --viewer: `npm ci --prefix tools/viewer` (scripts/install-deps.sh) puts it here.

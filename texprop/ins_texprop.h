@@ -190,13 +190,14 @@ typedef struct ins_texprop_rig_options { /* all zero: defaults */
     int max_targets;         /* correctives: at most this many morph targets; 0: none */
     double target_bound;     /* the RMS vertex error (model units) the targets must reach on
                                 the fit poses; the fewest targets that do are kept; 0: 5e-4 */
-    /* Poses the correctives are fitted on besides the exported motion's (training and
-     * random poses), and held-out poses the errors are also measured on; NULL: none. */
+    /* Poses the skin weights and correctives are fitted on besides the exported motion's
+     * (training and random poses), and held-out poses the errors are also measured on;
+     * NULL: none. */
     const ins_texprop_motion *const *fit;
     int num_fit;
     const ins_texprop_motion *unseen;
     int max_fit_poses;       /* the fit set is subsampled evenly to at most this; 0: 256 */
-    int plain_weights;       /* nonzero: the top-4 weights only renormalised, not refitted */
+    int plain_weights;       /* nonzero: the top-4 weights only renormalised, not fitted */
     const char *viewer_three_dir; /* not NULL: also the viewer beside the .glb */
     void (*progress)(void *ctx, int done, int total);
     void *progress_ctx;
@@ -226,9 +227,10 @@ void ins_texprop_rig_report_free(ins_texprop_rig_report *r);
 
 /* Writes the canonical mesh as a skinned glTF rig to the .glb `path` (ins_io_rig_glb_write):
  * joints the model's rest skeleton, named from `motion` when it has names, skin weights
- * ins_texprop_rig_weights' joints with their 4 weights refitted per vertex (least squares,
- * sum 1, >= 0) so the 4-joint skinning best reproduces the full network's over up to 64 of
- * the motion's and fit poses (unless opt->plain_weights or there are no poses), and with a motion (may be NULL) its frames as joint rotations
+ * per vertex the 4 of the network's 8 largest, and their weights (least squares, sum 1,
+ * >= 0), whose 4-joint skinning best reproduces the full network's over up to 64 of the
+ * motion's frames and 64 of the fit poses (unless opt->plain_weights or there are no
+ * poses: then ins_texprop_rig_weights'), and with a motion (may be NULL) its frames as joint rotations
  * (and the root's translation, and any joint's whose offset changes) plus the correctives'
  * per-frame weights. Correctives (opt->max_targets > 0): bind-space residuals of the INS
  * repose minus the rig's skinning over the fit poses, their leading principal directions

@@ -14,10 +14,9 @@
 #define DEFAULT_TARGET_BOUND 5e-4
 /* A non-root joint's offset from its parent animated only when it moves more than this. */
 #define OFFSET_TOLERANCE 1e-5
-/* Poses the 4 weights are refitted over (a 4 x 4 system per vertex each). */
-#define REFINE_POSES 64
-/* Its pull towards the renormalised weights, relative to the mean squared joint motion. */
-#define RIDGE 1e-8
+/* Poses the 4 influences are fitted over: the motion's, and the fit motions'. */
+#define FIT_POSES_MOTION 64
+#define FIT_POSES_OTHER 64
 
 /* The LBS network's weights [nv, J] at the canonical vertices, at the rest pose's code (the
  * pose the canonical mesh was extracted in); *out is the caller's to free. */
@@ -342,118 +341,30 @@ static ins_status fit_correctives(rig_ctx *c, const ins_texprop_motion *motion, 
     return s;
 }
 
-/* ---- the 4 weights refitted to the full network ------------------------------------------ */
+/* ---- the 4 influences fitted to the full network ---------------------------------------- */
 
-/* Solves the (n+1) x (n+1) system A x = b in place (Gaussian elimination, partial
- * pivoting); 0 when singular. */
-static int solve(double *A, double *b, int n)
+/* The poses the skin weights are fitted on: up to FIT_POSES_MOTION of the motion's frames
+ * and FIT_POSES_OTHER of the fit motions' (random and training poses, so the weights hold
+ * beyond the exported clip), as bones [P, J, 12] (malloc'd, *P their number). */
+static ins_status weight_fit_bones(const ins_texprop_motion *motion, const ins_texprop_rig_options *opt, int J,
+                                   float **out, int *P)
 {
-    for (int c = 0; c < n; c++) {
-        int p = c;
-        for (int r = c + 1; r < n; r++)
-            if (fabs(A[r * n + c]) > fabs(A[p * n + c])) p = r;
-        if (!(fabs(A[p * n + c]) > 1e-14)) return 0;
-        if (p != c) {
-            for (int k = 0; k < n; k++) {
-                double t = A[c * n + k];
-                A[c * n + k] = A[p * n + k], A[p * n + k] = t;
-            }
-            double t = b[c];
-            b[c] = b[p], b[p] = t;
-        }
-        for (int r = c + 1; r < n; r++) {
-            double f = A[r * n + c] / A[c * n + c];
-            for (int k = c; k < n; k++) A[r * n + k] -= f * A[c * n + k];
-            b[r] -= f * b[c];
-        }
+    static const ins_texprop_rig_options none = {0};
+    int Pm = 0, Po = 0;
+    *out = NULL, *P = 0;
+    pose_ref *pm = collect_poses(motion, &none, FIT_POSES_MOTION, &Pm);
+    pose_ref *po = collect_poses(NULL, opt, FIT_POSES_OTHER, &Po);
+    float *bones = Pm + Po > 0 ? malloc(sizeof *bones * 12 * (size_t)J * (size_t)(Pm + Po)) : NULL;
+    ins_status s = (Pm && !pm) || (Po && !po) || (Pm + Po > 0 && !bones)
+                       ? ins_fail(INS_ERR_NOMEM, "out of memory for the skin weights' poses")
+                       : INS_OK;
+    for (int p = 0; !s && p < Pm + Po; p++) {
+        const pose_ref *r = p < Pm ? &pm[p] : &po[p - Pm];
+        s = ins_texprop_motion_bones(r->mo, r->frame, bones + (size_t)12 * J * p);
     }
-    for (int c = n - 1; c >= 0; c--) {
-        for (int k = c + 1; k < n; k++) b[c] -= A[c * n + k] * b[k];
-        b[c] /= A[c * n + c];
-    }
-    return 1;
-}
-
-/* The top-4 weights renormalised drop the rest of the network's weight, a few percent at
- * some vertices, which moves them millimetres in a pose. Refit each vertex's 4 weights
- * (same joints, sum 1) by least squares so that its 4-joint skinning best reproduces the
- * full network's skinning (all J weights) over `poses`; kept where every weight stays
- * >= 0 and the fit is no worse, else the renormalised ones stay. full: [V, J]. */
-static ins_status refine_weights(rig_ctx *c, const ins_real *full, int J, const pose_ref *poses, int P, float *weights)
-{
-    size_t V = c->V;
-    double *M = calloc(V * 16, sizeof *M), *rhs = calloc(V * 4, sizeof *rhs), *base = calloc(V, sizeof *base);
-    if (!M || !rhs || !base) {
-        free(M), free(rhs), free(base);
-        return ins_fail(INS_ERR_NOMEM, "out of memory");
-    }
-    float bones[INS_MAX_BONES * 12];
-    ins_status s = INS_OK;
-    for (int p = 0; !s && p < P; p++) {
-        if ((s = ins_texprop_motion_bones(poses[p].mo, poses[p].frame, bones))) break;
-#pragma omp parallel for schedule(static)
-        for (long v = 0; v < (long)V; v++) {
-            const float *x = c->mesh->positions + 3 * v;
-            double y[4][3], t[3] = {0, 0, 0};
-            for (int j = 0; j < J; j++) {
-                double w = full[(size_t)J * v + j];
-                const float *B = bones + 12 * j;
-                for (int a = 0; a < 3; a++) t[a] += w * (B[4 * a] * x[0] + B[4 * a + 1] * x[1] + B[4 * a + 2] * x[2] + B[4 * a + 3]);
-            }
-            for (int k = 0; k < 4; k++) {
-                const float *B = bones + 12 * c->joints[4 * v + k];
-                for (int a = 0; a < 3; a++) y[k][a] = B[4 * a] * x[0] + B[4 * a + 1] * x[1] + B[4 * a + 2] * x[2] + B[4 * a + 3];
-            }
-            for (int k = 0; k < 4; k++) {
-                for (int l = 0; l < 4; l++) M[16 * v + 4 * k + l] += y[k][0] * y[l][0] + y[k][1] * y[l][1] + y[k][2] * y[l][2];
-                rhs[4 * v + k] += y[k][0] * t[0] + y[k][1] * t[1] + y[k][2] * t[2];
-            }
-            base[v] += t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
-        }
-    }
-    for (size_t v = 0; !s && v < V; v++) {
-        const double *Mv = M + 16 * v, *bv = rhs + 4 * v;
-        double A0[25] = {0}, b0[5], A[25], b[5], cost_old = base[v], cost_new = base[v];
-        /* a pull towards the renormalised weights: joints that barely move in the poses
-         * leave the plain fit undetermined */
-        double ridge = RIDGE * (Mv[0] + Mv[5] + Mv[10] + Mv[15]) / 4;
-        for (int k = 0; k < 4; k++) {
-            for (int l = 0; l < 4; l++) A0[5 * k + l] = Mv[4 * k + l];
-            A0[5 * k + k] += ridge;
-            A0[5 * k + 4] = A0[20 + k] = 1; /* the Lagrange multiplier of sum w = 1 */
-            b0[k] = bv[k] + ridge * weights[4 * v + k];
-        }
-        b0[4] = 1;
-        /* w >= 0 by an active set: a joint whose weight comes out negative is fixed at 0 */
-        int fixed[4] = {0, 0, 0, 0}, ok = 0;
-        for (int round = 0; round < 4 && !ok; round++) {
-            memcpy(A, A0, sizeof A), memcpy(b, b0, sizeof b);
-            for (int k = 0; k < 4; k++)
-                if (fixed[k]) {
-                    for (int l = 0; l < 5; l++) A[5 * k + l] = A[5 * l + k] = 0;
-                    A[5 * k + k] = 1, b[k] = 0;
-                }
-            if (!solve(A, b, 5)) break;
-            int worst = -1;
-            for (int k = 0; k < 4; k++)
-                if (!fixed[k] && (b[k] < 0 || !isfinite(b[k])) && (worst < 0 || b[k] < b[worst])) worst = k;
-            if (worst < 0) ok = 1;
-            else fixed[worst] = 1;
-        }
-        if (!ok) continue;
-        const float *w = weights + 4 * v;
-        for (int k = 0; k < 4; k++) {
-            cost_old -= 2 * w[k] * bv[k], cost_new -= 2 * b[k] * bv[k];
-            for (int l = 0; l < 4; l++) cost_old += w[k] * Mv[4 * k + l] * w[l], cost_new += b[k] * Mv[4 * k + l] * b[l];
-        }
-        if (cost_new > cost_old) continue;
-        float f[4], fs = 0;
-        for (int k = 0; k < 4; k++) f[k] = (float)b[k], fs += f[k];
-        f[0] += 1.0f - fs;
-        if (f[0] < 0) continue;
-        memcpy(weights + 4 * v, f, sizeof f);
-    }
-    free(M), free(rhs), free(base);
+    free(pm), free(po);
+    if (s) free(bones);
+    else *out = bones, *P = Pm + Po;
     return s;
 }
 
@@ -550,15 +461,15 @@ ins_status ins_texprop_rig_export(const char *path, const ins_model *m, const in
                        ? INS_OK
                        : ins_fail(INS_ERR_NOMEM, "out of memory for the rig");
     if (!s) s = ins_texprop_create(&c.tp, m, mesh->positions, V, mesh->faces, mesh->num_faces);
-    ins_real *full = NULL; /* the network's weights, once: the top 4 and their refit */
+    ins_real *full = NULL; /* the network's weights, once: the top 4 and the fit */
     if (!s) s = full_skin_weights(m, mesh->positions, V, &full);
     if (!s) top4_weights(full, J, V, joints, weights);
     if (!s && !opt->plain_weights) {
+        float *fit_bones;
         int P;
-        pose_ref *poses = collect_poses(motion, opt, REFINE_POSES, &P);
-        if (P > 0 && !poses) s = ins_fail(INS_ERR_NOMEM, "out of memory for the skin weights");
-        if (!s && P > 0) s = refine_weights(&c, full, J, poses, P, weights);
-        free(poses);
+        s = weight_fit_bones(motion, opt, J, &fit_bones, &P);
+        if (!s && P > 0) s = ins_texprop_rig_fit_weights(mesh->positions, V, full, J, fit_bones, P, joints, weights);
+        free(fit_bones);
     }
     free(full);
     for (size_t i = 0; !s && i < 4 * V; i++) /* glTF: a slot of no weight names joint 0 */

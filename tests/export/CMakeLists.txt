@@ -16,3 +16,6 @@ set_tests_properties(cli_export_rig_viewer PROPERTIES TIMEOUT 600 SKIP_RETURN_CO
 add_test(NAME cli_export_rig_blender COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_blender.sh $<TARGET_FILE:ins_cli>
                                              $<TARGET_FILE:make_export_fixture>)
 set_tests_properties(cli_export_rig_blender PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+# Identity PINs on pure 4-bone LBS data: the rig within 1 mm of the INS repose on every frame.
+add_test(NAME cli_export_rig_lbs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_lbs.sh $<TARGET_FILE:ins_cli>)
+set_tests_properties(cli_export_rig_lbs PROPERTIES TIMEOUT 300)

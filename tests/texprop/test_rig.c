@@ -209,7 +209,7 @@ START_TEST(pure_lbs_rig_matches_the_repose_every_frame)
     fprintf(stderr, "pure LBS rig: worst frame mean %.4f mm, worst vertex %.4f mm from the INS repose over the kick\n",
             1000 * worst_mean, 1000 * worst);
     ck_assert_msg(worst_mean < 1.5e-4, "a frame's mean distance is %g", worst_mean);
-    ck_assert_msg(worst < 5e-3, "a vertex is %g from the INS repose", worst);
+    ck_assert_msg(worst < 1e-3, "a vertex is %g from the INS repose (1 mm at most)", worst);
 }
 END_TEST
 
