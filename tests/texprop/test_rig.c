@@ -7,6 +7,7 @@
 
 #include "export_fixture.h"
 #include "ins_texprop.h"
+#include "texprop_impl.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -113,6 +114,74 @@ START_TEST(weights_are_the_four_largest_renormalised)
         ck_assert_double_eq_tol(w[4 * v], full[J * v + jo[4 * v]] / top, 1e-5);
     }
     free(jo), free(w), free(xc), free(full);
+}
+END_TEST
+
+/* Squared error over the P poses of vertex v's 4-joint skinning against its full one. */
+static double vertex_error(const float *x, const ins_real *full, int J, const uint8_t *jo, const float *w,
+                           const float *bones, int P)
+{
+    double e = 0;
+    for (int p = 0; p < P; p++) {
+        double d[3] = {0, 0, 0};
+        for (int j = 0; j < J; j++) {
+            const float *B = bones + 12 * ((size_t)J * p + j);
+            double c = full[j];
+            for (int k = 0; k < 4; k++) c -= jo[k] == j ? w[k] : 0;
+            for (int a = 0; a < 3; a++) d[a] += c * (B[4 * a] * x[0] + B[4 * a + 1] * x[1] + B[4 * a + 2] * x[2] + B[4 * a + 3]);
+        }
+        e += d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    }
+    return e;
+}
+
+/* The fixture's soft network (a few percent of weight past 4 joints at some vertices): the
+ * fitted influences are valid slots (distinct joints, weights >= 0 summing to 1, largest
+ * first), never worse than the 4 largest renormalised at any vertex, and much better at the
+ * worst one. */
+START_TEST(fitted_influences_beat_the_four_largest)
+{
+    size_t V = fx.mesh.num_vertices;
+    int J = ins_model_config(fx.model)->n_bones, P = 40;
+    ins_texprop_motion *kick = open_motion("kick", 20, 1), *rnd = open_motion("random", 20, 5);
+    float *bones = malloc(sizeof(float) * 12 * J * P);
+    for (int p = 0; p < P; p++)
+        ck_assert_int_eq(ins_texprop_motion_bones(p < 20 ? kick : rnd, p % 20, bones + (size_t)12 * J * p), INS_OK);
+    uint8_t *jo4 = malloc(4 * V), *jo = malloc(4 * V);
+    float *w4 = malloc(sizeof(float) * 4 * V), *w = malloc(sizeof(float) * 4 * V);
+    ins_real *xc = malloc(sizeof(ins_real) * 3 * V), *full = malloc(sizeof(ins_real) * J * V);
+    for (size_t i = 0; i < 3 * V; i++) xc[i] = fx.mesh.positions[i];
+    ck_assert_int_eq(ins_skin_weights(fx.model, NULL, xc, (int)V, full), INS_OK);
+    ck_assert_int_eq(ins_texprop_rig_weights(fx.model, fx.mesh.positions, V, jo4, w4), INS_OK);
+    memcpy(jo, jo4, 4 * V), memcpy(w, w4, sizeof(float) * 4 * V);
+    ck_assert_int_eq(ins_texprop_rig_fit_weights(fx.mesh.positions, V, full, J, bones, P, jo, w), INS_OK);
+    double worst4 = 0, worst = 0;
+    size_t changed = 0;
+    for (size_t v = 0; v < V; v++) {
+        double sum = 0;
+        for (int k = 0; k < 4; k++) {
+            ck_assert(w[4 * v + k] >= 0);
+            ck_assert_int_lt(jo[4 * v + k], J);
+            if (k) ck_assert(w[4 * v + k] <= w[4 * v + k - 1]);
+            for (int i = 0; i < k; i++) ck_assert_int_ne(jo[4 * v + k], jo[4 * v + i]);
+            sum += w[4 * v + k];
+        }
+        ck_assert_double_eq_tol(sum, 1, 1e-6);
+        const float *x = fx.mesh.positions + 3 * v;
+        double e4 = vertex_error(x, full + (size_t)J * v, J, jo4 + 4 * v, w4 + 4 * v, bones, P);
+        double e = vertex_error(x, full + (size_t)J * v, J, jo + 4 * v, w + 4 * v, bones, P);
+        /* within float rounding of the weights: a few micrometres RMS */
+        ck_assert_msg(e <= e4 * (1 + 1e-6) + 1e-11 * P, "vertex %zu: fitted %g, the 4 largest %g", v, e, e4);
+        worst4 = fmax(worst4, e4), worst = fmax(worst, e);
+        changed += memcmp(jo + 4 * v, jo4 + 4 * v, 4) != 0;
+    }
+    fprintf(stderr, "fitted influences: other joints at %zu of %zu vertices; worst RMS over the poses %.4f -> %.4f mm\n",
+            changed, V, 1000 * sqrt(worst4 / P), 1000 * sqrt(worst / P));
+    ck_assert_msg(worst4 > 1e-6 * P, "the 4 largest already fit (%g): the test proves nothing", worst4);
+    ck_assert_msg(worst < 0.25 * worst4, "the worst vertex: %g -> %g", worst4, worst);
+    ck_assert_uint_gt(changed, 0);
+    free(bones), free(jo4), free(jo), free(w4), free(w), free(xc), free(full);
+    ins_texprop_motion_free(kick), ins_texprop_motion_free(rnd);
 }
 END_TEST
 
@@ -282,6 +351,7 @@ int main(void)
     tcase_set_timeout(t, 300);
     tcase_add_test(t, rig_at_rest_is_the_canonical_mesh);
     tcase_add_test(t, weights_are_the_four_largest_renormalised);
+    tcase_add_test(t, fitted_influences_beat_the_four_largest);
     tcase_add_test(t, one_hot_lbs_rig_matches_the_repose_every_frame);
     tcase_add_test(t, pure_lbs_rig_matches_the_repose_every_frame);
     tcase_add_test(t, correctives_take_away_what_the_pins_add);
