@@ -222,7 +222,7 @@ static int export_rig(const rig_args *a)
         if (a->data && !ins_texprop_motion_open(&fit[nfit], m, "data", &(ins_texprop_motion_options){.data_dir = a->data}))
             nfit++;
         if (!ins_texprop_motion_open(&fit[nfit], m, "random", &fo)) nfit++;
-        else fprintf(stderr, "ins export: note: no random poses for the correctives (%s)\n", ins_last_error());
+        else fprintf(stderr, "ins export: note: no random poses to fit the skin weights and correctives on (%s)\n", ins_last_error());
     }
     if (!rc) {
         ins_texprop_motion_options uo = {.data_dir = a->data, .num_frames = 60, .seed = (uint64_t)a->seed + 1000};
