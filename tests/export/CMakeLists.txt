@@ -19,3 +19,6 @@ set_tests_properties(cli_export_rig_blender PROPERTIES TIMEOUT 600 SKIP_RETURN_C
 # Identity PINs on pure 4-bone LBS data: the rig within 1 mm of the INS repose on every frame.
 add_test(NAME cli_export_rig_lbs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_lbs.sh $<TARGET_FILE:ins_cli>)
 set_tests_properties(cli_export_rig_lbs PROPERTIES TIMEOUT 300)
+# Correctives on skirt/DQS data: the mean error drops to a quarter or less on the motion.
+add_test(NAME cli_export_rig_correctives COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_rig_correctives.sh $<TARGET_FILE:ins_cli>)
+set_tests_properties(cli_export_rig_correctives PROPERTIES TIMEOUT 300)
