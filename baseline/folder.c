@@ -33,28 +33,8 @@ static void remove_dir(const char *dir)
     rmdir(dir);
 }
 
-/* 1 when dir holds only regular files and folders of them, at any depth. */
-static int only_files(const char *dir)
-{
-    DIR *d = opendir(dir);
-    if (!d)
-        return 0;
-    struct dirent *e;
-    int ok = 1;
-    while (ok && (e = readdir(d))) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-            continue;
-        char p[4096];
-        struct stat st;
-        snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
-        ok = lstat(p, &st) == 0 && (S_ISREG(st.st_mode) || (S_ISDIR(st.st_mode) && only_files(p)));
-    }
-    closedir(d);
-    return ok;
-}
-
 /* 1 when dir holds only regular files named with an allowed prefix, or folders so named
- * that hold only files and folders. */
+ * that hold only files and folders (any name: the empty prefix), at any depth. */
 static int only_allowed(const char *dir, const char *const *allowed, int n)
 {
     DIR *d = opendir(dir);
@@ -71,7 +51,8 @@ static int only_allowed(const char *dir, const char *const *allowed, int n)
         char p[4096];
         struct stat st;
         snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
-        ok = match && lstat(p, &st) == 0 && (S_ISREG(st.st_mode) || (S_ISDIR(st.st_mode) && only_files(p)));
+        static const char *const any[] = {""};
+        ok = match && lstat(p, &st) == 0 && (S_ISREG(st.st_mode) || (S_ISDIR(st.st_mode) && only_allowed(p, any, 1)));
     }
     closedir(d);
     return ok;
@@ -165,4 +146,24 @@ void ins_baseline_folder_abort(ins_baseline_folder *f)
     free(f->path);
     free(f->temp_path);
     memset(f, 0, sizeof *f);
+}
+
+ins_status ins_baseline_folder_share(ins_baseline_folder *f, const char *path)
+{
+    char temp[4200] = "";
+    int root = ins_get_comm()->rank == 0;
+    if (root) snprintf(temp, sizeof temp, "%s", f->temp_path);
+    ins_comm_from_root(temp, sizeof temp);
+    if (root) return INS_OK;
+    if (!(f->temp_path = strdup(temp)) || !(f->path = strdup(path))) {
+        ins_baseline_folder_release(f);
+        return ins_fail(INS_ERR_NOMEM, "out of memory");
+    }
+    return INS_OK;
+}
+
+void ins_baseline_folder_release(ins_baseline_folder *f)
+{
+    free(f->temp_path), free(f->path);
+    f->temp_path = f->path = NULL;
 }

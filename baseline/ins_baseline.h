@@ -142,6 +142,11 @@ int ins_baseline_folder_file(const ins_baseline_folder *f, const char *name, cha
 ins_status ins_baseline_folder_commit(ins_baseline_folder *f);
 /* Removes the temporary folder with everything in it and frees f; a zeroed f is a no-op. */
 void ins_baseline_folder_abort(ins_baseline_folder *f);
+/* Several ranks (ins_get_comm()): rank 0 began f; the others learn its temporary folder, so
+ * a file made on any rank can go there. Every rank calls it. */
+ins_status ins_baseline_folder_share(ins_baseline_folder *f, const char *path);
+/* A rank other than 0 lets go of a shared folder: rank 0 alone commits or aborts it. */
+void ins_baseline_folder_release(ins_baseline_folder *f);
 
 #ifdef __cplusplus
 }

@@ -208,39 +208,37 @@ typedef struct {
     int row;
 } sheet_row;
 
-/* report.html's player: method row - 1's mesh of this frame into its file and, with the
- * first method's, the ground truth's, so whoever computes a frame writes its files. */
-static ins_status player_frame(const compare_ctx *cc, int row, int frame, const ins_metrics_frame_mesh *fm)
+/* report.html's player: method row - 1's mesh of this frame (`colors`, as the sheet's) into
+ * its file and, with the first method's, the ground truth's, so whoever computes a frame
+ * writes its files. */
+static ins_status player_frame(const compare_ctx *cc, int row, int frame, const ins_metrics_frame_mesh *fm,
+                               const float *colors)
 {
-    if (!cc->player) return INS_OK;
     ins_status s = INS_OK;
-    float *colors = NULL;
     if (row == 1) {
         ins_io_mesh gt = {0};
-        if (!(s = ground_truth_read(cc, frame, &gt, &colors)))
-            s = compare_player_frame(cc->player, 0, frame, gt.positions, colors, gt.num_vertices, gt.faces, gt.num_faces);
+        float *gt_colors = NULL;
+        if (!(s = ground_truth_read(cc, frame, &gt, &gt_colors)))
+            s = compare_player_frame(cc->player, 0, frame, gt.positions, gt_colors, gt.num_vertices, gt.faces,
+                                     gt.num_faces);
         ins_io_mesh_free(&gt);
-        free(colors);
+        free(gt_colors);
     }
     if (s || fm->num_faces == 0) return s; /* no surface: no file, an empty viewport */
-    if (!(colors = malloc(sizeof(float) * 3 * fm->num_vertices))) return ins_fail(INS_ERR_NOMEM, "out of memory");
-    colors_of(cc, fm->canonical, fm->num_vertices, colors);
-    s = compare_player_frame(cc->player, row, frame, fm->posed, colors, fm->num_vertices, fm->faces, fm->num_faces);
-    free(colors);
-    return s;
+    return compare_player_frame(cc->player, row, frame, fm->posed, colors, fm->num_vertices, fm->faces, fm->num_faces);
 }
 
 static ins_status sheet_method_frame(void *ctx, int frame, const ins_metrics_frame_mesh *fm)
 {
     sheet_row *sr = ctx;
     int col = sheet_column(sr->sh, frame);
-    ins_status ps = player_frame(sr->cc, sr->row, frame, fm);
-    if (ps) return ps;
-    if (col < 0 || fm->num_faces == 0) return INS_OK;
-    float *colors = malloc(sizeof(float) * 3 * fm->num_vertices);
+    if (!sr->cc->player && (col < 0 || fm->num_faces == 0)) return INS_OK;
+    float *colors = malloc(sizeof(float) * 3 * (fm->num_vertices ? fm->num_vertices : 1));
     if (!colors) return ins_fail(INS_ERR_NOMEM, "out of memory");
     colors_of(sr->cc, fm->canonical, fm->num_vertices, colors);
-    ins_status s = sheet_draw(sr->sh, sr->row, col, fm->posed, colors, fm->num_vertices, fm->faces, fm->num_faces);
+    ins_status s = sr->cc->player ? player_frame(sr->cc, sr->row, frame, fm, colors) : INS_OK;
+    if (!s && col >= 0 && fm->num_faces)
+        s = sheet_draw(sr->sh, sr->row, col, fm->posed, colors, fm->num_vertices, fm->faces, fm->num_faces);
     free(colors);
     return s;
 }
@@ -474,21 +472,26 @@ static void method_free(method *me)
     ins_model_free(me->m);
 }
 
+/* Opens report.html's player in the output being built. Returns an exit status. */
+static int player_open(compare_ctx *cc, const ins_baseline_folder *folder, const method *ms, int nm)
+{
+    const char *names[MAX_METHODS];
+    for (int i = 0; i < nm; i++) names[i] = ms[i].name;
+    ins_status s = compare_player_create(&cc->player, folder->temp_path, names, nm, cc->fl, cc->nf, ins_dataset_fps(cc->d));
+    return s ? cli_status_error("compare", s) : 0;
+}
+
 /* report.html's player in the output being built. Without three.js (checked now, not after
  * the work) report.html is written without it, with a warning. Returns an exit status. */
 static int player_begin(compare_ctx *cc, const ins_baseline_folder *folder, const method *ms, int nm)
 {
     const char *three = ins_texprop_viewer_three_dir();
     if (!three || access(three, R_OK) != 0) {
-        if (ins_get_comm()->rank == 0)
-            fprintf(stderr, "ins compare: warning: no three.js (%s): report.html without its player (run 'npm ci --prefix "
+        fprintf(stderr, "ins compare: warning: no three.js (%s): report.html without its player (run 'npm ci --prefix "
                         "tools/viewer' or set INS_THREE_DIR; --no-player silences this)\n", three ? three : "none built in");
         return 0;
     }
-    const char *names[MAX_METHODS];
-    for (int i = 0; i < nm; i++) names[i] = ms[i].name;
-    ins_status s = compare_player_create(&cc->player, folder->temp_path, names, nm, cc->fl, cc->nf, ins_dataset_fps(cc->d));
-    return s ? cli_status_error("compare", s) : 0;
+    return player_open(cc, folder, ms, nm);
 }
 
 /* An error every rank has, with the same message (a collective's): rank 0 says it. */
@@ -601,19 +604,21 @@ int cmd_compare(int argc, char **argv)
                                           "player", "three"};
     if (!rc && root && (s = ins_baseline_folder_begin(&folder, out, allowed, 9))) rc = cli_status_error("compare", s);
     /* every rank knows rank 0's temporary folder: a per-frame file made on any rank can go there */
-    if ((rc = cli_ranks_agree(rc)) == 0 && ranks > 1) {
-        char temp[4200] = "";
-        if (root) snprintf(temp, sizeof temp, "%s", folder.temp_path);
-        ins_comm_from_root(temp, sizeof temp);
-        if (!root && (!(folder.temp_path = strdup(temp)) || !(folder.path = strdup(out))))
-            rc = cli_status_error("compare", ins_fail(INS_ERR_NOMEM, "out of memory"));
-        rc = cli_ranks_agree(rc);
-    }
-    /* report.html's player: rank 0 makes its folders first, then every rank opens it to
-     * write the frames it makes */
+    if ((rc = cli_ranks_agree(rc)) == 0 && ranks > 1 && (s = ins_baseline_folder_share(&folder, out)))
+        rc = cli_status_error("compare", s);
+    rc = cli_ranks_agree(rc);
+    /* report.html's player: rank 0 decides whether there is one (three.js where it runs)
+     * and makes its folders, then the other ranks open it to write the frames they make */
     if (!rc && player) {
-        rc = root ? player_begin(&cc, &folder, ms, nm) : 0;
-        if (ranks > 1 && !(rc = cli_ranks_agree(rc))) rc = cli_ranks_agree(root ? 0 : player_begin(&cc, &folder, ms, nm));
+        int have = 0;
+        if (root) {
+            rc = player_begin(&cc, &folder, ms, nm);
+            have = cc.player != NULL;
+        }
+        if (ranks > 1 && !(rc = cli_ranks_agree(rc))) {
+            ins_comm_from_root(&have, sizeof have);
+            rc = cli_ranks_agree(!root && have ? player_open(&cc, &folder, ms, nm) : 0);
+        }
     }
     /* Every measure, frame by frame (split over the ranks), each method's sheet row drawn
      * on the way by the ranks that made its frames. */
@@ -642,8 +647,8 @@ int cmd_compare(int argc, char **argv)
     if (root) {
         if (!rc && (s = ins_baseline_folder_commit(&folder))) rc = cli_status_error("compare", s);
         if (rc) ins_baseline_folder_abort(&folder);
-    } else { /* rank 0's folder: only rank 0 commits or removes it */
-        free(folder.temp_path), free(folder.path);
+    } else {
+        ins_baseline_folder_release(&folder);
     }
     rc = cli_ranks_agree(rc);
     if (!rc && root && json) {

@@ -160,13 +160,8 @@ int cmd_snarf_extract(int argc, char **argv)
     const ins_comm *comm = ins_get_comm();
     int me = comm->rank, P = comm->size;
     if (!rc && me == 0 && (s = ins_baseline_folder_begin(&folder, out, allowed, 1))) rc = cli_status_error("snarf-extract", s);
-    if ((rc = cli_ranks_agree(rc)) == 0 && P > 1) {
-        char temp[4200] = "";
-        if (me == 0) snprintf(temp, sizeof temp, "%s", folder.temp_path);
-        ins_comm_from_root(temp, sizeof temp);
-        if (me != 0 && (!(folder.temp_path = strdup(temp)) || !(folder.path = strdup(out))))
-            rc = cli_status_error("snarf-extract", ins_fail(INS_ERR_NOMEM, "out of memory"));
-    }
+    if ((rc = cli_ranks_agree(rc)) == 0 && P > 1 && (s = ins_baseline_folder_share(&folder, out)))
+        rc = cli_status_error("snarf-extract", s);
 
     int nf = mo ? ins_texprop_motion_num_frames(mo) : 0, J = m ? ins_model_config(m)->n_bones : 0;
     double t0 = now_seconds(), vertex_sum = 0;
@@ -247,8 +242,8 @@ int cmd_snarf_extract(int argc, char **argv)
     if (me == 0) {
         if (!rc && (s = ins_baseline_folder_commit(&folder))) rc = cli_status_error("snarf-extract", s);
         if (rc) ins_baseline_folder_abort(&folder);
-    } else { /* rank 0's folder: only rank 0 commits or removes it */
-        free(folder.temp_path), free(folder.path);
+    } else {
+        ins_baseline_folder_release(&folder);
     }
     rc = cli_ranks_agree(rc);
     if (!rc && me == 0) {
