@@ -125,7 +125,8 @@ ins_status ins_baseline_canonical(const ins_model *m, const ins_pose *pose, cons
                                   size_t n, float *canonical, unsigned char *found)
 {
     assert(m && pose && (points || n == 0) && (canonical || n == 0));
-    int K = ins_model_config(m)->n_bones;
+    int K; /* candidates per point: one per skinning joint (ins_query's default inits) */
+    ins_model_skin_joints(m, &K);
     size_t cap = n < CANON_BATCH ? n : CANON_BATCH;
     if (cap == 0)
         return INS_OK;

@@ -1,5 +1,6 @@
 /* ins train --data DIR --preset NAME [--variant V] [--steps N] [--seed S] [--frames LIST]
- *           --out MODEL.safetensors [--resume] [--checkpoint-every N] [--progress] [--json] */
+ *           --out MODEL.safetensors [--resume] [--checkpoint-every N]
+ *           [--skin-joints all|auto|NAME,...] [--drop-joints NAME,...] [--progress] [--json] */
 #include "cli.h"
 
 #include <getopt.h>
@@ -17,7 +18,7 @@
 static const char *help =
     "usage: ins train --data DIR --preset tiny|small|paper [--variant V] [--steps N] [--seed S]\n"
     "                 [--frames LIST] --out MODEL.safetensors [--resume] [--checkpoint-every N]\n"
-    "                 [--progress] [--json]\n"
+    "                 [--skin-joints all|auto|NAME,...] [--drop-joints NAME,...] [--progress] [--json]\n"
     "Train an INS model (or a baseline variant) on a dataset (docs/DATASET.md).\n"
     "  --variant V           ins (default), snarf, snarf-nc, no-siren, no-lbsnet, no-pins\n"
     "  --steps N             total optimiser steps (default: tiny 300, small 3000, paper 100000)\n"
@@ -26,6 +27,13 @@ static const char *help =
     "  --resume              continue from MODEL.safetensors to --steps; the result is the same\n"
     "                        bits as a run that never stopped\n"
     "  --checkpoint-every N  steps between checkpoints (default 100)\n"
+    "  --skin-joints SET     the joints the learned skinning gives weight to: all (default),\n"
+    "                        auto (all but those no vertex of rest/skin.safetensors weights,\n"
+    "                        roots kept; all without skin weights) or NAME,NAME,...; the\n"
+    "                        others (end sites, helpers) move with their nearest skinning\n"
+    "                        ancestor and stay in poses, motions and exported rigs\n"
+    "  --drop-joints NAMES   leave these joints out of the skinning joints (after\n"
+    "                        --skin-joints); a root cannot be left out\n"
     "  --init-lbs-from-skin  start the LBS network from the dataset's rest skin weights\n"
     "                        (rest/skin.safetensors): a prior real scans do not have; off by\n"
     "                        default\n"
@@ -86,6 +94,21 @@ static int init_lbs_from_skin(ins_model *m, const ins_dataset *d, int progress)
     if (s) return cli_status_error("train", s);
     if (progress) fprintf(stderr, "  LBS network fitted to %d skin-weighted vertices (cross-entropy %.4f)\n", n, ce);
     return 0;
+}
+
+/* Which joints the skinning leaves out, on standard error. */
+static void report_skin_joints(const ins_dataset *d, const int *skin, int n_skin)
+{
+    int J = ins_dataset_num_bones(d), k = 0, shown = 0;
+    fprintf(stderr, "ins train: %d of %d joints are skinning joints; left out:", n_skin, J);
+    for (int j = 0; j < J; j++) {
+        if (k < n_skin && skin[k] == j) {
+            k++;
+            continue;
+        }
+        if (shown++ < 10) fprintf(stderr, " %s", ins_dataset_joint_name(d, j));
+    }
+    fprintf(stderr, shown > 10 ? " ...\n" : "\n");
 }
 
 /* The checkpoint must be for this dataset's skeleton and the variant asked for. */
@@ -165,10 +188,12 @@ int cmd_train(int argc, char **argv)
                                          {"eval-data", required_argument, 0, 'E'},
                                          {"eval-every", required_argument, 0, 'e'},
                                          {"eval-points", required_argument, 0, 'n'},
+                                         {"skin-joints", required_argument, 0, 'K'},
+                                         {"drop-joints", required_argument, 0, 'X'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     const char *data = NULL, *preset = NULL, *variant = NULL, *frames = NULL, *out = NULL;
-    const char *eval_data = NULL, *rule = NULL;
+    const char *eval_data = NULL, *rule = NULL, *skin_spec = NULL, *drop = NULL;
     long steps = -1, seed = 1, every = 100, boot = -1, eval_every = 100, eval_points = 20000, frame_points = 0;
     double time_limit = 0, surface_fraction = -1, lr_final = -1, lr_pins = -1;
     long warmup = -1;
@@ -226,6 +251,8 @@ int cmd_train(int argc, char **argv)
             if (!cli_parse_int(optarg, 100, 100000000, &frame_points)) return cli_usage_error("train", "--frame-points must be an integer of at least 100");
             break;
         case 'E': eval_data = optarg; break;
+        case 'K': skin_spec = optarg; break;
+        case 'X': drop = optarg; break;
         case 'e':
             if (!cli_parse_int(optarg, 1, 100000000, &eval_every)) return cli_usage_error("train", "--eval-every must be a positive integer");
             break;
@@ -258,8 +285,9 @@ int cmd_train(int argc, char **argv)
     if (!rc && resume && exists) {
         if ((s = ins_checkpoint_load(&m, out))) rc = cli_status_error("train", s);
         else rc = check_resumable(m, d, preset, variant, out);
-        if (!rc && (boot >= 0 || surface_fraction >= 0 || rule || lr_final >= 0 || lr_pins >= 0 || warmup >= 0))
-            rc = cli_usage_error("train", "--bootstrap-steps, --bootstrap-rule, --lr-decay, --lr-pins, --warmup-steps and --surface-fraction are fixed when a model is created, not on --resume");
+        if (!rc && (boot >= 0 || surface_fraction >= 0 || rule || lr_final >= 0 || lr_pins >= 0 || warmup >= 0 ||
+                    skin_spec || drop))
+            rc = cli_usage_error("train", "--bootstrap-steps, --bootstrap-rule, --lr-decay, --lr-pins, --warmup-steps, --surface-fraction, --skin-joints and --drop-joints are fixed when a model is created, not on --resume");
         if (!rc) p = ins_model_config(m)->preset;
     } else if (!rc) {
         ins_config cfg;
@@ -270,9 +298,13 @@ int cmd_train(int argc, char **argv)
         if (!rc && lr_pins >= 0) cfg.lr_pin = (float)lr_pins;
         if (!rc && warmup >= 0) cfg.warmup_steps = (int)warmup;
         if (!rc && surface_fraction >= 0) cfg.surface_fraction = (float)surface_fraction;
-        if (!rc && ((s = ins_model_create(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d), ins_dataset_parents(d))) ||
+        int skin[INS_MAX_BONES], n_skin = 0;
+        if (!rc && (s = ins_dataset_skin_joints(d, skin_spec, drop, skin, &n_skin))) rc = cli_status_error("train", s);
+        if (!rc && ((s = ins_model_create_skin(&m, &cfg, (uint64_t)seed, ins_dataset_rest_joints(d),
+                                               ins_dataset_parents(d), skin, n_skin)) ||
                     (s = ins_dataset_normalize_model(m, d))))
             rc = cli_status_error("train", s);
+        if (!rc && progress && n_skin < cfg.n_bones) report_skin_joints(d, skin, n_skin);
         else if (!rc && init_lbs) rc = init_lbs_from_skin(m, d, progress);
     }
     ins_dataset *ed = NULL;
@@ -309,11 +341,14 @@ int cmd_train(int argc, char **argv)
     }
     if (!rc && json && comm->rank == 0) {
         /* no step run (a checkpoint already at --steps): no loss to report */
-        json_t *o = json_pack("{sssIsIsosfsfsfsI}", "model", out, "step", (json_int_t)ins_model_step(m), "steps_run",
+        int n_skin;
+        ins_model_skin_joints(m, &n_skin);
+        json_t *o = json_pack("{sssIsIsosfsfsfsIsI}", "model", out, "step", (json_int_t)ins_model_step(m), "steps_run",
                               (json_int_t)rep.steps_done, "loss",
                               isfinite(rep.last_loss) ? json_real(rep.last_loss) : json_null(), "seconds",
                               rep.seconds, "train_seconds", rep.train_seconds, "no_root_fraction",
-                              rep.no_root_fraction, "ranks", (json_int_t)comm->size);
+                              rep.no_root_fraction, "ranks", (json_int_t)comm->size, "skin_joints",
+                              (json_int_t)n_skin);
         char *t = json_dumps(o, JSON_PRESERVE_ORDER);
         puts(t);
         free(t);

@@ -21,7 +21,7 @@ static void residuals(ins_real *g, ins_real *A, ins_arena *ar, const ins_real *P
     ins_arena_mark mk = ins_arena_save(ar);
     ins_lbs_acts acts;
     const ins_real *w = ins_lbs_weights(&acts, ar, P, l, q, m);
-    ins_lbs_blend(g, A, w, q, bones, m, l->n_bones);
+    ins_lbs_blend(g, A, w, q, bones, l->joint, m, l->n_bones);
     for (int i = 0; i < 3 * m; i++) g[i] -= target[i];
     ins_arena_restore(ar, mk);
 }

@@ -94,8 +94,13 @@ typedef struct {
     void *dst;
 } entry;
 
-/* Every tensor of a checkpoint, in file order. *n entries into a caller array. */
-static int list_entries(entry *e, ins_model *m, char (*names)[80])
+/* The skinning joints (ins_model_create_skin) came after ins-checkpoint-2 was first
+ * written: a checkpoint without this tensor has all joints. */
+#define SKIN_JOINTS "skeleton.skin_joints"
+
+/* Every tensor of a checkpoint, in file order. *n entries into a caller array; with_skin:
+ * the skinning joints' tensor too. */
+static int list_entries(entry *e, ins_model *m, char (*names)[80], int with_skin)
 {
     int k = 0;
     const char *prefix[3] = {"", "adam_m.", "adam_v."};
@@ -113,13 +118,16 @@ static int list_entries(entry *e, ins_model *m, char (*names)[80])
                      m->rest_joints};
     e[k++] = (entry){{"skeleton.parents", "I32", 1, {J}, m->parents, sizeof(int) * J}, m->parents};
     e[k++] = (entry){{"skeleton.normalization", "F32", 1, {4}, m->norm, sizeof m->norm}, m->norm};
+    if (with_skin)
+        e[k++] = (entry){{SKIN_JOINTS, "I32", 1, {m->n_skin}, m->skin_joint, sizeof(int) * m->n_skin},
+                         m->skin_joint};
     return k;
 }
 
 ins_status ins_checkpoint_save(const ins_model *mc, const char *path)
 {
     ins_model *m = (ins_model *)mc; /* entries point into it; nothing is written to it */
-    int cap = 3 * m->n_tensors + 3;
+    int cap = 3 * m->n_tensors + 4;
     entry *e = calloc(cap, sizeof *e);
     char(*names)[80] = calloc(cap, sizeof *names);
     ins_st_entry *st = calloc(cap, sizeof *st);
@@ -127,7 +135,7 @@ ins_status ins_checkpoint_save(const ins_model *mc, const char *path)
         free(e), free(names), free(st);
         return ins_fail(INS_ERR_NOMEM, "out of memory");
     }
-    int n = list_entries(e, m, names);
+    int n = list_entries(e, m, names, 1);
     uLong crc = crc32(0, Z_NULL, 0);
     for (int i = 0; i < n; i++) {
         st[i] = e[i].st;
@@ -172,14 +180,26 @@ static ins_status parse(ins_model **out, const ins_st_file *f, const char *path)
     ins_config cfg;
     ins_status s = config_from_json(&cfg, cfgs);
     if (s) return s;
+    /* the skinning joints' count sizes the LBS network: the model is made with that many
+       placeholders (the first K joints), their file values are read with the other tensors,
+       under the checksum, and checked after it */
+    ins_st_tensor sk;
+    int with_skin = ins_st_get(f, SKIN_JOINTS, &sk), n_skin = 0, first[INS_MAX_BONES];
+    /* (a config that cannot be built is refused as such below) */
+    if (with_skin && cfg.n_bones >= 1 && cfg.n_bones <= INS_MAX_BONES) {
+        if (strcmp(sk.dtype, "I32") || sk.ndim != 1 || sk.shape[0] < 1 || sk.shape[0] > cfg.n_bones)
+            return ins_fail(INS_ERR_FORMAT, "%s: tensor '%s' has the wrong dtype or shape", path, SKIN_JOINTS);
+        n_skin = (int)sk.shape[0];
+        for (int k = 0; k < n_skin; k++) first[k] = k;
+    }
     ins_model *m;
-    if ((s = ins_model_create(&m, &cfg, 0, NULL, NULL)))
+    if ((s = ins_model_create_skin(&m, &cfg, 0, NULL, NULL, n_skin ? first : NULL, n_skin)))
         return ins_fail(INS_ERR_FORMAT, "%s: checkpoint config is unusable: %s", path, ins_last_error());
-    int cap = 3 * m->n_tensors + 3;
+    int cap = 3 * m->n_tensors + 4;
     entry *e = calloc(cap, sizeof *e);
     char(*names)[80] = calloc(cap, sizeof *names);
     if (!e || !names) s = ins_fail(INS_ERR_NOMEM, "out of memory");
-    int n = s ? 0 : list_entries(e, m, names);
+    int n = s ? 0 : list_entries(e, m, names, with_skin);
     size_t total = 0;
     uLong crc = crc32(0, Z_NULL, 0);
     for (int i = 0; !s && i < n; i++) {
@@ -212,7 +232,7 @@ static ins_status parse(ins_model **out, const ins_st_file *f, const char *path)
     for (int j = 0; !s && j < 3 * m->cfg.n_bones; j++)
         if (!isfinite(m->rest_joints[j]))
             s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint rest joint %d is not finite (NaN or Inf)", path, j / 3);
-    if (!s && ins_skeleton_check(m->parents, m->cfg.n_bones))
+    if (!s && (ins_skeleton_check(m->parents, m->cfg.n_bones) || ins_model_skin_derive(m)))
         s = ins_fail(INS_ERR_FORMAT, "%s: checkpoint skeleton is broken: %s", path, ins_last_error());
     const char *reach = ins_st_meta(f, "reach");
     if (!s && reach) {

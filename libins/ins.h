@@ -133,6 +133,16 @@ typedef struct ins_model ins_model;
  * stored in checkpoints; NULL joints give all joints at the origin. */
 ins_status ins_model_create(ins_model **out, const ins_config *cfg, uint64_t seed,
                             const float *rest_joints, const int *parents);
+/* The same with a set of skinning joints (docs/DESIGN.md, "Skinning joints"): the joints
+ * the LBS network gives weight to, skin [n_skin] ascending distinct joint indices; NULL (or
+ * n_skin = J) is all of them. The LBS network has n_skin outputs (a softmax over the set),
+ * LBS blends only their transforms, the bootstrap gives a joint outside the set to its
+ * nearest ancestor in it, and root finding starts from them; the pose code, poses and the
+ * rest skeleton stay the whole skeleton's. Every root must be in the set (a joint outside
+ * needs an ancestor in it): INS_ERR_INVALID otherwise. Stored in checkpoints. */
+ins_status ins_model_create_skin(ins_model **out, const ins_config *cfg, uint64_t seed,
+                                 const float *rest_joints, const int *parents, const int *skin,
+                                 int n_skin);
 void ins_model_free(ins_model *m);
 
 const ins_config *ins_model_config(const ins_model *m);
@@ -156,6 +166,8 @@ void ins_model_normalization(const ins_model *m, float *center, float *scale);
 ins_status ins_model_set_reach(ins_model *m, float reach);
 float ins_model_reach(const ins_model *m);
 const int *ins_model_parents(const ins_model *m);       /* [J] */
+/* The skinning joints: [*n_skin] ascending joint indices (all J unless chosen). */
+const int *ins_model_skin_joints(const ins_model *m, int *n_skin);
 void ins_model_zero_grad(ins_model *m);
 /* Fill every weight (including the zero-initialised last layers of the PINs) with random
  * values of the given scale: used by tests to exercise non-identity PINs. */
@@ -192,7 +204,8 @@ void ins_pose_free(ins_pose *pose);
 typedef enum { INS_COMBINE_MAX = 0, INS_COMBINE_BLEND } ins_combine;
 
 typedef struct {          /* all zero: defaults */
-    const int *init_bones;  /* [n_init] bone indices for initial guesses; NULL: all bones */
+    const int *init_bones;  /* [n_init] joint indices for initial guesses, each a skinning
+                               joint; NULL: all skinning joints (ins_model_skin_joints) */
     int n_init;
     ins_combine combine;    /* MAX at evaluation, BLEND (SNARF's softmax of 5 p) in training */
     ins_real tol;           /* Broyden residual threshold; 0: 1e-5 */
@@ -234,7 +247,8 @@ ins_status ins_repose(const ins_model *m, const ins_pose *pose, const ins_real *
                       ins_real *xd);
 
 /* The learned skinning weights w(q) [n, J] at canonical points xc [n, 3], with
- * q = H_c^-1(x_c; z(pose)) (SPEC 1); pose NULL means the rest pose. Rows sum to 1. */
+ * q = H_c^-1(x_c; z(pose)) (SPEC 1); pose NULL means the rest pose. Rows sum to 1; a joint
+ * outside the skinning joints gets exactly 0 (columns are the whole skeleton's joints). */
 ins_status ins_skin_weights(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,
                             ins_real *w);
 
@@ -261,6 +275,9 @@ ins_status ins_loss_backward(ins_model *m, int n_frames, const ins_real *bones,
  *   with cfg.bootstrap_nearest, also INS_BOOTSTRAP_NEAREST_POINTS points around every bone
  *   (along it, offset by N(0, INS_BOOTSTRAP_NEAREST_SPREAD) in model units), each one-hot
  *   on the bone of the rest skeleton nearest to it (the rule of no-lbsnet), in the same MSE.
+ * With skinning joints chosen (ins_model_create_skin), "bones" are those of the skinning
+ * skeleton (each skinning joint's parent its nearest skinning ancestor), and a joint outside
+ * the set counts as its nearest skinning ancestor in the joint targets.
  * bones: [F, J, 3, 4]; seed: the jitter. *loss_occ, *loss_weights: the two unweighted losses
  * (either may be NULL). Deterministic. */
 #define INS_BOOTSTRAP_OCC_WEIGHT 1.0
@@ -283,7 +300,8 @@ ins_real *ins_model_adam_m(ins_model *m);
 ins_real *ins_model_adam_v(ins_model *m);
 
 /* Initialise the LBS network from known skin weights: fit w(q) to weights [n, J] (rows
- * normalised here) at rest-pose points [n, 3] by cross-entropy, with `steps` full-batch
+ * normalised here; a joint outside the skinning joints adds its weight to its nearest
+ * ancestor in them) at rest-pose points [n, 3] by cross-entropy, with `steps` full-batch
  * Adam steps of learning rate lr on the LBS network alone. *loss: the final mean
  * cross-entropy. Since the PINs start as the identity, rest space is q space then. */
 ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *weights, int n,

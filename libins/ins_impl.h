@@ -167,13 +167,16 @@ void ins_pin_backward(ins_real *dx, ins_real *G, ins_real *dz, const ins_real *d
                       const ins_pin *pin, const ins_real *z, int n);
 
 /* LBS network and skinning (lbs.c). */
+/* Its bones are the skinning joints (ins_model_create_skin), K of them: bone b moves as
+ * the pose's transform of skeleton joint joint[b]. */
 typedef struct {
-    int n_bones;
+    int n_bones;            /* K */
     int rigid;              /* no network: one-hot nearest bone of the rest skeleton */
-    ins_mlp net;            /* q -> J logits */
+    ins_mlp net;            /* q -> K logits */
     ins_real scale;         /* softmax scale */
-    const float *rest_joints; /* [J,3] (rigid) */
-    const int *parents;       /* [J] (rigid) */
+    const int *joint;         /* [K] the skeleton joint of each bone */
+    const float *rest_joints; /* [K,3] the skinning skeleton's rest joints (rigid) */
+    const int *parents;       /* [K] its parents, -1 for a root (rigid) */
 } ins_lbs;
 
 /* The bone of the skeleton (joints [J,3], parents [J]) nearest to q: bone b owns its joint
@@ -182,15 +185,16 @@ int ins_nearest_bone(const float *joints, const int *parents, int J, const ins_r
 
 typedef struct {
     ins_mlp_acts net;
-    ins_real *w;            /* [n, J] skinning weights */
+    ins_real *w;            /* [n, K] skinning weights */
 } ins_lbs_acts;
 
-/* Skinning weights w(q) [n,J] (inside acts). */
+/* Skinning weights w(q) [n,K] (inside acts). */
 const ins_real *ins_lbs_weights(ins_lbs_acts *acts, ins_arena *ar, const ins_real *P,
                                 const ins_lbs *l, const ins_real *q, int n);
-/* xp[n,3] = sum_b w_b B_b q; also A[n,9] = sum_b w_b R_b if A != NULL. */
+/* xp[n,3] = sum_b w_b B_joint[b] q; also A[n,9] = sum_b w_b R_joint[b] if A != NULL.
+ * bones: the pose's, [J][12] by skeleton joint; w [n,K]. */
 void ins_lbs_blend(ins_real *xp, ins_real *A, const ins_real *w, const ins_real *q,
-                   const ins_real (*bones)[12], int n, int J);
+                   const ins_real (*bones)[12], const int *joint, int n, int K);
 /* Full Jacobian d LBS / d q [n,9] (row-major 3x3) at q, including the weights' change. */
 void ins_lbs_jacobian(ins_real *Jac, const ins_lbs_acts *acts, ins_arena *ar,
                       const ins_real *P, const ins_lbs *l, const ins_real *q,
@@ -237,7 +241,19 @@ struct ins_model {
     float reach;   /* ins_model_set_reach; 0: unknown */
     double progress; /* ins_model_set_progress */
     float model_joints[INS_MAX_BONES * 3]; /* rest joints in model coordinates */
+    /* the skinning joints (ins_model_create_skin): the LBS network's K bones */
+    int n_skin;                          /* K */
+    int skin_joint[INS_MAX_BONES];       /* [K] ascending skeleton joints */
+    int skin_of[INS_MAX_BONES];          /* [J] bone of a joint's nearest skinning ancestor
+                                            (itself when it is one) */
+    int skin_parents[INS_MAX_BONES];     /* [K] the skinning skeleton's parent bones */
+    float skin_model_joints[INS_MAX_BONES * 3]; /* [K,3] their model_joints */
 };
+
+/* Checks skin_joint (ascending joint indices) and derives skin_of and skin_parents from it
+ * and the parents; INS_ERR_INVALID for a bad index or a joint with no skinning ancestor (a
+ * root left out). */
+ins_status ins_model_skin_derive(ins_model *m);
 
 int ins_model_uses_pose_code(const ins_model *m);
 /* The rest pose (every bone the identity), prepared: for calls whose pose is NULL. */

@@ -1,6 +1,7 @@
 /* Linear blend skinning with learned weights: w(q) = softmax(scale * MLP(q)) over the bones,
- * LBS(q) = sum_b w_b(q) B_b q. The rigid variant (no LBS network) gives each point wholly
- * to the nearest bone of the rest skeleton. */
+ * LBS(q) = sum_b w_b(q) B_b q. The bones are the skinning joints (all joints unless chosen),
+ * each moving with its skeleton joint's transform. The rigid variant (no LBS network) gives
+ * each point wholly to the nearest bone of the rest skinning skeleton. */
 #include "ins_impl.h"
 
 #include <string.h>
@@ -76,14 +77,14 @@ const ins_real *ins_lbs_weights(ins_lbs_acts *acts, ins_arena *ar, const ins_rea
 }
 
 void ins_lbs_blend(ins_real *xp, ins_real *A, const ins_real *w, const ins_real *q,
-                   const ins_real (*bones)[12], int n, int J)
+                   const ins_real (*bones)[12], const int *joint, int n, int K)
 {
     for (int r = 0; r < n; r++) {
         ins_real M[12] = {0};
-        const ins_real *wr = w + (size_t)r * J;
-        for (int b = 0; b < J; b++) {
+        const ins_real *wr = w + (size_t)r * K;
+        for (int b = 0; b < K; b++) {
             if (wr[b] == 0) continue;
-            for (int i = 0; i < 12; i++) M[i] += wr[b] * bones[b][i];
+            for (int i = 0; i < 12; i++) M[i] += wr[b] * bones[joint[b]][i];
         }
         ins_rigid_apply(xp + 3 * r, M, q + 3 * r);
         if (A)
@@ -92,13 +93,13 @@ void ins_lbs_blend(ins_real *xp, ins_real *A, const ins_real *w, const ins_real 
     }
 }
 
-/* v[n, J, 3]: every bone's transform of q. */
+/* v[n, K, 3]: every bone's transform of q. */
 static ins_real *bone_points(ins_arena *ar, const ins_real *q, const ins_real (*bones)[12],
-                             int n, int J)
+                             const int *joint, int n, int K)
 {
-    ins_real *v = ins_arena_alloc(ar, (size_t)n * J * 3);
+    ins_real *v = ins_arena_alloc(ar, (size_t)n * K * 3);
     for (int r = 0; r < n; r++)
-        for (int b = 0; b < J; b++) ins_rigid_apply(v + ((size_t)r * J + b) * 3, bones[b], q + 3 * r);
+        for (int b = 0; b < K; b++) ins_rigid_apply(v + ((size_t)r * K + b) * 3, bones[joint[b]], q + 3 * r);
     return v;
 }
 
@@ -108,9 +109,9 @@ void ins_lbs_jacobian(ins_real *Jac, const ins_lbs_acts *acts, ins_arena *ar,
 {
     int J = l->n_bones;
     ins_real *xp = ins_arena_alloc(ar, (size_t)n * 3);
-    ins_lbs_blend(xp, Jac, acts->w, q, bones, n, J);
+    ins_lbs_blend(xp, Jac, acts->w, q, bones, l->joint, n, J);
     if (l->rigid) return; /* piecewise constant weights */
-    ins_real *v = bone_points(ar, q, bones, n, J);
+    ins_real *v = bone_points(ar, q, bones, l->joint, n, J);
     ins_real *g = ins_arena_alloc(ar, (size_t)n * J);
     ins_real *dl = ins_arena_alloc(ar, (size_t)n * J);
     ins_real *row = ins_arena_alloc(ar, (size_t)n * 3);
@@ -131,7 +132,7 @@ void ins_lbs_backward_params(ins_real *G, const ins_real *dxp, const ins_lbs_act
 {
     if (l->rigid) return;
     int J = l->n_bones;
-    ins_real *v = bone_points(ar, q, bones, n, J);
+    ins_real *v = bone_points(ar, q, bones, l->joint, n, J);
     ins_real *g = ins_arena_alloc(ar, (size_t)n * J);
     for (int r = 0; r < n; r++)
         for (int b = 0; b < J; b++) {

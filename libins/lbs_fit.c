@@ -13,7 +13,7 @@ ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *wei
                        int steps, ins_real lr, double *loss)
 {
     const ins_lbs *l = &m->lbs;
-    int J = l->n_bones;
+    int J = m->cfg.n_bones, K = l->n_bones; /* weights by skeleton joint, the network's by bone */
     if (l->rigid) return ins_fail(INS_ERR_INVALID, "the %s variant has no LBS network to initialise",
                                   ins_variant_name(m->cfg.variant));
     if (n < 1 || steps < 1) return ins_fail(INS_ERR_INVALID, "nothing to fit the skin weights to");
@@ -26,7 +26,7 @@ ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *wei
     openblas_set_num_threads(1);
     size_t np = m->n_params;
     ins_real *G = calloc(np, sizeof *G), *M1 = calloc(np, sizeof *M1), *M2 = calloc(np, sizeof *M2);
-    ins_real *target = malloc(sizeof(ins_real) * (size_t)n * J);
+    ins_real *target = calloc((size_t)n * K, sizeof(ins_real));
     if (!G || !M1 || !M2 || !target) {
         free(G), free(M1), free(M2), free(target);
         return ins_fail(INS_ERR_NOMEM, "out of memory");
@@ -34,7 +34,9 @@ ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *wei
     for (int r = 0; r < n; r++) { /* rows normalised: weights of a vertex sum to one */
         double sum = 0;
         for (int b = 0; b < J; b++) sum += weights[(size_t)r * J + b];
-        for (int b = 0; b < J; b++) target[(size_t)r * J + b] = sum > 0 ? weights[(size_t)r * J + b] / sum : (ins_real)1 / J;
+        /* a joint outside the skinning joints gives its weight to its skinning ancestor */
+        for (int b = 0; b < J; b++)
+            target[(size_t)r * K + m->skin_of[b]] += sum > 0 ? weights[(size_t)r * J + b] / sum : (ins_real)1 / J;
     }
     ins_arena ar = {0}, keep = {0};
     points = ins_canonical_to_model(&keep, m, points, n);
@@ -44,9 +46,9 @@ ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *wei
         memset(G, 0, sizeof *G * np);
         ins_lbs_acts acts;
         const ins_real *w = ins_lbs_weights(&acts, &ar, m->params, l, points, n);
-        ins_real *dlog = ins_arena_alloc(&ar, (size_t)n * J);
+        ins_real *dlog = ins_arena_alloc(&ar, (size_t)n * K);
         ce = 0;
-        for (size_t i = 0; i < (size_t)n * J; i++) {
+        for (size_t i = 0; i < (size_t)n * K; i++) {
             /* d CE / d logit = scale (w - target) for softmax(scale * logit) */
             ce -= target[i] > 0 ? target[i] * log(fmax(w[i], 1e-30)) : 0;
             dlog[i] = l->scale * (w[i] - target[i]) / n;

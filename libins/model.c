@@ -162,14 +162,15 @@ static void build_layout(layout *L, const ins_config *c)
     }
     add_pin(L, &m->pin_c, "pin_c", INS_PART_PIN_C, c);
     add_pin(L, &m->pin_d, "pin_d", INS_PART_PIN_D, c);
-    m->lbs.n_bones = J;
+    m->lbs.n_bones = m->n_skin;
     m->lbs.scale = c->lbs_softmax_scale;
     m->lbs.rigid = c->lbs_hidden == 0;
-    m->lbs.rest_joints = m->model_joints;
-    m->lbs.parents = m->parents;
+    m->lbs.joint = m->skin_joint;
+    m->lbs.rest_joints = m->skin_model_joints;
+    m->lbs.parents = m->skin_parents;
     if (!m->lbs.rigid) {
         add_mlp(L, &m->lbs.net, "lbs", INS_PART_LBS,
-                (mlp_spec){.in = 3, .hidden = c->lbs_hidden, .layers = c->lbs_layers + 1, .out = J,
+                (mlp_spec){.in = 3, .hidden = c->lbs_hidden, .layers = c->lbs_layers + 1, .out = m->n_skin,
                            .act = INS_ACT_SOFTPLUS, .last_act = INS_ACT_NONE, .omega = 1,
                            .weight_norm = c->lbs_weight_norm});
         m->lbs.net.beta = 100;
@@ -282,8 +283,41 @@ static ins_status config_check(const ins_config *c)
     return INS_OK;
 }
 
+ins_status ins_model_skin_derive(ins_model *m)
+{
+    int J = m->cfg.n_bones, K = m->n_skin;
+    int bone_of[INS_MAX_BONES];
+    if (K < 1 || K > J) return ins_fail(INS_ERR_INVALID, "%d skinning joints: expected 1 to %d", K, J);
+    for (int k = 0; k < K; k++)
+        if (m->skin_joint[k] < 0 || m->skin_joint[k] >= J || (k > 0 && m->skin_joint[k] <= m->skin_joint[k - 1]))
+            return ins_fail(INS_ERR_INVALID, "skinning joint %d is not an ascending joint index below %d",
+                            m->skin_joint[k], J);
+    for (int j = 0; j < J; j++) bone_of[j] = -1;
+    for (int k = 0; k < K; k++) bone_of[m->skin_joint[k]] = k;
+    for (int j = 0; j < J; j++) {
+        int a = j; /* the skeleton is acyclic (ins_skeleton_check) */
+        while (a >= 0 && bone_of[a] < 0) a = m->parents[a];
+        if (a < 0)
+            return ins_fail(INS_ERR_INVALID, "joint %d has no skinning joint among itself and its ancestors: "
+                            "its root must be a skinning joint", j);
+        m->skin_of[j] = bone_of[a];
+    }
+    for (int k = 0; k < K; k++) {
+        int p = m->parents[m->skin_joint[k]];
+        m->skin_parents[k] = p < 0 ? -1 : m->skin_of[p];
+    }
+    return INS_OK;
+}
+
 ins_status ins_model_create(ins_model **out, const ins_config *cfg, uint64_t seed,
                             const float *rest_joints, const int *parents)
+{
+    return ins_model_create_skin(out, cfg, seed, rest_joints, parents, NULL, 0);
+}
+
+ins_status ins_model_create_skin(ins_model **out, const ins_config *cfg, uint64_t seed,
+                                 const float *rest_joints, const int *parents, const int *skin,
+                                 int n_skin)
 {
     *out = NULL;
     ins_status cs = config_check(cfg);
@@ -293,12 +327,21 @@ ins_status ins_model_create(ins_model **out, const ins_config *cfg, uint64_t see
         ins_status s = ins_skeleton_check(parents, J);
         if (s) return s;
     }
+    if (skin && (n_skin < 1 || n_skin > J))
+        return ins_fail(INS_ERR_INVALID, "%d skinning joints: expected 1 to %d", n_skin, J);
     ins_model *m = calloc(1, sizeof *m);
     if (!m) return ins_fail(INS_ERR_NOMEM, "out of memory");
     m->cfg = *cfg;
     for (int j = 0; j < J; j++) {
         m->parents[j] = parents ? parents[j] : (j == 0 ? -1 : 0);
         for (int i = 0; i < 3; i++) m->rest_joints[3 * j + i] = rest_joints ? rest_joints[3 * j + i] : 0;
+    }
+    m->n_skin = skin ? n_skin : J;
+    for (int k = 0; k < m->n_skin; k++) m->skin_joint[k] = skin ? skin[k] : k;
+    ins_status ss = ins_model_skin_derive(m);
+    if (ss) {
+        free(m);
+        return ss;
     }
     ins_model_set_normalization(m, m->rest_joints, 1); /* the root's rest position, units kept */
     layout *Lp = calloc(1, sizeof *Lp);
@@ -363,6 +406,8 @@ ins_status ins_model_set_normalization(ins_model *m, const float *center, float 
     for (int j = 0; j < m->cfg.n_bones; j++)
         for (int i = 0; i < 3; i++)
             m->model_joints[3 * j + i] = scale * (m->rest_joints[3 * j + i] - c[i]);
+    for (int k = 0; k < m->n_skin; k++)
+        memcpy(m->skin_model_joints + 3 * k, m->model_joints + 3 * m->skin_joint[k], sizeof(float) * 3);
     return INS_OK;
 }
 
@@ -381,6 +426,12 @@ void ins_model_normalization(const ins_model *m, float *center, float *scale)
     *scale = m->norm[3];
 }
 const int *ins_model_parents(const ins_model *m) { return m->parents; }
+
+const int *ins_model_skin_joints(const ins_model *m, int *n_skin)
+{
+    *n_skin = m->n_skin;
+    return m->skin_joint;
+}
 
 const ins_tensor_info *ins_model_tensor(const ins_model *m, int i)
 {

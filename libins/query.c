@@ -199,20 +199,23 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
 static ins_status check_opts(const ins_model *m, const ins_query_opts *o, const int **init,
                              int *K, int *all)
 {
-    int J = m->cfg.n_bones;
+    int J = m->cfg.n_bones, S = m->n_skin;
     if (o && o->init_bones) {
-        if (o->n_init < 1 || o->n_init > J)
-            return ins_fail(INS_ERR_INVALID, "%d initial bones: expected 1 to %d", o->n_init, J);
-        for (int i = 0; i < o->n_init; i++)
-            if (o->init_bones[i] < 0 || o->init_bones[i] >= J)
-                return ins_fail(INS_ERR_INVALID, "initial bone %d is not a bone (0..%d)",
-                                o->init_bones[i], J - 1);
+        if (o->n_init < 1 || o->n_init > S)
+            return ins_fail(INS_ERR_INVALID, "%d initial bones: expected 1 to %d", o->n_init, S);
+        for (int i = 0; i < o->n_init; i++) {
+            int j = o->init_bones[i];
+            if (j < 0 || j >= J)
+                return ins_fail(INS_ERR_INVALID, "initial bone %d is not a bone (0..%d)", j, J - 1);
+            if (m->skin_joint[m->skin_of[j]] != j)
+                return ins_fail(INS_ERR_INVALID, "initial bone %d is not a skinning joint", j);
+        }
         *init = o->init_bones;
         *K = o->n_init;
-    } else {
-        for (int b = 0; b < J; b++) all[b] = b;
+    } else { /* every skinning joint (a joint outside the set moves no skin) */
+        for (int b = 0; b < S; b++) all[b] = m->skin_joint[b];
         *init = all;
-        *K = J;
+        *K = S;
     }
     return INS_OK;
 }

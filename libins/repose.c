@@ -22,7 +22,8 @@ static void repose_tile(void *p, ins_arena *ar, long tile, long start, int len)
     ins_lbs_acts acts;
     const ins_real *w = ins_lbs_weights(&acts, ar, P, &j->m->lbs, q, len);
     ins_real *xp = ins_arena_alloc(ar, (size_t)len * 3);
-    ins_lbs_blend(xp, NULL, w, q, (const ins_real(*)[12])j->pose->model_bones, len, j->m->cfg.n_bones);
+    ins_lbs_blend(xp, NULL, w, q, (const ins_real(*)[12])j->pose->model_bones, j->m->lbs.joint, len,
+                  j->m->lbs.n_bones);
     ins_real *xd = j->xd + start * 3;
     ins_pin_inverse(xd, ar, P, &j->m->pin_d, j->pose->z, xp, len);
     ins_affine_apply_n(xd, j->pose->to_world, xd, len);
@@ -51,12 +52,15 @@ static void weights_tile(void *p, ins_arena *ar, long tile, long start, int len)
     (void)tile;
     const weights_job *j = p;
     const ins_real *P = j->m->params;
-    int J = j->m->cfg.n_bones;
+    int J = j->m->cfg.n_bones, K = j->m->lbs.n_bones;
     ins_real *q = ins_canonical_to_model(ar, j->m, j->xc + start * 3, len);
     ins_pin_inverse(q, ar, P, &j->m->pin_c, j->pose->z, q, len);
     ins_lbs_acts acts;
     const ins_real *w = ins_lbs_weights(&acts, ar, P, &j->m->lbs, q, len);
-    memcpy(j->w + (size_t)start * J, w, sizeof(ins_real) * (size_t)len * J);
+    ins_real *out = j->w + (size_t)start * J; /* by skeleton joint: 0 outside the skinning joints */
+    memset(out, 0, sizeof(ins_real) * (size_t)len * J);
+    for (int r = 0; r < len; r++)
+        for (int b = 0; b < K; b++) out[(size_t)r * J + j->m->lbs.joint[b]] = w[(size_t)r * K + b];
 }
 
 ins_status ins_skin_weights(const ins_model *m, const ins_pose *pose, const ins_real *xc, int n,

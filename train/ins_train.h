@@ -40,6 +40,15 @@ ins_status ins_dataset_normalize_model(ins_model *m, const ins_dataset *d);
  * of the same mesh from its nearest bone segment, the skeleton in that mesh's pose. */
 
 
+/* The skinning joints (ins_model_create_skin) of `ins train --skin-joints SPEC` and
+ * `--drop-joints NAMES`: SPEC all (NULL: the same), auto (all but the non-root joints to which
+ * no vertex of rest/skin.safetensors gives weight; all when the dataset has no skin weights)
+ * or comma-separated joint names; then the joints NAMES (NULL: none) lists are left out.
+ * skin [J]: ascending joint indices, *n_skin of them. INS_ERR_INVALID (one line) for a name
+ * not in the skeleton, an empty set, or a root left out. */
+ins_status ins_dataset_skin_joints(const ins_dataset *d, const char *spec, const char *drop, int *skin,
+                                   int *n_skin);
+
 /* "0-7,12,20-30" -> sorted distinct frame indices, each < n_frames. *out is malloc'd. */
 ins_status ins_frames_parse(const char *list, int n_frames, int **out, int *count);
 
@@ -88,8 +97,10 @@ typedef struct {
  * reach (a joint's distance to the centroid of its children's joints: the length of the
  * segment the bone moves rigidly; 0 for leaves), ties to the lower index. On SMPL's
  * skeleton with K = 9 this is SNARF's hand-picked set (pelvis, hips, knees, shoulders,
- * elbows). init [cfg.train_init_bones]. */
-void ins_train_init_bones(const ins_model *m, int *init);
+ * elbows). Only skinning joints (ins_model_skin_joints), with their skinning skeleton's
+ * children. init [cfg.train_init_bones] joint indices; returns K, cfg.train_init_bones or
+ * the number of skinning joints where that is smaller. */
+int ins_train_init_bones(const ins_model *m, int *init);
 
 /* Runs Adam steps from ins_model_step(m) to opts->steps, checkpointing atomically every
  * checkpoint_every steps and at the end, with the CSV log and the loss plot written next

@@ -63,36 +63,48 @@ static uint64_t below(stream *r, uint64_t n)
     return next(r) % n; /* n is far below 2^64: the bias is negligible */
 }
 
-void ins_train_init_bones(const ins_model *m, int *init)
+int ins_train_init_bones(const ins_model *m, int *init)
 {
     const ins_config *c = ins_model_config(m);
     const float *j = ins_model_rest_joints(m);
     const int *par = ins_model_parents(m);
-    int J = c->n_bones, K = c->train_init_bones, root = 0;
+    int J = c->n_bones, S, root = -1;
+    const int *skin = ins_model_skin_joints(m, &S);
+    int K = c->train_init_bones < S ? c->train_init_bones : S;
+    /* each joint's bone in the skinning skeleton: itself or its nearest skinning ancestor */
+    int bone_of[INS_MAX_BONES], skin_parent[INS_MAX_BONES];
+    for (int b = 0; b < J; b++) bone_of[b] = -1;
+    for (int k = 0; k < S; k++) bone_of[skin[k]] = k;
+    for (int k = 0; k < S; k++) {
+        int a = par[skin[k]];
+        while (a >= 0 && bone_of[a] < 0) a = par[a];
+        skin_parent[k] = a < 0 ? -1 : bone_of[a];
+    }
     double reach[INS_MAX_BONES];
-    for (int b = 0; b < J; b++) {
+    for (int b = 0; b < S; b++) {
         double cen[3] = {0, 0, 0};
         int nc = 0;
-        for (int k = 0; k < J; k++)
-            if (par[k] == b) {
-                for (int a = 0; a < 3; a++) cen[a] += j[3 * k + a];
+        for (int k = 0; k < S; k++)
+            if (skin_parent[k] == b) {
+                for (int a = 0; a < 3; a++) cen[a] += j[3 * skin[k] + a];
                 nc++;
             }
         double d2 = 0;
-        for (int a = 0; nc && a < 3; a++) d2 += pow(cen[a] / nc - j[3 * b + a], 2);
+        for (int a = 0; nc && a < 3; a++) d2 += pow(cen[a] / nc - j[3 * skin[b] + a], 2);
         reach[b] = sqrt(d2);
-        if (par[b] < 0) root = b;
+        if (skin_parent[b] < 0) root = b;
     }
     int used[INS_MAX_BONES] = {0};
-    init[0] = root;
+    init[0] = skin[root];
     used[root] = 1;
     for (int k = 1; k < K; k++) {
         int best = -1;
-        for (int b = 0; b < J; b++)
+        for (int b = 0; b < S; b++)
             if (!used[b] && (best < 0 || reach[b] > reach[best])) best = b;
-        init[k] = best;
+        init[k] = skin[best];
         used[best] = 1;
     }
+    return K;
 }
 
 static char *with_ext(const char *path, const char *ext)
@@ -319,8 +331,8 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
             s = ins_fail(INS_ERR_INVALID, "frame %d is not in the dataset", frames[i]);
     }
     int init[INS_MAX_BONES];
-    ins_train_init_bones(m, init);
-    ins_query_opts qo = {.init_bones = init, .n_init = c->train_init_bones, .combine = INS_COMBINE_BLEND};
+    int n_init = ins_train_init_bones(m, init);
+    ins_query_opts qo = {.init_bones = init, .n_init = n_init, .combine = INS_COMBINE_BLEND};
     long first = ins_model_step(m), every = o->checkpoint_every > 0 ? o->checkpoint_every : CHECKPOINT_EVERY;
     long boot_steps = o->bootstrap < 0 ? 0 : c->bootstrap_steps;
     ins_eval_fn eval = root ? o->eval : NULL;

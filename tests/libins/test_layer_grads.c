@@ -302,7 +302,7 @@ static double lbs_loss(void *p)
     ins_lbs_acts acts;
     const ins_real *w = ins_lbs_weights(&acts, &c->ar, c->m->params, &c->m->lbs, c->q, c->n);
     ins_real xp[3 * 16];
-    ins_lbs_blend(xp, NULL, w, c->q, (const ins_real(*)[12])c->bones, c->n, c->m->cfg.n_bones);
+    ins_lbs_blend(xp, NULL, w, c->q, (const ins_real(*)[12])c->bones, c->m->lbs.joint, c->n, c->m->lbs.n_bones);
     double s = 0;
     for (int i = 0; i < 3 * c->n; i++) s += c->r[i] * xp[i];
     return s;
@@ -322,7 +322,7 @@ START_TEST(lbs_grads)
     ins_lbs_acts acts;
     ins_lbs_weights(&acts, &c.ar, m->params, &m->lbs, q, c.n);
     ins_lbs_jacobian(Jac, &acts, &c.ar, m->params, &m->lbs, q, B, c.n);
-    ins_lbs_blend(xp, NULL, acts.w, q, B, c.n, m->cfg.n_bones);
+    ins_lbs_blend(xp, NULL, acts.w, q, B, m->lbs.joint, c.n, m->lbs.n_bones);
     /* d(r . LBS)/dq = J^T r */
     ins_real dq[30];
     for (int p = 0; p < c.n; p++)

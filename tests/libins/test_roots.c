@@ -23,7 +23,7 @@ START_TEST(broyden_recovers_roots)
         ins_arena_reset(&ar);
         ins_lbs_acts acts;
         const ins_real *w = ins_lbs_weights(&acts, &ar, m->params, &m->lbs, q, n);
-        ins_lbs_blend(xp, NULL, w, q, (const ins_real(*)[12])bones, n, J);
+        ins_lbs_blend(xp, NULL, w, q, (const ins_real(*)[12])bones, m->lbs.joint, n, J);
         long iters = 0;
         ins_broyden_solve(sol, valid, &iters, &ar, m->params, &m->lbs, (const ins_real(*)[12])bones,
                           (const ins_real(*)[12])inv, xp, n, init, J, &o);
@@ -79,7 +79,7 @@ START_TEST(valid_means_converged)
         ins_lbs_acts acts;
         const ins_real *w = ins_lbs_weights(&acts, &ar, m->params, &m->lbs, q + 3 * c, 1);
         ins_real y[3];
-        ins_lbs_blend(y, NULL, w, q + 3 * c, (const ins_real(*)[12])pose.model_bones, 1, K);
+        ins_lbs_blend(y, NULL, w, q + 3 * c, (const ins_real(*)[12])pose.model_bones, m->lbs.joint, 1, K);
         const ins_real *t = xp + 3 * (c / K);
         double res = sqrt((y[0] - t[0]) * (y[0] - t[0]) + (y[1] - t[1]) * (y[1] - t[1]) + (y[2] - t[2]) * (y[2] - t[2]));
         ck_assert_msg(res < 2e-5, "valid candidate %d has residual %g", c, res);

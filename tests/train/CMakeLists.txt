@@ -12,3 +12,6 @@ add_test(NAME open_meshes_dataset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_open
 add_test(NAME open_meshes_gltf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_open_meshes.sh $<TARGET_FILE:ins_cli> gltf
          ${INS_SHARED_DATA_DIR}/CesiumMan.glb)
 set_tests_properties(open_meshes_gltf PROPERTIES SKIP_RETURN_CODE 77)
+# Skinning joints: a weightless leaf joint left out of the learned skinning (by name and
+# by auto), model-info, eval and rig-glb on that model, user errors, resume.
+add_test(NAME cli_skin_joints COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_skin_joints.sh $<TARGET_FILE:ins_cli>)

@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """A small dataset in the documented format (docs/DATASET.md) for the CLI tests: an
 ellipsoid made by subdividing an icosahedron, carried by a two-bone skeleton whose root
-turns a little each frame. Usage: make_toy_dataset.py DIR FRAMES"""
+turns a little each frame. Usage: make_toy_dataset.py DIR FRAMES [helper]
+With `helper` the skeleton has a third joint, a leaf above the body that no vertex is
+skinned to (a helper or end site: skin weight 0 everywhere)."""
 import json
 import math
 import os
@@ -53,23 +55,25 @@ def rot_y(a):
 
 def main(argv):
     out, frames = argv[1], int(argv[2])
+    helper = len(argv) > 3 and argv[3] == "helper"
+    J = 3 if helper else 2
     os.makedirs(os.path.join(out, "frames"), exist_ok=True)
     v, f = icosphere(3)
     rest = [(0.35 * x, 0.5 * y, 0.25 * z) for x, y, z in v]
     bones = []
     for t in range(frames):
         B = rot_y(0.15 * t)
-        bones.append([B, B])  # both bones move the body rigidly
+        bones.append([B] * J)  # every bone moves the body rigidly
         posed = [tuple(sum(B[i][j] * p[j] for j in range(3)) + B[i][3] for i in range(3)) for p in rest]
         write_ply(os.path.join(out, "frames", "%06d.ply" % t), posed, f)
     meta = {"format": "ins-dataset-1", "units": "m", "frames": frames, "fps": 30,
-            "skeleton": {"joints": ["root", "top"], "parents": [-1, 0],
-                         "rest": [[0, -0.2, 0], [0, 0.2, 0]]},
+            "skeleton": {"joints": ["root", "top", "helper"][:J], "parents": [-1, 0, 1][:J],
+                         "rest": [[0, -0.2, 0], [0, 0.2, 0], [0, 0.9, 0]][:J]},
             "correspondence": True, "source": {"character": "toy ellipsoid"}}
     with open(os.path.join(out, "dataset.json"), "w") as fh:
         json.dump(meta, fh, indent=1)
     data = b"".join(struct.pack("<f", x) for fr in bones for b in fr for row in b for x in row)
-    header = json.dumps({"bones": {"dtype": "F32", "shape": [frames, 2, 3, 4],
+    header = json.dumps({"bones": {"dtype": "F32", "shape": [frames, J, 3, 4],
                                    "data_offsets": [0, len(data)]}}).encode()
     header += b" " * (-len(header) % 8)
     with open(os.path.join(out, "poses.safetensors"), "wb") as fh:
@@ -80,9 +84,9 @@ def main(argv):
     w = []
     for _, y, _ in rest:
         top = min(1.0, max(0.0, (y + 0.25) / 0.5))
-        w += [1 - top, top]
+        w += [1 - top, top] + [0] * (J - 2)
     data = b"".join(struct.pack("<f", x) for x in w)
-    header = json.dumps({"weights": {"dtype": "F32", "shape": [len(rest), 2],
+    header = json.dumps({"weights": {"dtype": "F32", "shape": [len(rest), J],
                                      "data_offsets": [0, len(data)]}}).encode()
     header += b" " * (-len(header) % 8)
     with open(os.path.join(out, "rest", "skin.safetensors"), "wb") as fh:
