@@ -95,7 +95,8 @@ typedef struct {
 } entry;
 
 /* The skinning joints (ins_model_create_skin) came after ins-checkpoint-2 was first
- * written: a checkpoint without this tensor has all joints. */
+ * written: a checkpoint without this tensor has all joints (and one with all joints is
+ * written without it). */
 #define SKIN_JOINTS "skeleton.skin_joints"
 
 /* Every tensor of a checkpoint, in file order. *n entries into a caller array; with_skin:
@@ -135,7 +136,8 @@ ins_status ins_checkpoint_save(const ins_model *mc, const char *path)
         free(e), free(names), free(st);
         return ins_fail(INS_ERR_NOMEM, "out of memory");
     }
-    int n = list_entries(e, m, names, 1);
+    /* all joints: no tensor, so the file is the one earlier versions write and read */
+    int n = list_entries(e, m, names, m->n_skin < m->cfg.n_bones);
     uLong crc = crc32(0, Z_NULL, 0);
     for (int i = 0; i < n; i++) {
         st[i] = e[i].st;

@@ -3,7 +3,6 @@
  * the set round-trips through checkpoints, and a checkpoint without one has all joints. */
 #include <check.h>
 #include <string.h>
-#include <zlib.h>
 
 #include "ins_test.h"
 #include "testmodel.h"
@@ -208,67 +207,41 @@ START_TEST(checkpoint_keeps_the_set)
     ck_assert(ins_st_get(f, "skeleton.skin_joints", &t));
     ck_assert_int_eq(t.shape[0], TEST_BONES);
     ins_st_free(f);
-    ins_model_free(m);
-    /* all joints: still recorded, all of them */
-    m = full_model(INS_VARIANT_INS, NULL, 0);
-    save_path(p2, "all.safetensors");
-    ck_assert_int_eq(ins_checkpoint_save(m, p2), INS_OK);
-    ck_assert_int_eq(ins_checkpoint_load(&l, p2), INS_OK);
-    ins_model_skin_joints(l, &n);
-    ck_assert_int_eq(n, FULL);
+    /* saving the loaded model gives the same bytes */
+    ck_assert_msg(ins_checkpoint_load(&l, p) == INS_OK, "%s", ins_last_error());
+    save_path(p2, "sub2.safetensors");
+    ck_assert_int_eq(ins_checkpoint_save(l, p2), INS_OK);
+    ck_assert_int_eq(ins_st_read(&f, p), INS_OK);
+    ins_st_file *f2;
+    ck_assert_int_eq(ins_st_read(&f2, p2), INS_OK);
+    ck_assert_int_eq(ins_st_data_bytes(f), ins_st_data_bytes(f2));
+    ck_assert_str_eq(ins_st_meta(f, "crc32"), ins_st_meta(f2, "crc32"));
+    ins_st_free(f);
+    ins_st_free(f2);
     ins_model_free(l);
     ins_model_free(m);
     ins_test_temp_dir_remove(dir);
 }
 END_TEST
 
-/* A checkpoint written before the set existed: the same file without its tensor (and the
- * checksum over the others): it loads with every joint a skinning joint. */
+/* A model with all joints is saved without the set's tensor, as checkpoints were before
+ * it existed, and such a file loads with every joint a skinning joint. */
 START_TEST(old_checkpoint_has_all_joints)
 {
     dir = ins_test_temp_dir_make();
     ins_model *m = full_model(INS_VARIANT_INS, NULL, 0);
     ins_model_randomize(m, 6, 1);
-    char p[600], old[600];
-    save_path(p, "new.safetensors");
-    save_path(old, "old.safetensors");
+    char p[600];
+    save_path(p, "all.safetensors");
     ck_assert_int_eq(ins_checkpoint_save(m, p), INS_OK);
     ins_st_file *f;
     ck_assert_int_eq(ins_st_read(&f, p), INS_OK);
-    /* the tensors in file order are the model's, adam_m's, adam_v's, then the skeleton's */
-    int nt = ins_model_num_tensors(m), n = 0;
-    ins_st_entry *e = calloc((size_t)3 * nt + 3, sizeof *e);
-    char (*names)[80] = calloc((size_t)3 * nt + 3, sizeof *names);
-    const char *prefix[3] = {"", "adam_m.", "adam_v."};
-    for (int g = 0; g < 3; g++)
-        for (int i = 0; i < nt; i++) snprintf(names[n++], 80, "%s%s", prefix[g], ins_model_tensor(m, i)->name);
-    snprintf(names[n++], 80, "skeleton.rest_joints");
-    snprintf(names[n++], 80, "skeleton.parents");
-    snprintf(names[n++], 80, "skeleton.normalization");
-    uLong crc = crc32(0, Z_NULL, 0);
-    for (int i = 0; i < n; i++) {
-        ins_st_tensor t;
-        ck_assert_msg(ins_st_get(f, names[i], &t), "no %s", names[i]);
-        e[i] = (ins_st_entry){names[i], t.dtype, t.ndim, {t.shape[0], t.shape[1], t.shape[2], t.shape[3]}, t.data,
-                              t.bytes};
-        e[i].dtype = strdup(t.dtype);
-        crc = crc32(crc, t.data, (uInt)t.bytes);
-    }
-    ck_assert_int_eq(ins_st_num_tensors(f), n + 1); /* the set is the one more */
-    char crcs[16];
-    snprintf(crcs, sizeof crcs, "%08lx", (unsigned long)crc);
-    const char *meta[] = {"format", ins_st_meta(f, "format"), "config", ins_st_meta(f, "config"),
-                          "step", ins_st_meta(f, "step"), "crc32", crcs, "reach", ins_st_meta(f, "reach")};
-    ck_assert_int_eq(ins_st_write(old, e, n, meta, 5), INS_OK);
-    for (int i = 0; i < n; i++) free((char *)e[i].dtype);
-    free(e), free(names);
-    ins_st_free(f);
-    ck_assert_int_eq(ins_st_read(&f, old), INS_OK);
     ins_st_tensor t;
     ck_assert(!ins_st_get(f, "skeleton.skin_joints", &t));
+    ck_assert_int_eq(ins_st_num_tensors(f), 3 * ins_model_num_tensors(m) + 3);
     ins_st_free(f);
     ins_model *l;
-    ck_assert_msg(ins_checkpoint_load(&l, old) == INS_OK, "%s", ins_last_error());
+    ck_assert_msg(ins_checkpoint_load(&l, p) == INS_OK, "%s", ins_last_error());
     int k;
     const int *s = ins_model_skin_joints(l, &k);
     ck_assert_int_eq(k, FULL);

@@ -227,6 +227,66 @@ START_TEST(training_lowers_the_loss)
 }
 END_TEST
 
+/* Root-finding inits in training come from the skinning joints only, as many as there are
+ * when fewer than the preset's. */
+START_TEST(init_bones_are_skinning_joints)
+{
+    /* a chain with a long helper off the root (the longest reach, were it a skinning joint) */
+    static const float joints[3 * 6] = {0, 0, 0, 0, .3f, 0, 0, .6f, 0, 0, .9f, 0, 3, 0, 0, 3, 1, 0};
+    static const int parents[6] = {-1, 0, 1, 2, 0, 4};
+    static const int skin[4] = {0, 1, 2, 3};
+    ins_config cfg;
+    ck_assert_int_eq(ins_config_preset(&cfg, INS_PRESET_SMALL, INS_VARIANT_INS, 6), INS_OK);
+    ck_assert_int_eq(cfg.train_init_bones, 6);
+    ins_model *all, *sub;
+    ck_assert_int_eq(ins_model_create(&all, &cfg, 1, joints, parents), INS_OK);
+    ck_assert_int_eq(ins_model_create_skin(&sub, &cfg, 1, joints, parents, skin, 4), INS_OK);
+    int init[INS_MAX_BONES];
+    ck_assert_int_eq(ins_train_init_bones(all, init), 6);
+    ck_assert_int_eq(init[0], 0);
+    ck_assert_int_eq(init[1], 4); /* the helper's segment, 3 long */
+    ck_assert_int_eq(ins_train_init_bones(sub, init), 4);
+    int seen[4] = {0};
+    for (int k = 0; k < 4; k++) {
+        ck_assert_msg(init[k] >= 0 && init[k] < 4, "init %d is joint %d, not a skinning joint", k, init[k]);
+        seen[init[k]]++;
+    }
+    for (int k = 0; k < 4; k++) ck_assert_int_eq(seen[k], 1);
+    ins_model_free(all);
+    ins_model_free(sub);
+}
+END_TEST
+
+/* --skin-joints / --drop-joints by name; auto without skin weights keeps every joint. */
+START_TEST(skin_joints_by_name)
+{
+    char *dir = make_dataset(good_json, FRAMES, J, 0);
+    ins_dataset *d;
+    ck_assert_msg(ins_dataset_open(&d, dir) == INS_OK, "%s", ins_last_error());
+    int skin[INS_MAX_BONES], n;
+    ck_assert_int_eq(ins_dataset_skin_joints(d, NULL, NULL, skin, &n), INS_OK);
+    ck_assert_int_eq(n, 3);
+    ck_assert_int_eq(ins_dataset_skin_joints(d, "auto", NULL, skin, &n), INS_OK);
+    ck_assert_int_eq(n, 3);
+    ck_assert_int_eq(ins_dataset_skin_joints(d, "all", "arm", skin, &n), INS_OK);
+    ck_assert_int_eq(n, 2);
+    ck_assert(skin[0] == 0 && skin[1] == 1);
+    ck_assert_int_eq(ins_dataset_skin_joints(d, "arm,root", NULL, skin, &n), INS_OK);
+    ck_assert(n == 2 && skin[0] == 0 && skin[1] == 2);
+    ck_assert_int_eq(ins_dataset_skin_joints(d, NULL, "spine,arm", skin, &n), INS_OK);
+    ck_assert(n == 1 && skin[0] == 0);
+    ck_assert_int_eq(ins_dataset_skin_joints(d, NULL, "Arm", skin, &n), INS_ERR_INVALID);
+    ck_assert_ptr_nonnull(strstr(ins_last_error(), "'Arm' is not a joint"));
+    ck_assert_int_eq(ins_dataset_skin_joints(d, "spine", NULL, skin, &n), INS_ERR_INVALID);
+    ck_assert_ptr_nonnull(strstr(ins_last_error(), "'root' is a root"));
+    ck_assert_int_eq(ins_dataset_skin_joints(d, "root,", NULL, skin, &n), INS_ERR_INVALID);
+    ck_assert_int_eq(ins_dataset_skin_joints(d, "root", "root", skin, &n), INS_ERR_INVALID);
+    ck_assert_ptr_nonnull(strstr(ins_last_error(), "no skinning joint"));
+    ins_dataset_free(d);
+    ins_test_temp_dir_remove(dir);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("train");
@@ -237,6 +297,8 @@ int main(void)
     tcase_add_test(tc, frame_lists);
     tcase_add_test(tc, resume_is_bit_exact);
     tcase_add_test(tc, training_lowers_the_loss);
+    tcase_add_test(tc, init_bones_are_skinning_joints);
+    tcase_add_test(tc, skin_joints_by_name);
     suite_add_tcase(s, tc);
     return ins_test_run_suite(s);
 }
