@@ -102,6 +102,12 @@ expect_usage "root" --drop-joints root
 expect_usage "root" --skin-joints top,helper
 expect_usage "no skinning joint" --skin-joints root --drop-joints root
 expect_usage "empty joint name" --skin-joints root,,top
+for args in "--model $tmp/named.safetensors --preset tiny" "--model $tmp/nowhere.safetensors"; do
+  set +e
+  msg=$("$ins" model-info $args 2>&1 >/dev/null); rc=$?
+  set -e
+  [ "$rc" = 2 ] && [ "$(printf '%s\n' "$msg" | wc -l)" = 1 ] || fail "model-info $args: exit $rc: $msg"
+done
 set +e
 "$ins" train --data "$tmp/data" --steps 6 --resume --drop-joints helper --out "$tmp/named.safetensors" 2> "$tmp/err"
 rc=$?
