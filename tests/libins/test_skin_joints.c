@@ -92,6 +92,29 @@ START_TEST(same_skinning_as_the_subset_skeleton)
         ck_assert_int_eq(ss.candidates, (long)NP * TEST_BONES);
         ck_assert_int_eq(ss.valid, sr.valid);
         for (int i = 0; i < NP; i++) ck_assert_msg(fabs(lr[i] - ls[i]) < 1e-3, "logit %d: %g vs %g", i, lr[i], ls[i]);
+        /* training: the same loss and the same gradients of the LBS network and the
+           occupancy (the implicit gradient goes through the skinning joints' transforms;
+           the PINs' depend on the pose code, which is the whole skeleton's) */
+        ins_real labels[NP];
+        for (int i = 0; i < NP; i++) labels[i] = lr[i] > 0 ? 1 : (ins_real)(i % 2);
+        double loss_r, loss_s;
+        ins_query_opts blend = {.combine = INS_COMBINE_BLEND};
+        ins_model_zero_grad(ref);
+        ins_model_zero_grad(sub);
+        ck_assert_int_eq(ins_loss_backward(ref, 1, &bt[0][0], yr, labels, NP, &blend, &loss_r, NULL), INS_OK);
+        ck_assert_int_eq(ins_loss_backward(sub, 1, &bf[0][0], yr, labels, NP, &blend, &loss_s, NULL), INS_OK);
+        ck_assert_msg(fabs(loss_r - loss_s) < 1e-6, "loss %g vs %g", loss_r, loss_s);
+        for (int i = 0; i < ins_model_num_tensors(sub); i++) {
+            const ins_tensor_info *t = ins_model_tensor(sub, i), *u = ins_model_tensor(ref, i);
+            ck_assert_str_eq(t->name, u->name);
+            if (t->part != INS_PART_LBS && t->part != INS_PART_OCCUPANCY) continue;
+            double d = 0, norm = 1e-12;
+            for (size_t k = 0; k < t->size; k++) {
+                d = fmax(d, fabs(ins_model_grads(sub)[t->offset + k] - ins_model_grads(ref)[u->offset + k]));
+                norm = fmax(norm, fabs(ins_model_grads(ref)[u->offset + k]));
+            }
+            ck_assert_msg(d <= 1e-4 * norm, "%s: gradients differ by %g (largest %g)", t->name, d, norm);
+        }
         /* an init that is not a skinning joint is refused */
         int bad[1] = {6};
         ins_query_opts qo = {.init_bones = bad, .n_init = 1};
