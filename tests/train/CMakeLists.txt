@@ -14,3 +14,6 @@ add_test(NAME open_meshes_gltf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_open_me
 set_tests_properties(open_meshes_gltf PROPERTIES SKIP_RETURN_CODE 77)
 # ins demo --until / --resume: a stopped demo goes on to the same model bytes.
 add_test(NAME demo_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_demo_resume.sh $<TARGET_FILE:ins_cli>)
+# Skinning joints: a weightless leaf joint left out of the learned skinning (by name and
+# by auto), model-info, eval and rig-glb on that model, user errors, resume.
+add_test(NAME cli_skin_joints COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_skin_joints.sh $<TARGET_FILE:ins_cli>)
