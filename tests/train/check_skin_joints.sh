@@ -75,9 +75,9 @@ jfmt = {5121: 'B', 5123: 'H'}[g['accessors'][prim['attributes']['JOINTS_0']]['co
 joints = read(prim['attributes']['JOINTS_0'], jfmt, 4)
 weights = read(prim['attributes']['WEIGHTS_0'], 'f', 4)
 assert max(max(j) for j in joints) <= 2
-# the LBS network gives it exactly 0; rig-glb's refit of the 4 weights over poses may move
-# a slot's weight by rounding (here every slot is used: 3 joints), never more
-on_helper = max(w for js, ws in zip(joints, weights) for j, w in zip(js, ws) if j == 2)
+# the LBS network gives it exactly 0; rig-glb's fit of the 4 weights over poses may leave a
+# slot on it with a weight of rounding size (with 3 joints a slot can be spare), never more
+on_helper = max((w for js, ws in zip(joints, weights) for j, w in zip(js, ws) if j == 2), default=0.0)
 assert on_helper < 1e-4, 'weight on the left-out joint: %g' % on_helper
 assert any(w > 0 for js, ws in zip(joints, weights) for j, w in zip(js, ws) if j == 1), 'no weight on top'
 assert len([c for c in g['animations'][0]['channels'] if c['target']['path'] == 'rotation']) == 3
