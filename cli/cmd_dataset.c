@@ -127,6 +127,8 @@ typedef struct {
     ins_io_motion motion;
     ins_io_poses poses; /* POSES.json only: its frame names (skeleton and motion moved out) */
     double scale;       /* the file's own unit in metres, 0 when it states none */
+    unsigned char weightless[INS_MAX_BONES]; /* glTF: joints no vertex of the skin weights */
+    int has_weightless;
 } motion_file;
 
 static void motion_file_free(motion_file *m)
@@ -162,6 +164,12 @@ static ins_status read_motion(motion_file *out, const char *path, const char *an
             return ins_fail(INS_ERR_INVALID, "%s", ins_io_last_error());
         int frames = c.motion.num_frames;
         if (frames > 0) {
+            /* the skin says which joints carry no weight (helpers, end joints) */
+            int J = c.skeleton.num_joints;
+            memset(out->weightless, 1, (size_t)J);
+            for (size_t k = 0; k < 4 * c.mesh.num_vertices; k++)
+                if (c.weights[k] > 0 && c.joints[k] < J) out->weightless[c.joints[k]] = 0;
+            out->has_weightless = 1;
             out->skeleton = c.skeleton, out->motion = c.motion;
             memset(&c.skeleton, 0, sizeof c.skeleton);
             memset(&c.motion, 0, sizeof c.motion);
@@ -376,6 +384,7 @@ int cmd_dataset(int argc, char **argv)
                                      .mesh_paths = (const char *const *)meshes.paths,
                                      .skeleton = &m.skeleton,
                                      .bones = bones,
+                                     .weightless = m.has_weightless ? m.weightless : NULL,
                                      .mesh_scale = mesh_scale,
                                      .motion_scale = motion_scale,
                                      .z_up = !strcmp(up, "z"),

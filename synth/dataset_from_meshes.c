@@ -197,6 +197,12 @@ static ins_status write_json(const char *dir, const ins_synth_meshes_input *in, 
                              names, "parents", parents, "rest", rj, "correspondence", correspondence, "source",
                              source);
     if (!root) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    /* what `ins train --skin-joints auto` leaves out where the dataset has no skin weights */
+    json_t *weightless = json_array();
+    for (int j = 0; in->weightless && j < sk->num_joints; j++)
+        if (in->weightless[j]) json_array_append_new(weightless, json_string(sk->names[j]));
+    if (json_array_size(weightless)) json_object_set(json_object_get(root, "skeleton"), "weightless", weightless);
+    json_decref(weightless);
     char *text = json_dumps(root, JSON_PRESERVE_ORDER | JSON_INDENT(2) | JSON_REAL_PRECISION(9));
     json_decref(root);
     if (!text) return ins_fail(INS_ERR_NOMEM, "out of memory");

@@ -207,10 +207,12 @@ ins_status ins_synth_dataset_write(const char *dir, const ins_synth_character *c
  * (cli/cmd_dataset.c does the matching). All zero means defaults where it says so. */
 typedef struct ins_synth_meshes_input {
     int num_frames;                  /* F >= 1 */
-    const char *const *mesh_paths;   /* [F] .ply, .obj, .glb or .gltf (the first mesh, in its
-                                      * own space: node transforms are not applied) */
+    const char *const *mesh_paths;   /* [F] .ply, .obj, .glb or .gltf (the first mesh, in
+                                      * scene space: ins_io_glb_mesh_read) */
     const ins_io_skeleton *skeleton; /* J joints, parents first, only joint 0 a root */
     const float *bones;              /* [F, J, 3, 4] bone transforms, the motion's space */
+    const unsigned char *weightless; /* [J] nonzero: the motion's file gives the joint no skin
+                                      * weight (dataset.json's skeleton "weightless"); or NULL */
     double mesh_scale;               /* the meshes' unit in metres (0: 1) */
     double motion_scale;             /* the motion's unit in metres (0: 1) */
     int z_up;                        /* nonzero: the meshes are +Z up; turned to +Y up */

@@ -19,6 +19,7 @@ struct ins_dataset {
     int correspondence;
     char (*joint_names)[64];
     int parents[INS_MAX_BONES];
+    unsigned char weightless[INS_MAX_BONES]; /* the skeleton's "weightless" joints */
     float rest[INS_MAX_BONES * 3];
     float *bones; /* [F, J, 12] */
 };
@@ -62,6 +63,18 @@ static ins_status read_skeleton(ins_dataset *d, json_t *sk, const char *path)
                 return ins_fail(INS_ERR_FORMAT, "%s: rest position of joint %d is not finite", path, j);
             d->rest[3 * j + i] = (float)x;
         }
+    }
+    /* optional: joints the source's skin gives no weight (ins dataset from a glTF skin) */
+    json_t *weightless = json_object_get(sk, "weightless");
+    if (weightless && !json_is_array(weightless))
+        return fail_json(path, "skeleton 'weightless' is not an array of joint names");
+    for (size_t i = 0; weightless && i < json_array_size(weightless); i++) {
+        const char *nm = json_string_value(json_array_get(weightless, i));
+        int j = 0;
+        while (nm && j < J && strcmp(d->joint_names[j], nm)) j++;
+        if (!nm || j == J)
+            return ins_fail(INS_ERR_FORMAT, "%s: skeleton 'weightless' names '%s', not a joint", path, nm ? nm : "?");
+        d->weightless[j] = 1;
     }
     return INS_OK;
 }
@@ -148,6 +161,7 @@ int ins_dataset_has_correspondence(const ins_dataset *d) { return d->corresponde
 const float *ins_dataset_rest_joints(const ins_dataset *d) { return d->rest; }
 const int *ins_dataset_parents(const ins_dataset *d) { return d->parents; }
 const char *ins_dataset_joint_name(const ins_dataset *d, int j) { return d->joint_names[j]; }
+int ins_dataset_joint_weightless(const ins_dataset *d, int j) { return d->weightless[j]; }
 const char *ins_dataset_dir(const ins_dataset *d) { return d->dir; }
 
 const float *ins_dataset_bones(const ins_dataset *d, int frame)

@@ -19,6 +19,9 @@ int ins_dataset_has_correspondence(const ins_dataset *d);
 const float *ins_dataset_rest_joints(const ins_dataset *d); /* [J,3] */
 const int *ins_dataset_parents(const ins_dataset *d);       /* [J] */
 const char *ins_dataset_joint_name(const ins_dataset *d, int j);
+/* 1 when dataset.json's skeleton lists joint j as "weightless" (its source's skin gives it
+ * no weight: docs/DATASET.md) */
+int ins_dataset_joint_weightless(const ins_dataset *d, int j);
 const char *ins_dataset_dir(const ins_dataset *d);
 const float *ins_dataset_bones(const ins_dataset *d, int frame); /* [J,3,4] */
 void ins_dataset_frame_path(const ins_dataset *d, int frame, char *buf, size_t size);

@@ -37,13 +37,21 @@ static ins_status mark_names(const ins_dataset *d, const char *list, const char 
 }
 
 /* keep[j] = 0 for the joints no vertex of rest/skin.safetensors gives weight, roots aside;
- * *dropped: how many. Nothing when the dataset has no skin weights. */
+ * without that file, for those dataset.json's skeleton lists as "weightless" (the source's
+ * skin said so); *dropped: how many. Nothing when neither says anything. */
 static ins_status drop_weightless(const ins_dataset *d, unsigned char *keep, int *dropped)
 {
     *dropped = 0;
     char path[4096];
     snprintf(path, sizeof path, "%s/rest/skin.safetensors", ins_dataset_dir(d));
-    if (access(path, F_OK) != 0) return INS_OK; /* no weights: nothing says a joint carries none */
+    if (access(path, F_OK) != 0) {
+        for (int j = 0; j < ins_dataset_num_bones(d); j++)
+            if (ins_dataset_joint_weightless(d, j) && ins_dataset_parents(d)[j] >= 0 && keep[j]) {
+                keep[j] = 0;
+                (*dropped)++;
+            }
+        return INS_OK;
+    }
     float *points, *weights;
     int n, J = ins_dataset_num_bones(d);
     ins_status s = ins_dataset_rest_skin(d, &points, &weights, &n);

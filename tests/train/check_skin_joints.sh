@@ -83,6 +83,22 @@ assert any(w > 0 for js, ws in zip(joints, weights) for j, w in zip(js, ws) if j
 assert len([c for c in g['animations'][0]['channels'] if c['target']['path'] == 'rotation']) == 3
 PY
 
+# ins dataset from that rig as the motion (a glTF skin with no weight on the helper): the
+# dataset lists the helper as weightless, and auto leaves it out without any skin weights
+# (--no-check: the toy's joints stand off its thin mesh, which the check's rule refuses)
+"$ins" export --model "$tmp/named.safetensors" --mesh "$tmp/data/rest/mesh.ply" --format ply --motion data \
+  --data "$tmp/data" --out "$tmp/frames" > /dev/null 2>&1
+"$ins" dataset --meshes "$tmp/frames" --motion "$tmp/rig.glb" --frames 0-2 --no-check --out "$tmp/from-rig" > /dev/null
+[ ! -e "$tmp/from-rig/rest/skin.safetensors" ] || fail "ins dataset wrote skin weights"
+"$ins" train --data "$tmp/from-rig" --preset tiny --steps 1 --skin-joints auto --out "$tmp/from-rig.safetensors" \
+  --json > "$tmp/from-rig.json" 2> /dev/null
+"$py" - "$tmp/from-rig" "$tmp/from-rig.json" <<'PY' || fail "a glTF motion's weightless joint is not left out by auto"
+import json, os, sys
+sk = json.load(open(os.path.join(sys.argv[1], 'dataset.json')))['skeleton']
+assert sk.get('weightless') == ['helper'], sk.get('weightless')
+assert json.load(open(sys.argv[2]))['skin_joints'] == 2
+PY
+
 # user errors: exit 2, one line, no model written
 expect_usage() {
   what=$1
