@@ -8,44 +8,15 @@
 #include <string.h>
 #include <time.h>
 
-#include "ins_impl.h"
+#include "bench_model.h"
 
-#define BONES 24 /* SMPL-sized skeleton */
+#define BONES BENCH_BONES
 
 static double now(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
-static void random_pose(ins_real (*b)[12], ins_rng *r)
-{
-    for (int k = 0; k < BONES; k++) {
-        double ax[3], n = 0;
-        for (int i = 0; i < 3; i++) ax[i] = 2 * ins_rng_uniform(r) - 1, n += ax[i] * ax[i];
-        n = sqrt(n);
-        double kx = ax[0] / n, ky = ax[1] / n, kz = ax[2] / n;
-        double a = 0.5 * (2 * ins_rng_uniform(r) - 1), s = sin(a), c = cos(a), v = 1 - c;
-        double R[9] = {kx * kx * v + c, kx * ky * v - kz * s, kx * kz * v + ky * s,
-                       ky * kx * v + kz * s, ky * ky * v + c, ky * kz * v - kx * s,
-                       kz * kx * v - ky * s, kz * ky * v + kx * s, kz * kz * v + c};
-        for (int i = 0; i < 3; i++) {
-            for (int j = 0; j < 3; j++) b[k][i * 4 + j] = (ins_real)R[i * 3 + j];
-            b[k][i * 4 + 3] = (ins_real)(0.1 * (2 * ins_rng_uniform(r) - 1));
-        }
-    }
-}
-
-/* A rest skeleton: a chain up the y axis with side branches, 24 joints. */
-static void skeleton(float *joints, int *parents)
-{
-    for (int j = 0; j < BONES; j++) {
-        parents[j] = j == 0 ? -1 : (j < 8 ? j - 1 : (j % 8));
-        joints[3 * j] = (float)(j < 8 ? 0 : 0.08 * ((j / 8) * 2 - 3));
-        joints[3 * j + 1] = (float)(0.1 * (j % 8) - 0.4);
-        joints[3 * j + 2] = 0;
-    }
 }
 
 typedef struct {
@@ -73,14 +44,14 @@ static row measure(ins_preset p, int threads, int quick, const char *save_dir)
     ins_config_preset(&cfg, p, INS_VARIANT_INS, BONES);
     float joints[3 * BONES];
     int parents[BONES];
-    skeleton(joints, parents);
+    bench_skeleton(joints, parents);
     ins_model *m;
     if (ins_model_create(&m, &cfg, 1, joints, parents)) abort();
     ins_model_randomize(m, 2, 0.3);
     ins_rng r = {3};
     ins_real bones[2][BONES][12];
-    random_pose(bones[0], &r);
-    random_pose(bones[1], &r);
+    bench_random_pose(bones[0], &r);
+    bench_random_pose(bones[1], &r);
     ins_pose pose;
     if (ins_pose_prepare(&pose, m, &bones[0][0][0])) abort();
     int n = p == INS_PRESET_PAPER ? 512 : 2048;

@@ -2,7 +2,7 @@
 # (double, for the finite-difference gradient tests).
 set(INS_SOURCES
   adam.c arena.c bootstrap.c broyden.c checkpoint.c comm.c config.c geometry.c layers.c lbs.c lbs_fit.c mlp.c
-  model.c occupancy.c pin.c pose.c query.c repose.c rng.c safetensors.c status.c
+  model.c occupancy.c pin.c pose.c profile.c query.c repose.c rng.c safetensors.c status.c
   tiles.c)
 
 foreach(lib IN ITEMS ins ins64)

@@ -2,6 +2,7 @@
  * candidates of a tile in lockstep so each iteration evaluates the LBS network once, over
  * the candidates still active, as one batch. */
 #include "ins_impl.h"
+#include "profile.h"
 
 #include <string.h>
 
@@ -19,10 +20,12 @@ static void residuals(ins_real *g, ins_real *A, ins_arena *ar, const ins_real *P
                       const ins_real *target, int m)
 {
     ins_arena_mark mk = ins_arena_save(ar);
+    INS_PROF_BEGIN(INS_PROF_LBS_EVAL, m);
     ins_lbs_acts acts;
     const ins_real *w = ins_lbs_weights(&acts, ar, P, l, q, m);
     ins_lbs_blend(g, A, w, q, bones, m, l->n_bones);
     for (int i = 0; i < 3 * m; i++) g[i] -= target[i];
+    INS_PROF_END(INS_PROF_LBS_EVAL);
     ins_arena_restore(ar, mk);
 }
 

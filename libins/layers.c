@@ -1,6 +1,7 @@
 /* Layer kernels: linear (BLAS), Softplus, sine, softmax. Each forward has a backward with
  * the same argument order; backward results overwrite or accumulate as their comments say. */
 #include "ins_impl.h"
+#include "profile.h"
 
 #include <cblas.h>
 #include <string.h>
@@ -41,18 +42,22 @@ void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, in
         else memset(out + (size_t)r * o, 0, sizeof(ins_real) * o);
     }
     if (ix == 0) return;
+    INS_PROF_LEAF_BEGIN(t0);
     GEMM(CblasRowMajor, CblasNoTrans, CblasTrans, n, o, ix, 1, in, ix, w, ldw, 1, out, o);
+    INS_PROF_LEAF_END(t0, INS_PROF_GEMM, (double)n * ix * o);
 }
 
 void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_real *dout,
                          const ins_real *in, const ins_real *w, int ldw, int n, int ix, int o)
 {
     if (n <= 0) return;
+    INS_PROF_LEAF_BEGIN(t0);
     if (din && ix > 0)
         GEMM(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, ix, o, 1, dout, o, w, ldw, 1, din,
              ix);
     if (dw && ix > 0)
         GEMM(CblasRowMajor, CblasTrans, CblasNoTrans, o, ix, n, 1, dout, o, in, ix, 1, dw, ldw);
+    INS_PROF_LEAF_END(t0, INS_PROF_GEMM, (double)n * ix * o * ((din != NULL) + (dw != NULL)));
     if (db)
         for (int r = 0; r < n; r++)
             for (int j = 0; j < o; j++) db[j] += dout[(size_t)r * o + j];

@@ -6,6 +6,7 @@
  * - weight normalisation: a layer's weight is W = g v / |v| per output row, with v and g
  *   the parameters (PyTorch's weight_norm, dim 0). W is formed once per call. */
 #include "ins_impl.h"
+#include "profile.h"
 
 #include <string.h>
 
@@ -22,8 +23,10 @@ static ins_act layer_act(const ins_mlp *m, int i)
 static void act_forward(ins_real *out, const ins_real *pre, const ins_mlp *m, ins_act a,
                         size_t n)
 {
+    INS_PROF_LEAF_BEGIN(t0);
     if (a == INS_ACT_SOFTPLUS) ins_softplus_forward(out, pre, m->beta, n);
     else if (a == INS_ACT_SINE) ins_sine_forward(out, pre, m->omega, n);
+    INS_PROF_LEAF_END(t0, INS_PROF_ACT, 0);
 }
 
 /* Inputs of layer i that come per row (the rest are the per-call vector). */
@@ -142,8 +145,10 @@ void ins_mlp_backward(ins_real *din, ins_real *G, ins_real *dcond, const ins_rea
         const ins_real *dpre = dpost;
         if (a != INS_ACT_NONE) {
             ins_real *d = ins_arena_alloc(ar, len);
+            INS_PROF_LEAF_BEGIN(t0);
             if (a == INS_ACT_SOFTPLUS) ins_softplus_backward(d, dpost, acts->pre[i], m->beta, len);
             else ins_sine_backward(d, dpost, acts->pre[i], m->omega, len);
+            INS_PROF_LEAF_END(t0, INS_PROF_ACT, 0);
             dpre = d;
         }
         int ix = row_inputs(m, i), skip = m->skip_layer > 0 && i == m->skip_layer;

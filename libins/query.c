@@ -2,6 +2,7 @@
  * occupancy, for a tile of points of one frame; and its backward with the implicit
  * differentiation of SPEC 3 (never through the Broyden iterations). */
 #include "ins_impl.h"
+#include "profile.h"
 
 #include <cblas.h>
 #include <omp.h>
@@ -76,14 +77,18 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
     ins_affine_apply_n(xm, job->pose->to_model, xd, n);
     xd = xm;
     ins_real *xp = ins_arena_alloc(ar, (size_t)n * 3);
+    INS_PROF_BEGIN(INS_PROF_PIN_D_FWD, n);
     ins_pin_forward(xp, train ? &acts_d : NULL, ar, P, &m->pin_d, z, xd, n);
+    INS_PROF_END(INS_PROF_PIN_D_FWD);
 
     /* 2. roots q*_k of LBS(q) = x' from every init bone */
     ins_real *q = ins_arena_alloc(ar, (size_t)n * K * 3);
     unsigned char *valid = (unsigned char *)ins_arena_alloc(ar, (size_t)n * K);
     long iters = 0;
+    INS_PROF_BEGIN(INS_PROF_ROOTS, (long)n * K);
     ins_broyden_solve(q, valid, &iters, ar, P, &m->lbs, bones, bones_inv, xp, n, job->init, K,
                       &job->bro);
+    INS_PROF_END(INS_PROF_ROOTS);
 
     /* 3. canonical points and occupancy of the valid candidates, gathered */
     int *vidx = (int *)ins_arena_alloc(ar, (size_t)n * K);
@@ -93,11 +98,16 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
     ins_real *qv = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
     for (int i = 0; i < nv; i++) memcpy(qv + 3 * i, q + 3 * vidx[i], sizeof(ins_real) * 3);
     ins_real *xc = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
+    INS_PROF_BEGIN(INS_PROF_PIN_C_FWD, nv);
     ins_pin_forward(xc, train ? &acts_c : NULL, ar, P, &m->pin_c, z, qv, nv);
+    INS_PROF_END(INS_PROF_PIN_C_FWD);
     ins_mlp_acts occ_acts;
+    INS_PROF_BEGIN(INS_PROF_OCC_FWD, nv);
     const ins_real *s = ins_mlp_forward(&occ_acts, ar, P, &m->occ, xc, z, nv);
+    INS_PROF_END(INS_PROF_OCC_FWD);
 
     /* 4. combine the candidates of each point */
+    INS_PROF_BEGIN(INS_PROF_COMBINE, n);
     ins_real *logit = ins_arena_alloc(ar, (size_t)n);
     ins_real *blend_w = ins_arena_zalloc(ar, (size_t)nv + 1); /* d logit / d s per candidate */
     int i0 = 0;
@@ -160,6 +170,7 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
     st->candidates += (long)n * K;
     st->valid += nv;
     st->iterations += iters;
+    INS_PROF_END(INS_PROF_COMBINE);
     if (!train) return;
 
     /* 5. loss and backward */
@@ -174,12 +185,17 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
         }
     }
     ins_real *dxc = ins_arena_zalloc(ar, (size_t)nv * 3 + 3);
+    INS_PROF_BEGIN(INS_PROF_OCC_BWD, nv);
     ins_mlp_backward(dxc, job->G, job->dz, ds, &occ_acts, ar, P, &m->occ, xc, z, nv);
+    INS_PROF_END(INS_PROF_OCC_BWD);
     ins_real *dq = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
+    INS_PROF_BEGIN(INS_PROF_PIN_C_BWD, nv);
     ins_pin_backward(dq, job->G, job->dz, dxc, &acts_c, ar, P, &m->pin_c, z, nv);
+    INS_PROF_END(INS_PROF_PIN_C_BWD);
 
     /* implicit differentiation: J^T u = dL/dq*; dL/dx' = u; LBS weights see -u at fixed q* */
     ins_lbs_acts lacts;
+    INS_PROF_BEGIN(INS_PROF_IMPLICIT, nv);
     ins_lbs_weights(&lacts, ar, P, &m->lbs, qv, nv);
     ins_real *Jac = ins_arena_alloc(ar, (size_t)nv * 9 + 9);
     ins_lbs_jacobian(Jac, &lacts, ar, P, &m->lbs, qv, bones, nv);
@@ -192,8 +208,13 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
             u[3 * i + a] = -u[3 * i + a];
         }
     }
+    INS_PROF_END(INS_PROF_IMPLICIT);
+    INS_PROF_BEGIN(INS_PROF_LBS_BWD, nv);
     ins_lbs_backward_params(job->G, u, &lacts, ar, P, &m->lbs, qv, bones, nv);
+    INS_PROF_END(INS_PROF_LBS_BWD);
+    INS_PROF_BEGIN(INS_PROF_PIN_D_BWD, n);
     ins_pin_backward(dxp, job->G, job->dz, dxp, &acts_d, ar, P, &m->pin_d, z, n);
+    INS_PROF_END(INS_PROF_PIN_D_BWD);
 }
 
 static ins_status check_opts(const ins_model *m, const ins_query_opts *o, const int **init,
@@ -376,12 +397,15 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
     int J = m->cfg.n_bones, Pd = m->cfg.pose_dim;
     ins_pose *poses = calloc(F, sizeof *poses);
     if (!poses) return ins_fail(INS_ERR_NOMEM, "out of memory");
+    INS_PROF_BEGIN(INS_PROF_POSE, F);
     for (int f = 0; f < F; f++)
         if ((s = ins_pose_prepare(&poses[f], m, bones + (size_t)f * J * 12))) {
             for (int g = 0; g < f; g++) ins_pose_free(&poses[g]);
             free(poses);
+            INS_PROF_END(INS_PROF_POSE);
             return s;
         }
+    INS_PROF_END(INS_PROF_POSE);
     openblas_set_num_threads(1);
     int tiles_per_frame = (n + INS_TILE - 1) / INS_TILE, n_tiles = F * tiles_per_frame;
     size_t np = m->n_params;
@@ -398,6 +422,7 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
     }
     ins_real inv_total = (ins_real)(1.0 / ((double)F * n));
     const ins_comm *comm = ins_get_comm();
+    INS_PROF_BEGIN(INS_PROF_PARALLEL, (long)F * n);
 #pragma omp parallel for schedule(dynamic, 1)
     for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) {
         if (sl % comm->size != comm->rank) continue; /* another rank's slot */
@@ -414,10 +439,13 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
             j.dz = slot_dz + ((size_t)sl * F + f) * Pd;
             ins_query_out o = {0};
             ins_arena_reset(ar);
+            INS_PROF_BEGIN(INS_PROF_TILE, len);
             tile_run(&j, ar, points + ((size_t)f * n + start) * 3, len, &o, &slot_stats[sl]);
+            INS_PROF_END(INS_PROF_TILE);
             slot_loss[sl] += j.loss;
         }
     }
+    INS_PROF_END(INS_PROF_PARALLEL);
     if (comm->size > 1 && exchange_slots(comm, np, F, Pd, slot_g, slot_dz, slot_loss, slot_stats)) {
         free(slot_dz);
         for (int f = 0; f < F; f++) ins_pose_free(&poses[f]);
@@ -425,6 +453,7 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
         return ins_fail(INS_ERR_NOMEM, "out of memory for the gradient exchange");
     }
     /* reduce the slots in a fixed order: the same bits for any thread or rank count */
+    INS_PROF_BEGIN(INS_PROF_REDUCE, (long)np);
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < np; i++) {
         ins_real acc = 0;
@@ -441,6 +470,7 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
         }
         ins_bone_encoder_backward(m->grads, dz, &poses[f], m);
     }
+    INS_PROF_END(INS_PROF_REDUCE);
     for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) {
         total += slot_loss[sl];
         if (stats) add_stats(stats, &slot_stats[sl]);

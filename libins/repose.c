@@ -1,6 +1,7 @@
 /* The repose pass (SPEC 1): canonical point -> H_c^-1 -> LBS -> H_d^-1 -> deformed point.
  * Closed form, no root finding, so every canonical vertex keeps its identity in every frame. */
 #include "ins_impl.h"
+#include "profile.h"
 
 #include <string.h>
 
@@ -18,13 +19,19 @@ static void repose_tile(void *p, ins_arena *ar, long tile, long start, int len)
     const repose_job *j = p;
     const ins_real *P = j->m->params;
     ins_real *q = ins_canonical_to_model(ar, j->m, j->xc + start * 3, len);
+    INS_PROF_BEGIN(INS_PROF_REPOSE_PIN_C_INV, len);
     ins_pin_inverse(q, ar, P, &j->m->pin_c, j->pose->z, q, len);
+    INS_PROF_END(INS_PROF_REPOSE_PIN_C_INV);
+    INS_PROF_BEGIN(INS_PROF_REPOSE_LBS, len);
     ins_lbs_acts acts;
     const ins_real *w = ins_lbs_weights(&acts, ar, P, &j->m->lbs, q, len);
     ins_real *xp = ins_arena_alloc(ar, (size_t)len * 3);
     ins_lbs_blend(xp, NULL, w, q, (const ins_real(*)[12])j->pose->model_bones, len, j->m->cfg.n_bones);
+    INS_PROF_END(INS_PROF_REPOSE_LBS);
     ins_real *xd = j->xd + start * 3;
+    INS_PROF_BEGIN(INS_PROF_REPOSE_PIN_D_INV, len);
     ins_pin_inverse(xd, ar, P, &j->m->pin_d, j->pose->z, xp, len);
+    INS_PROF_END(INS_PROF_REPOSE_PIN_D_INV);
     ins_affine_apply_n(xd, j->pose->to_world, xd, len);
 }
 

@@ -5,6 +5,7 @@ ins_add_check_test(test_pin SOURCES test_pin.c LIBS ins)
 ins_add_check_test(test_roots SOURCES test_roots.c LIBS ins)
 ins_add_check_test(test_checkpoint SOURCES test_checkpoint.c LIBS ins)
 ins_add_check_test(test_training SOURCES test_training.c LIBS ins)
+ins_add_check_test(test_profile SOURCES test_profile.c LIBS ins)
 
 # The command line's model-info contract (CLI.md) and the paper preset's sizes (Table 1).
 add_test(NAME cli_model_info
