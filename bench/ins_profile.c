@@ -216,6 +216,34 @@ static void run_pass(workload *w, pass_kind k)
     }
 }
 
+/* Valid roots a point and distinct ones among them (closer than 1e-3 in canonical space are
+ * one), from the inits given (NULL: every bone): what deduplicating candidates would save. */
+static void count_roots(const workload *w, const int *init, int K, double *valid, double *distinct)
+{
+    int n = w->n_query, KK = init ? K : BENCH_BONES;
+    ins_real *q = malloc(sizeof(ins_real) * 3 * n * KK);
+    unsigned char *ok = malloc((size_t)n * KK);
+    ins_query_opts o = {.init_bones = init, .n_init = init ? K : 0};
+    ins_query_out out = {.cand_q = q, .cand_valid = ok};
+    ins_query(w->m, &w->pose, w->xq, n, &o, &out, NULL);
+    long nv = 0, nd = 0;
+    for (int i = 0; i < n; i++)
+        for (int a = 0; a < KK; a++) {
+            const ins_real *qa = q + 3 * ((size_t)i * KK + a);
+            int dup = 0;
+            if (!ok[i * KK + a]) continue;
+            for (int b = 0; b < a && !dup; b++) {
+                const ins_real *qb = q + 3 * ((size_t)i * KK + b);
+                double d2 = 0;
+                for (int c = 0; c < 3; c++) d2 += (double)(qa[c] - qb[c]) * (qa[c] - qb[c]);
+                dup = ok[i * KK + b] && d2 < 1e-6;
+            }
+            nv++, nd += !dup;
+        }
+    *valid = (double)nv / n, *distinct = (double)nd / n;
+    free(q), free(ok);
+}
+
 static long pass_points(const workload *w, pass_kind k)
 {
     return k == PASS_QUERY ? w->n_query : k == PASS_REPOSE ? w->n_repose : (long)w->frames * w->per_frame;
@@ -334,9 +362,17 @@ static void print_table(const workload *w, pass_kind k, int threads, sample *s, 
         printf(" Broyden: %.2f iterations a candidate, %.1f%% of candidates valid (all %d bones as inits).",
                (double)w->qstats.iterations / w->qstats.candidates, 100.0 * w->qstats.valid / w->qstats.candidates,
                BENCH_BONES);
-    if (k == PASS_TRAIN)
-        printf(" Step: %d frames x %d points, %d inits, blend; the bootstrap losses run in the first %d steps of "
-               "a default run.", w->frames, w->per_frame, w->cfg.train_init_bones, w->cfg.bootstrap_steps);
+    double nv, nd;
+    if (k == PASS_QUERY) {
+        count_roots(w, NULL, 0, &nv, &nd);
+        printf(" Roots a point: %.2f valid, %.2f distinct.", nv, nd);
+    }
+    if (k == PASS_TRAIN) {
+        count_roots(w, w->init, w->cfg.train_init_bones, &nv, &nd);
+        printf(" Step: %d frames x %d points, %d inits (%.2f valid roots a point, %.2f distinct), blend; the "
+               "bootstrap losses run in the first %d steps of a default run.",
+               w->frames, w->per_frame, w->cfg.train_init_bones, nv, nd, w->cfg.bootstrap_steps);
+    }
     printf("\n");
     fflush(stdout);
 }
