@@ -383,25 +383,24 @@ static void profile_pass(workload *w, pass_kind k, int threads, int R, double sg
     ins_prof_enable(0);
     run_pass(w, k); /* warm: scratch memory, OpenMP's threads */
     double off[MAX_REPEATS], om, ol, oh;
-    for (int r = 0; r < R; r++) {
-        double t0 = now();
-        run_pass(w, k);
-        off[r] = now() - t0;
-    }
-    spread(off, R, &om, &ol, &oh);
     char load0[64], load1[64];
     load_average(load0, sizeof load0);
     sample s[MAX_REPEATS];
-    ins_prof_enable(1);
-    for (int r = 0; r < R; r++) {
-        ins_prof_reset();
-        memset(&w->qstats, 0, sizeof w->qstats);
+    for (int r = 0; r < R; r++) { /* off and on in turn, so both see the same load */
+        ins_prof_enable(0);
         double t0 = now();
         run_pass(w, k);
+        off[r] = now() - t0;
+        ins_prof_enable(1);
+        ins_prof_reset();
+        memset(&w->qstats, 0, sizeof w->qstats);
+        t0 = now();
+        run_pass(w, k);
         s[r].wall = now() - t0;
+        ins_prof_enable(0);
         ins_prof_read(s[r].e);
     }
-    ins_prof_enable(0);
+    spread(off, R, &om, &ol, &oh);
     load_average(load1, sizeof load1);
     print_table(w, k, threads, s, R, sgemm1, sgemmT, om, load0, load1);
 }
