@@ -405,6 +405,14 @@ static void profile_pass(workload *w, pass_kind k, int threads, int R, double sg
     print_table(w, k, threads, s, R, sgemm1, sgemmT, om, load0, load1);
 }
 
+/* A positive integer, or -1. */
+static int whole_number(const char *s)
+{
+    char *end;
+    long v = strtol(s, &end, 10);
+    return *s && !*end && v > 0 && v < 100000000 ? (int)v : -1;
+}
+
 int main(int argc, char **argv)
 {
     int only_preset = -1, only_threads = 0, R = 3, paper_points = 4096, full = 0;
@@ -423,16 +431,17 @@ int main(int argc, char **argv)
             }
             only_preset = p;
             break;
-        case 't': only_threads = atoi(optarg); break;
-        case 'r': R = atoi(optarg); break;
-        case 'n': paper_points = atoi(optarg); break;
+        case 't': only_threads = whole_number(optarg); break;
+        case 'r': R = whole_number(optarg); break;
+        case 'n': paper_points = whole_number(optarg); break;
         case 'f': full = 1; break;
         case 'h': fputs(usage, stdout); return 0;
         default: fputs(usage, stderr); return 1;
         }
     }
-    if (optind < argc || R < 1 || R > MAX_REPEATS || only_threads < 0 || paper_points < 8) {
-        fprintf(stderr, "ins_profile: bad arguments (--help for usage)\n");
+    if (optind < argc || R < 1 || R > MAX_REPEATS || only_threads < 0 || only_threads > 2 || paper_points < 8) {
+        fprintf(stderr, "ins_profile: --threads takes 1 or 2, --repeats 1 to %d, --paper-points 8 or more "
+                        "(--help for usage)\n", MAX_REPEATS);
         return 1;
     }
     if (full) paper_points = 0;

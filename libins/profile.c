@@ -29,12 +29,13 @@ static struct {
     _Alignas(64) ins_prof_entry e[INS_PROF_PARTS];
 } rows[MAX_THREADS];
 
-static const char *names[INS_PROF_PARTS] = {
+static const char *const names[] = {
     "parallel region", "tile",          "H_d forward",   "Broyden updates", "LBS evaluation",
     "H_c forward",     "occupancy fwd", "combine",       "occupancy bwd",   "H_c backward",
     "implicit J^-T",   "LBS net bwd",   "H_d backward",  "H_c inverse",     "LBS weights+blend",
     "H_d inverse",     "pose code",     "slot reduce",   "Adam",            "bootstrap",
     "batch drawing"};
+_Static_assert(sizeof names / sizeof *names == INS_PROF_PARTS, "a name for every part");
 
 static double wall(void)
 {
@@ -83,9 +84,9 @@ void ins_prof_end_(ins_prof_part p)
     if (stack.depth <= 0) return; /* enabled between a begin and its end */
     if (stack.depth-- > MAX_DEPTH) return;
     frame *f = &stack.f[stack.depth];
-    if (f->part != (int)p) {
-        fprintf(stderr, "ins profile: part '%s' ended inside '%s'\n", names[p], names[f->part]);
-        abort();
+    if (f->part != (int)p) { /* switched on or off inside a part: start afresh */
+        stack.depth = 0;
+        return;
     }
     double dt = t1 - f->t0;
     ins_prof_entry *e = entry(p);
