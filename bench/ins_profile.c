@@ -20,7 +20,7 @@
 #define SAMPLE_POOL 200000 /* cached labelled points per frame, as `ins train` keeps */
 
 static const char *usage =
-    "usage: ins_profile [--preset small|paper] [--threads 1|2] [--repeats R] [--paper-points N]\n"
+    "usage: ins_profile [--preset tiny|small|paper] [--threads 1|2] [--repeats R] [--paper-points N]\n"
     "                   [--full]\n"
     "Profiles the query pass, the repose pass and a training step of the default recipe\n"
     "with the timers in libins (docs/PERFORMANCE.md, \"Where the time goes\").\n"
@@ -457,9 +457,9 @@ int main(int argc, char **argv)
     printf("- %d repeats of each pass after a warm-up call; shares are of the pass's thread-seconds (wall time x "
            "threads); a part's time excludes the parts timed inside it\n",
            R);
-    ins_preset presets[2] = {INS_PRESET_SMALL, INS_PRESET_PAPER};
-    for (int pi = 0; pi < 2; pi++) {
-        if (only_preset >= 0 && (int)presets[pi] != only_preset) continue;
+    ins_preset presets[3] = {INS_PRESET_TINY, INS_PRESET_SMALL, INS_PRESET_PAPER};
+    for (int pi = 0; pi < 3; pi++) {
+        if (only_preset >= 0 ? (int)presets[pi] != only_preset : presets[pi] == INS_PRESET_TINY) continue;
         workload w;
         workload_init(&w, presets[pi], paper_points);
         for (int th = 1; th <= 2; th++) {
