@@ -90,6 +90,43 @@ static double sgemm_rate(int threads)
     return 2.0 * n * n * n / best * 1e-9;
 }
 
+/* Best of 30 calls of one kernel over 768 x 64 elements (a tile of 6 candidates a point at
+ * width 64), in ns an element. */
+static double kernel_ns(int which, ins_real *out, const ins_real *in, const ins_real *ones, const ins_real *w)
+{
+    const int rows = 768, width = 64;
+    size_t n = (size_t)rows * width;
+    double best = 1e30;
+    for (int r = 0; r < 30; r++) {
+        double t0 = now();
+        if (which == 0) ins_softplus_forward(out, in, 100, n);
+        else if (which == 1) ins_softplus_backward(out, ones, in, 100, n);
+        else if (which == 2) ins_sine_forward(out, in, 30, n);
+        else ins_linear_forward(out, in, w, width, NULL, rows, width, width);
+        double t = now() - t0;
+        best = t < best ? t : best;
+    }
+    return 1e9 * best / n;
+}
+
+/* What an element of each activation costs against a product of the same width. */
+static void print_kernels(void)
+{
+    size_t n = 768 * 64;
+    ins_real *in = malloc(sizeof(ins_real) * n), *out = malloc(sizeof(ins_real) * n);
+    ins_real *ones = malloc(sizeof(ins_real) * n), *w = malloc(sizeof(ins_real) * 64 * 64);
+    for (size_t i = 0; i < n; i++) in[i] = (ins_real)(0.6 * ((double)(i % 997) / 997 * 2 - 1)), ones[i] = 1;
+    for (int i = 0; i < 64 * 64; i++) w[i] = (ins_real)(0.01 * (i % 13));
+    double sp = kernel_ns(0, out, in, ones, w), spb = kernel_ns(1, out, in, ones, w), sn = kernel_ns(2, out, in, ones, w),
+           mm = kernel_ns(3, out, in, ones, w);
+    for (size_t i = 0; i < n; i++) in[i] = (ins_real)(i % 2 ? 2 : -2); /* |100 x| > 87: libmvec's slow lanes */
+    double sps = kernel_ns(0, out, in, ones, w);
+    printf("- kernels on 768 x 64 elements, one thread, ns an element (best of 30): Softplus (beta 100) forward %.2f "
+           "(%.2f when every |beta x| > 87), backward %.2f; sine forward %.2f; the 768 x 64 x 64 product %.2f an "
+           "output element\n", sp, sps, spb, sn, mm);
+    free(in), free(out), free(ones), free(w);
+}
+
 typedef enum { PASS_QUERY, PASS_REPOSE, PASS_TRAIN, PASS_COUNT } pass_kind;
 static const char *pass_names[PASS_COUNT] = {"query", "repose", "training step"};
 
@@ -454,6 +491,7 @@ int main(int argc, char **argv)
     print_machine();
     double sg[3] = {0, sgemm_rate(1), sgemm_rate(2)};
     printf("- sgemm 1024^3 through OpenBLAS: %.1f GFLOP/s on 1 thread, %.1f on 2 (best of 3)\n", sg[1], sg[2]);
+    print_kernels();
     printf("- %d repeats of each pass after a warm-up call; shares are of the pass's thread-seconds (wall time x "
            "threads); a part's time excludes the parts timed inside it\n",
            R);
