@@ -72,15 +72,17 @@ void ins_prof_begin_(ins_prof_part p, long n)
     frame *f = &stack.f[stack.depth++];
     f->part = p;
     f->child = 0;
-    f->cpu0 = wants_cpu(p) ? thread_cpu() : 0;
     f->t0 = wall();
+    /* inside the wall window: a thread descheduled in this system call is off the CPU in
+       the part, not missing between parts */
+    f->cpu0 = wants_cpu(p) ? thread_cpu() : 0;
     ins_prof_entry *e = entry(p);
     if (e) e->calls++, e->rows += n;
 }
 
 void ins_prof_end_(ins_prof_part p)
 {
-    double t1 = wall();
+    double cpu1 = wants_cpu(p) && stack.depth > 0 ? thread_cpu() : 0, t1 = wall();
     if (stack.depth <= 0) return; /* enabled between a begin and its end */
     if (stack.depth-- > MAX_DEPTH) return;
     frame *f = &stack.f[stack.depth];
@@ -93,7 +95,7 @@ void ins_prof_end_(ins_prof_part p)
     if (e) {
         e->seconds += dt;
         e->self += dt - f->child;
-        if (wants_cpu(p)) e->cpu += thread_cpu() - f->cpu0;
+        if (wants_cpu(p)) e->cpu += cpu1 - f->cpu0;
     }
     if (stack.depth > 0 && stack.depth <= MAX_DEPTH) stack.f[stack.depth - 1].child += dt;
 }
