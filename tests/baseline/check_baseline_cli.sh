@@ -72,22 +72,7 @@ grep -q "| lbs |" "$tmp/cmp/report.md" || { echo "report.md lacks the table"; ex
 
 # a model with no surface anywhere (its occupancy's last bias pushed far outside): one-line
 # error, exit 2, nothing written; frames without a surface otherwise are counted, not fatal
-/usr/bin/python3 - "$tmp/ins.safetensors" "$tmp/empty.safetensors" <<'PY'
-import json, struct, sys, zlib
-data = bytearray(open(sys.argv[1], "rb").read())
-n = struct.unpack("<Q", data[:8])[0]
-meta = json.loads(data[8:8 + n])
-last = max(int(k.split(".")[1]) for k in meta if k.startswith("occupancy.") and k.endswith(".bias"))
-lo, hi = meta["occupancy.%d.bias" % last]["data_offsets"]
-data[8 + n + lo:8 + n + hi] = struct.pack("<f", -1000.0) * ((hi - lo) // 4)
-crc = 0
-for lo, hi in sorted(tuple(t["data_offsets"]) for k, t in meta.items() if k != "__metadata__"):
-    crc = zlib.crc32(bytes(data[8 + n + lo:8 + n + hi]), crc)
-meta["__metadata__"]["crc32"] = "%08x" % crc
-h = json.dumps(meta).encode()
-h += b" " * ((8 - len(h) % 8) % 8)
-open(sys.argv[2], "wb").write(struct.pack("<Q", len(h)) + h + bytes(data[8 + n:]))
-PY
+/usr/bin/python3 "$here/../common/empty_model.py" "$tmp/ins.safetensors" "$tmp/empty.safetensors"
 set +e
 "$ins" snarf-extract --model "$tmp/empty.safetensors" --motion data --data "$tmp/data" --frames 2 --res 16 --out "$tmp/none" 2> "$tmp/err"; rc=$?
 set -e

@@ -90,22 +90,7 @@ cmp -s "$tmp/scans-1/contact_sheet.png" "$tmp/scans-2/contact_sheet.png" || fail
 
 # a model with no surface (its occupancy's last bias far outside): refused by every rank,
 # said once (rank 0), no folder
-/usr/bin/python3 - "$tmp/ins.safetensors" "$tmp/empty.safetensors" <<'PY'
-import json, struct, sys, zlib
-data = bytearray(open(sys.argv[1], "rb").read())
-n = struct.unpack("<Q", data[:8])[0]
-meta = json.loads(data[8:8 + n])
-last = max(int(k.split(".")[1]) for k in meta if k.startswith("occupancy.") and k.endswith(".bias"))
-lo, hi = meta["occupancy.%d.bias" % last]["data_offsets"]
-data[8 + n + lo:8 + n + hi] = struct.pack("<f", -1000.0) * ((hi - lo) // 4)
-crc = 0
-for lo, hi in sorted(tuple(t["data_offsets"]) for k, t in meta.items() if k != "__metadata__"):
-    crc = zlib.crc32(bytes(data[8 + n + lo:8 + n + hi]), crc)
-meta["__metadata__"]["crc32"] = "%08x" % crc
-h = json.dumps(meta).encode()
-h += b" " * ((8 - len(h) % 8) % 8)
-open(sys.argv[2], "wb").write(struct.pack("<Q", len(h)) + h + bytes(data[8 + n:]))
-PY
+/usr/bin/python3 "$(dirname "$0")/../common/empty_model.py" "$tmp/ins.safetensors" "$tmp/empty.safetensors"
 set +e
 ranks 2 "$ins" compare --data "$tmp/toy" --models "e=$tmp/empty.safetensors" --res 16 --out "$tmp/none" 2>"$tmp/err-e"
 rc=$?
