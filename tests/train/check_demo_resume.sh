@@ -8,7 +8,8 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 d=$tmp/demo
 
-"$ins" demo --quick --steps 2 --until synth --out "$d" > "$tmp/out" 2> "$tmp/err"
+# --progress goes to every stage (synth and eval once refused it: issue 16)
+"$ins" demo --quick --steps 2 --until synth --progress --out "$d" > "$tmp/out" 2> "$tmp/err"
 grep -q "stopped after 'synth'" "$tmp/out" || { echo "no stop message: $(cat "$tmp/out")"; exit 1; }
 [ -d "$d/train" ] && [ -d "$d/test-kick" ] && [ ! -e "$d/ins.safetensors" ] || { echo "--until synth ran further"; exit 1; }
 [ -e "$d/logs/synth-train.txt" ] && [ ! -e "$d/logs/synth-train.txt.part" ] || { echo "synth left no log"; exit 1; }
@@ -17,7 +18,8 @@ grep -q "stopped after 'synth'" "$tmp/out" || { echo "no stop message: $(cat "$t
 "$ins" train --data "$d/train" --preset small --steps 1 --out "$d/ins.safetensors" 2> /dev/null
 "$ins" train --data "$d/train" --preset small --steps 2 --out "$tmp/straight.safetensors" 2> /dev/null
 
-"$ins" demo --quick --steps 2 --until train --resume --out "$d" > "$tmp/out" 2> "$tmp/err"
+"$ins" demo --quick --steps 2 --until train --resume --progress --out "$d" > "$tmp/out" 2> "$tmp/err"
+grep -q "step 2/2" "$tmp/err" || { echo "no training progress with --progress: $(cat "$tmp/err")"; exit 1; }
 grep -q "synthesising the training motions.*done before, kept" "$tmp/err" || { echo "synth ran again: $(cat "$tmp/err")"; exit 1; }
 grep -q "training INS (small preset) (going on from its checkpoint)" "$tmp/err" || { echo "INS not resumed: $(cat "$tmp/err")"; exit 1; }
 cmp "$d/ins.safetensors" "$tmp/straight.safetensors" || { echo "the resumed INS differs from the straight run"; exit 1; }
@@ -29,6 +31,12 @@ before=$(cksum < "$d/snarf.safetensors")
 "$ins" demo --quick --steps 2 --until train --resume --out "$d" > /dev/null 2> "$tmp/err"
 [ "$(grep -c "done before, kept" "$tmp/err")" = 4 ] && [ "$(cksum < "$d/snarf.safetensors")" = "$before" ] \
   || { echo "a finished stage ran again: $(cat "$tmp/err")"; exit 1; }
+
+# one stage further, with progress: the evaluation on the unseen kick
+"$ins" demo --quick --steps 2 --until eval --resume --progress --out "$d" > /dev/null 2> "$tmp/err" \
+  || { echo "--until eval: $(cat "$tmp/err")"; exit 1; }
+/usr/bin/python3 -c 'import json,sys; o=json.load(open(sys.argv[1])); assert o["frames"] == [0, 1, 2, 3], o' \
+  "$d/logs/eval-kick.json"
 
 # refusals: one line, exit 2, nothing touched
 refuse() {
