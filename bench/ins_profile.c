@@ -140,7 +140,7 @@ typedef struct {
     ins_preset preset;
     ins_config cfg;
     ins_model *m;
-    int n_query, n_repose, frames, per_frame, init[INS_MAX_BONES];
+    int n_query, n_repose, frames, per_frame, init[INS_MAX_BONES], n_init;
     ins_real (*bones)[BENCH_BONES][12]; /* [frames] */
     ins_pose pose;
     ins_real *xq, *xc, *xd_out, *logit;
@@ -160,7 +160,7 @@ static void workload_init(workload *w, ins_preset p, int paper_points)
     bench_skeleton(joints, parents);
     if (ins_model_create(&w->m, &w->cfg, 1, joints, parents)) abort();
     ins_model_randomize(w->m, 2, 0.3); /* PINs away from the identity, as trained ones are */
-    ins_train_init_bones(w->m, w->init);
+    w->n_init = ins_train_init_bones(w->m, w->init);
     w->frames = w->cfg.batch_frames;
     int points = p == INS_PRESET_PAPER && paper_points > 0 ? paper_points : w->cfg.points_per_batch;
     w->per_frame = points / w->frames;
@@ -239,7 +239,7 @@ static void run_pass(workload *w, pass_kind k)
         INS_PROF_BEGIN(INS_PROF_BATCH, (long)w->frames * w->per_frame);
         draw_batch(w);
         INS_PROF_END(INS_PROF_BATCH);
-        ins_query_opts to = {.init_bones = w->init, .n_init = w->cfg.train_init_bones, .combine = INS_COMBINE_BLEND};
+        ins_query_opts to = {.init_bones = w->init, .n_init = w->n_init, .combine = INS_COMBINE_BLEND};
         ins_model_zero_grad(w->m);
         double loss, lo, lw, gn;
         if (ins_loss_backward(w->m, w->frames, &w->bones[0][0][0], w->pts, w->labels, w->per_frame, &to, &loss, NULL))
@@ -405,10 +405,10 @@ static void print_table(const workload *w, pass_kind k, int threads, sample *s, 
         printf(" Roots a point: %.2f valid, %.2f distinct.", nv, nd);
     }
     if (k == PASS_TRAIN) {
-        count_roots(w, w->init, w->cfg.train_init_bones, &nv, &nd);
+        count_roots(w, w->init, w->n_init, &nv, &nd);
         printf(" Step: %d frames x %d points, %d inits (%.2f valid roots a point, %.2f distinct), blend; the "
                "bootstrap losses run in the first %d steps of a default run.",
-               w->frames, w->per_frame, w->cfg.train_init_bones, nv, nd, w->cfg.bootstrap_steps);
+               w->frames, w->per_frame, w->n_init, nv, nd, w->cfg.bootstrap_steps);
     }
     printf("\n");
     fflush(stdout);

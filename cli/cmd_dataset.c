@@ -166,6 +166,11 @@ static ins_status read_motion(motion_file *out, const char *path, const char *an
         if (frames > 0) {
             /* the skin says which joints carry no weight (helpers, end joints) */
             int J = c.skeleton.num_joints;
+            if (J > INS_MAX_BONES) {
+                ins_io_gltf_character_free(&c);
+                return ins_fail(INS_ERR_INVALID, "%s: its skin has %d joints; at most %d are supported", path, J,
+                                INS_MAX_BONES);
+            }
             memset(out->weightless, 1, (size_t)J);
             for (size_t k = 0; k < 4 * c.mesh.num_vertices; k++)
                 if (c.weights[k] > 0 && c.joints[k] < J) out->weightless[c.joints[k]] = 0;

@@ -34,9 +34,11 @@ ins_status ins_lbs_fit(ins_model *m, const ins_real *points, const ins_real *wei
     for (int r = 0; r < n; r++) { /* rows normalised: weights of a vertex sum to one */
         double sum = 0;
         for (int b = 0; b < J; b++) sum += weights[(size_t)r * J + b];
-        /* a joint outside the skinning joints gives its weight to its skinning ancestor */
-        for (int b = 0; b < J; b++)
-            target[(size_t)r * K + m->skin_of[b]] += sum > 0 ? weights[(size_t)r * J + b] / sum : (ins_real)1 / J;
+        /* a joint outside the skinning joints gives its weight to its skinning ancestor;
+         * a vertex with no weight at all: uniform over the skinning joints */
+        for (int b = 0; sum > 0 && b < J; b++)
+            target[(size_t)r * K + m->skin_of[b]] += weights[(size_t)r * J + b] / sum;
+        for (int k = 0; sum <= 0 && k < K; k++) target[(size_t)r * K + k] = (ins_real)1 / K;
     }
     ins_arena ar = {0}, keep = {0};
     points = ins_canonical_to_model(&keep, m, points, n);

@@ -1,6 +1,9 @@
 /* Optional timers of the passes (profile.h): a stack of open parts per thread, so a part's
  * own time excludes what is timed inside it, and one row of sums per OpenMP thread, so
- * threads never share a counter. */
+ * threads never share a counter. They assume libins is driven from one application thread
+ * (as ins and the benches drive it; enable before the work starts): two application
+ * threads outside an OpenMP team would both count into row 0 (the timers race, not the
+ * results). */
 #include "profile.h"
 
 #include <omp.h>
