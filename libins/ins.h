@@ -168,6 +168,9 @@ float ins_model_reach(const ins_model *m);
 const int *ins_model_parents(const ins_model *m);       /* [J] */
 /* The skinning joints: [*n_skin] ascending joint indices (all J unless chosen). */
 const int *ins_model_skin_joints(const ins_model *m, int *n_skin);
+/* The skinning skeleton: [n_skin] each skinning joint's parent bone (an index into the
+ * skinning joints: its nearest skinning ancestor), -1 for a root. */
+const int *ins_model_skin_parents(const ins_model *m);
 void ins_model_zero_grad(ins_model *m);
 /* Fill every weight (including the zero-initialised last layers of the PINs) with random
  * values of the given scale: used by tests to exercise non-identity PINs. */

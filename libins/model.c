@@ -433,6 +433,8 @@ const int *ins_model_skin_joints(const ins_model *m, int *n_skin)
     return m->skin_joint;
 }
 
+const int *ins_model_skin_parents(const ins_model *m) { return m->skin_parents; }
+
 const ins_tensor_info *ins_model_tensor(const ins_model *m, int i)
 {
     return i >= 0 && i < m->n_tensors ? &m->tensors[i] : NULL;

@@ -67,19 +67,9 @@ int ins_train_init_bones(const ins_model *m, int *init)
 {
     const ins_config *c = ins_model_config(m);
     const float *j = ins_model_rest_joints(m);
-    const int *par = ins_model_parents(m);
-    int J = c->n_bones, S, root = -1;
-    const int *skin = ins_model_skin_joints(m, &S);
+    int S, root = -1;
+    const int *skin = ins_model_skin_joints(m, &S), *skin_parent = ins_model_skin_parents(m);
     int K = c->train_init_bones < S ? c->train_init_bones : S;
-    /* each joint's bone in the skinning skeleton: itself or its nearest skinning ancestor */
-    int bone_of[INS_MAX_BONES], skin_parent[INS_MAX_BONES];
-    for (int b = 0; b < J; b++) bone_of[b] = -1;
-    for (int k = 0; k < S; k++) bone_of[skin[k]] = k;
-    for (int k = 0; k < S; k++) {
-        int a = par[skin[k]];
-        while (a >= 0 && bone_of[a] < 0) a = par[a];
-        skin_parent[k] = a < 0 ? -1 : bone_of[a];
-    }
     double reach[INS_MAX_BONES];
     for (int b = 0; b < S; b++) {
         double cen[3] = {0, 0, 0};
