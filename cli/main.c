@@ -9,6 +9,7 @@
 #include <strings.h>
 
 #include "ins_dist.h"
+#include "ins_dist_gather.h"
 #include "ins_sample.h"
 #include "ins_train.h"
 
@@ -118,17 +119,15 @@ int cli_ranks_agree(int rc)
     if (c->size < 2) return rc;
     size_t n = (size_t)c->size;
     int *all = calloc(n, sizeof *all);
-    size_t *counts = malloc(n * sizeof *counts), *offsets = malloc(n * sizeof *offsets);
-    if (!all || !counts || !offsets) {
+    if (!all) {
         fprintf(stderr, "ins: out of memory\n");
         exit(ins_dist_finish(CLI_EXIT_INTERNAL));
     }
-    for (size_t r = 0; r < n; r++) counts[r] = sizeof *all, offsets[r] = r * sizeof *all;
     all[c->rank] = rc;
-    c->allgather(c->ctx, all, counts, offsets);
+    ins_dist_gather_round_robin(all, sizeof *all, (int)n); /* status r is rank r's */
     int first = 0;
     for (size_t r = 0; r < n && !first; r++) first = all[r];
-    free(all), free(counts), free(offsets);
+    free(all);
     return first;
 }
 

@@ -46,15 +46,13 @@ ins_status ins_dist_agree(ins_status mine)
     if (c->size < 2) return mine;
     size_t P = (size_t)c->size;
     outcome *all = calloc(P, sizeof *all);
-    size_t *counts = malloc(sizeof(size_t) * P), *offsets = malloc(sizeof(size_t) * P);
-    if (!all || !counts || !offsets) no_memory();
-    for (size_t r = 0; r < P; r++) counts[r] = sizeof *all, offsets[r] = r * sizeof *all;
+    if (!all) no_memory();
     all[c->rank].status = (int32_t)mine;
     if (mine) snprintf(all[c->rank].message, sizeof all->message, "%s", ins_last_error());
-    c->allgather(c->ctx, all, counts, offsets);
+    ins_dist_gather_round_robin(all, sizeof *all, (int)P); /* outcome r is rank r's */
     ins_status s = INS_OK;
     for (size_t r = 0; r < P && !s; r++)
         if (all[r].status) s = (int)r == c->rank ? mine : ins_fail((ins_status)all[r].status, "%s", all[r].message);
-    free(all), free(counts), free(offsets);
+    free(all);
     return s;
 }
