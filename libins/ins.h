@@ -213,6 +213,9 @@ typedef struct {          /* all zero: defaults */
     ins_combine combine;    /* MAX at evaluation, BLEND (SNARF's softmax of 5 p) in training */
     ins_real tol;           /* Broyden residual threshold; 0: 1e-5 */
     int max_iter;           /* 0: 50 */
+    ins_real merge_dist;    /* a point's candidates whose roots lie closer than this (largest
+                               coordinate difference, model units) are one root, evaluated
+                               once with their count as its weight; 0: 1e-4; < 0: never */
 } ins_query_opts;
 
 typedef struct {          /* any pointer may be NULL; K = number of inits */
@@ -228,6 +231,7 @@ typedef struct {
     long no_root;           /* points with no valid candidate (counted as outside) */
     long candidates;        /* candidates tried */
     long valid;             /* candidates whose root converged */
+    long distinct;          /* distinct roots among the valid candidates (merge_dist) */
     long iterations;        /* Broyden iterations summed over all candidates */
     long capped;            /* training: candidates whose implicit gradient was capped (a
                                nearly singular skinning Jacobian) */

@@ -14,6 +14,10 @@
  * the skinning field; it is capped at this multiple of |g| (what a rigid J gives), so one
  * candidate at a fold cannot dominate a step (docs/DESIGN.md, "Gradients"). */
 #define IMPLICIT_GAIN_CAP 10
+/* Roots of one point closer than this (model units: 0.1 mm on a body 1.7 m tall) are one
+ * root: ten times Broyden's default tolerance, far below any feature of the fields. On a
+ * trained model it merges as many as 1e-3 does (docs/DESIGN.md, "Distinct roots"). */
+#define INS_MERGE_DIST 1e-4
 
 typedef struct {
     const ins_model *m;
@@ -22,6 +26,7 @@ typedef struct {
     int K;
     ins_combine combine;
     ins_broyden_opts bro;
+    ins_real merge_dist; /* < 0: every valid candidate is its own root */
     /* training only: labels and where gradients go */
     const ins_real *labels;
     ins_real inv_total;
@@ -61,6 +66,41 @@ static int solve_transposed(ins_real *u, const ins_real *J, const ins_real *g)
     return 1;
 }
 
+/* The valid candidates of each point, in candidate order, with those whose roots agree to
+ * within merge_dist (largest coordinate difference) merged into the first of them: vidx[i]
+ * is distinct root i's candidate, mult[i] how many candidates it stands for, rep[c] the
+ * distinct root of candidate c (-1 if invalid). Roots that agree this closely are the same
+ * root found from different inits (Broyden stops within its tolerance, 1e-5, of it), so the
+ * blend weighs it by its count and the result is the same function (docs/DESIGN.md,
+ * "Distinct roots"). Returns the number of distinct roots. */
+static int gather_distinct_roots(int *vidx, ins_real *mult, int *rep, const ins_real *q,
+                                 const unsigned char *valid, int n, int K, ins_real merge_dist)
+{
+    int nv = 0;
+    for (int r = 0; r < n; r++) {
+        int first = nv; /* this point's distinct roots are vidx[first..nv) */
+        for (int k = 0; k < K; k++) {
+            int c = r * K + k;
+            rep[c] = -1;
+            if (!valid[c]) continue;
+            const ins_real *qc = q + 3 * c;
+            for (int i = first; i < nv && rep[c] < 0; i++) {
+                const ins_real *qi = q + 3 * vidx[i];
+                if (r_fabs(qc[0] - qi[0]) < merge_dist && r_fabs(qc[1] - qi[1]) < merge_dist &&
+                    r_fabs(qc[2] - qi[2]) < merge_dist) {
+                    mult[i] += 1;
+                    rep[c] = i;
+                }
+            }
+            if (rep[c] >= 0) continue;
+            vidx[nv] = c;
+            mult[nv] = 1;
+            rep[c] = nv++;
+        }
+    }
+    return nv;
+}
+
 static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, ins_query_out *out,
                      ins_query_stats *st)
 {
@@ -90,11 +130,12 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
                       &job->bro);
     INS_PROF_END(INS_PROF_ROOTS);
 
-    /* 3. canonical points and occupancy of the valid candidates, gathered */
+    /* 3. the distinct roots of each point, gathered: candidates from different inits often
+       converge to the same root, and everything after this runs once per distinct root */
     int *vidx = (int *)ins_arena_alloc(ar, (size_t)n * K);
-    int nv = 0;
-    for (int c = 0; c < n * K; c++)
-        if (valid[c]) vidx[nv++] = c;
+    ins_real *mult = ins_arena_alloc(ar, (size_t)n * K); /* candidates merged into each */
+    int *rep = (int *)ins_arena_alloc(ar, (size_t)n * K); /* candidate -> its distinct root */
+    int nv = gather_distinct_roots(vidx, mult, rep, q, valid, n, K, job->merge_dist);
     ins_real *qv = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
     for (int i = 0; i < nv; i++) memcpy(qv + 3 * i, q + 3 * vidx[i], sizeof(ins_real) * 3);
     ins_real *xc = ins_arena_alloc(ar, (size_t)nv * 3 + 3);
@@ -135,7 +176,7 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
                 pk[i - i0] = 1 / (1 + exp(-(double)s[i]));
                 mx = pk[i - i0] > mx ? pk[i - i0] : mx;
             }
-            for (int i = i0; i < i1; i++) sum += a[i - i0] = exp(BLEND_WEIGHT * (pk[i - i0] - mx));
+            for (int i = i0; i < i1; i++) sum += a[i - i0] = mult[i] * exp(BLEND_WEIGHT * (pk[i - i0] - mx));
             for (int i = i0; i < i1; i++) p += a[i - i0] / sum * pk[i - i0];
             int clamped = p < BLEND_EPS || p > 1 - BLEND_EPS;
             p = p < BLEND_EPS ? BLEND_EPS : (p > 1 - BLEND_EPS ? 1 - BLEND_EPS : p);
@@ -157,18 +198,21 @@ static void tile_run(tile_job *job, ins_arena *ar, const ins_real *xd, int n, in
     if (out->cand_xc || out->cand_logit) {
         if (out->cand_xc) memset(out->cand_xc, 0, sizeof(ins_real) * 3 * n * K);
         for (int c = 0; out->cand_logit && c < n * K; c++) out->cand_logit[c] = INS_NO_ROOT_LOGIT;
-        for (int i = 0; i < nv; i++) {
+        for (int c = 0; c < n * K; c++) {
+            int i = rep[c];
+            if (i < 0) continue;
             if (out->cand_xc) {
-                memcpy(out->cand_xc + 3 * vidx[i], xc + 3 * i, sizeof(ins_real) * 3);
-                ins_canonical_to_user(out->cand_xc + 3 * vidx[i], m, 1);
+                memcpy(out->cand_xc + 3 * c, xc + 3 * i, sizeof(ins_real) * 3);
+                ins_canonical_to_user(out->cand_xc + 3 * c, m, 1);
             }
-            if (out->cand_logit) out->cand_logit[vidx[i]] = s[i];
+            if (out->cand_logit) out->cand_logit[c] = s[i];
         }
     }
     st->points += n;
     st->no_root += no_root;
     st->candidates += (long)n * K;
-    st->valid += nv;
+    for (int i = 0; i < nv; i++) st->valid += (long)mult[i];
+    st->distinct += nv;
     st->iterations += iters;
     INS_PROF_END(INS_PROF_COMBINE);
     if (!train) return;
@@ -222,8 +266,8 @@ static ins_status check_opts(const ins_model *m, const ins_query_opts *o, const 
 {
     int J = m->cfg.n_bones, S = m->n_skin;
     if (o && o->init_bones) {
-        if (o->n_init < 1 || o->n_init > S)
-            return ins_fail(INS_ERR_INVALID, "%d initial bones: expected 1 to %d", o->n_init, S);
+        if (o->n_init < 1 || o->n_init > INS_MAX_BONES) /* a bone may be listed twice */
+            return ins_fail(INS_ERR_INVALID, "%d initial bones: expected 1 to %d", o->n_init, INS_MAX_BONES);
         for (int i = 0; i < o->n_init; i++) {
             int j = o->init_bones[i];
             if (j < 0 || j >= J)
@@ -252,6 +296,7 @@ static tile_job make_job(const ins_model *m, const ins_pose *pose, const ins_que
     j.combine = o ? o->combine : INS_COMBINE_MAX;
     j.bro.tol = o && o->tol > 0 ? o->tol : (ins_real)1e-5;
     j.bro.max_iter = o && o->max_iter > 0 ? o->max_iter : 50;
+    j.merge_dist = o && o->merge_dist != 0 ? o->merge_dist : (ins_real)INS_MERGE_DIST;
     return j;
 }
 
@@ -269,6 +314,7 @@ static void add_stats(ins_query_stats *a, const ins_query_stats *b)
     a->no_root += b->no_root;
     a->candidates += b->candidates;
     a->valid += b->valid;
+    a->distinct += b->distinct;
     a->iterations += b->iterations;
     a->capped += b->capped;
 }

@@ -119,11 +119,11 @@ START_TEST(sums_add_up)
     /* one LBS evaluation to start each tile's roots and one a Broyden iteration: the
        candidates evaluated are the candidates plus their iterations */
     ck_assert_int_eq(e[INS_PROF_LBS_EVAL].rows, st.candidates + st.iterations);
-    ck_assert_int_eq(e[INS_PROF_OCC_FWD].rows, st.valid);
-    /* the occupancy network's products over the valid candidates, counted exactly */
-    ck_assert(st.valid > 0);
-    ck_assert_msg(e[INS_PROF_OCC_FWD].macs == mlp_macs(&m->occ, st.valid), "occupancy multiply-adds %g, expected %g",
-                  e[INS_PROF_OCC_FWD].macs, mlp_macs(&m->occ, st.valid));
+    ck_assert_int_eq(e[INS_PROF_OCC_FWD].rows, st.distinct);
+    /* the occupancy network's products over the distinct roots, counted exactly */
+    ck_assert(st.distinct > 0 && st.distinct <= st.valid);
+    ck_assert_msg(e[INS_PROF_OCC_FWD].macs == mlp_macs(&m->occ, st.distinct), "occupancy multiply-adds %g, expected %g",
+                  e[INS_PROF_OCC_FWD].macs, mlp_macs(&m->occ, st.distinct));
     for (int p = 0; p < INS_PROF_PARTS; p++) {
         const ins_prof_entry *x = &e[p];
         double leaves = x->kind_seconds[INS_PROF_GEMM] + x->kind_seconds[INS_PROF_ACT];
