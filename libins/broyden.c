@@ -29,6 +29,49 @@ static void residuals(ins_real *g, ins_real *A, ins_arena *ar, const ins_real *P
     ins_arena_restore(ar, mk);
 }
 
+static int near3(const ins_real *a, const ins_real *b, ins_real d)
+{
+    return r_fabs(a[0] - b[0]) < d && r_fabs(a[1] - b[1]) < d && r_fabs(a[2] - b[2]) < d;
+}
+
+/* Candidates that would only find a root another candidate of their point finds anyway
+ * (docs/DESIGN.md, "Distinct roots"): one that starts where an earlier one starts follows
+ * it (follow[c] = that one, iterated no further), and one whose iterate comes within
+ * merge_dist of a root already converged takes that root. Either way its root ends up
+ * merged with the other's after the solve, so iterating it on would buy nothing. */
+static void follow_same_starts(int *follow, unsigned char *alive, const ins_real *q, int n, int k, ins_real d)
+{
+    for (int c = 0; c < n * k; c++) follow[c] = -1;
+    if (!(d > 0)) return;
+    for (int r = 0; r < n; r++)
+        for (int j = 1; j < k; j++) {
+            int c = r * k + j;
+            for (int i = 0; i < j && follow[c] < 0; i++) {
+                int e = r * k + i;
+                if (follow[e] < 0 && alive[e] && near3(q + 3 * c, q + 3 * e, d)) {
+                    follow[c] = e;
+                    alive[c] = 0;
+                }
+            }
+        }
+}
+
+static void join_converged(ins_real *q, ins_real *g, const unsigned char *alive, const int *active, int na,
+                           int k, ins_real tol, ins_real d)
+{
+    if (!(d > 0)) return;
+    for (int i = 0; i < na; i++) {
+        int c = active[i], r = c / k;
+        if (!alive[c] || norm3(g + 3 * c) < tol) continue;
+        for (int e = r * k; e < (r + 1) * k; e++)
+            if (e != c && alive[e] && norm3(g + 3 * e) < tol && near3(q + 3 * c, q + 3 * e, d)) {
+                memcpy(q + 3 * c, q + 3 * e, sizeof(ins_real) * 3);
+                memcpy(g + 3 * c, g + 3 * e, sizeof(ins_real) * 3);
+                break;
+            }
+    }
+}
+
 void ins_broyden_solve(ins_real *q, unsigned char *valid, long *iters, ins_arena *ar,
                        const ins_real *P, const ins_lbs *l, const ins_real (*bones)[12],
                        const ins_real (*bones_inv)[12], const ins_real *xp, int n,
@@ -44,6 +87,7 @@ void ins_broyden_solve(ins_real *q, unsigned char *valid, long *iters, ins_arena
     ins_real *ga = ins_arena_alloc(ar, (size_t)m * 3);
     int *active = (int *)ins_arena_alloc(ar, (size_t)m);      /* sizeof(int) <= sizeof(real) */
     unsigned char *alive = (unsigned char *)ins_arena_alloc(ar, (size_t)m);
+    int *follow = (int *)ins_arena_alloc(ar, (size_t)m);
     for (int r = 0; r < n; r++)
         for (int j = 0; j < k; j++) {
             int c = r * k + j;
@@ -55,6 +99,7 @@ void ins_broyden_solve(ins_real *q, unsigned char *valid, long *iters, ins_arena
         /* initial inverse Jacobian: the blended rotation's inverse (weights' change ignored) */
         alive[c] = ins_mat3_inverse(Jinv + 9 * c, A + 9 * c) && isfinite(norm3(g + 3 * c));
     }
+    follow_same_starts(follow, alive, q, n, k, o->merge_dist);
     for (int it = 0; it < o->max_iter; it++) {
         int na = 0;
         for (int c = 0; c < m; c++)
@@ -92,6 +137,11 @@ void ins_broyden_solve(ins_real *q, unsigned char *valid, long *iters, ins_arena
             if (!isfinite(nq) || !isfinite(ng) || nq > BROYDEN_DIVERGED) alive[c] = 0;
         }
         *iters += na;
+        join_converged(q, g, alive, active, na, k, o->tol, o->merge_dist);
     }
-    for (int c = 0; c < m; c++) valid[c] = alive[c] && norm3(g + 3 * c) < o->tol;
+    for (int c = 0; c < m; c++) {
+        int e = follow[c] >= 0 ? follow[c] : c;
+        if (e != c) memcpy(q + 3 * c, q + 3 * e, sizeof(ins_real) * 3);
+        valid[c] = alive[e] && norm3(g + 3 * e) < o->tol;
+    }
 }

@@ -215,7 +215,7 @@ typedef struct {          /* all zero: defaults */
     int max_iter;           /* 0: 50 */
     ins_real merge_dist;    /* a point's candidates whose roots lie closer than this (largest
                                coordinate difference, model units) are one root, evaluated
-                               once with their count as its weight; 0: 1e-4; < 0: never */
+                               once with their count as its weight; 0: 1e-3; < 0: never */
 } ins_query_opts;
 
 typedef struct {          /* any pointer may be NULL; K = number of inits */

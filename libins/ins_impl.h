@@ -208,6 +208,8 @@ void ins_lbs_backward_params(ins_real *G, const ins_real *dxp, const ins_lbs_act
 typedef struct {
     ins_real tol;
     int max_iter;
+    ins_real merge_dist; /* > 0: a candidate that starts, or comes, this close to another of
+                            its point (largest coordinate difference) takes that one's root */
 } ins_broyden_opts;
 /* For each of the n targets xp and each of the k init bones: q [n*k,3], valid [n*k],
  * iterations summed into *iters. */

@@ -14,10 +14,10 @@
  * the skinning field; it is capped at this multiple of |g| (what a rigid J gives), so one
  * candidate at a fold cannot dominate a step (docs/DESIGN.md, "Gradients"). */
 #define IMPLICIT_GAIN_CAP 10
-/* Roots of one point closer than this (model units: 0.1 mm on a body 1.7 m tall) are one
- * root: ten times Broyden's default tolerance, far below any feature of the fields. On a
- * trained model it merges as many as 1e-3 does (docs/DESIGN.md, "Distinct roots"). */
-#define INS_MERGE_DIST 1e-4
+/* Roots of one point closer than this (model units: 1 mm on a body 1.7 m tall) are one
+ * root: a hundred times Broyden's residual tolerance. On a trained model a point's roots
+ * are either within 1e-4 of each other or far apart (docs/DESIGN.md, "Distinct roots"). */
+#define INS_MERGE_DIST 1e-3
 
 typedef struct {
     const ins_model *m;
@@ -297,6 +297,7 @@ static tile_job make_job(const ins_model *m, const ins_pose *pose, const ins_que
     j.bro.tol = o && o->tol > 0 ? o->tol : (ins_real)1e-5;
     j.bro.max_iter = o && o->max_iter > 0 ? o->max_iter : 50;
     j.merge_dist = o && o->merge_dist != 0 ? o->merge_dist : (ins_real)INS_MERGE_DIST;
+    j.bro.merge_dist = j.merge_dist;
     return j;
 }
 

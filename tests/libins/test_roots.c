@@ -13,7 +13,7 @@ START_TEST(broyden_recovers_roots)
     int J = TEST_BONES, init[TEST_BONES] = {0, 1, 2, 3, 4};
     int cases = 0, recovered = 0, n = INS_TILE;
     ins_arena ar = {0};
-    ins_broyden_opts o = {1e-5f, 50};
+    ins_broyden_opts o = {1e-5f, 50, 0};
     for (int rep = 0; rep < 40; rep++) {
         test_random_pose(bones, J, &r, 0.8, 0.2);
         for (int b = 0; b < J; b++) ins_rigid_inverse(inv[b], bones[b]);
