@@ -1,5 +1,5 @@
 # ins_mesher: marching cubes (public header ins_mesher.h; see README.md here).
-add_library(ins_mesher STATIC mc_extract.c mc_field.c mc_mesh_ops.c mc_status.c)
+add_library(ins_mesher STATIC mc_extract.c mc_extract_dense.c mc_field.c mc_mesh_ops.c mc_status.c)
 target_include_directories(ins_mesher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ins_mesher PUBLIC ins::openmp m PRIVATE ins_util)
 set_target_properties(ins_mesher PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -283,6 +283,12 @@ static void block_emit(const extractor *x, int64_t pos, float *d, const uint64_t
 ins_mc_status mc_extract(ins_mc_mesh *mesh, mc_vertex_edge **edges_out, const mc_extract_in *in,
                          int64_t *n_cells)
 {
+    if (in->dense && !in->blocks && !in->cells && !in->block_path) {
+        int not_finite = 0;
+        ins_mc_status st = mc_extract_dense(mesh, edges_out, in, n_cells, &not_finite);
+        if (!not_finite)
+            return st;
+    }
     memset(mesh, 0, sizeof *mesh);
     if (edges_out)
         *edges_out = NULL;

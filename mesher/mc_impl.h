@@ -98,6 +98,8 @@ typedef struct {
     const uint64_t *const *cells; /* [n_blocks] masks of MC_CELL_WORDS words of cells to
                                      classify (local x fastest); NULL: all cells */
     int keep_edges;               /* fill *edges ([n_vertices]) for refinement */
+    int block_path;               /* nonzero: the block path even for a dense grid (the
+                                     reference the tests hold the fast path to) */
 } mc_extract_in;
 
 /* Classify, count, prefix-sum, emit. Fills *mesh (library-allocated); with keep_edges
@@ -105,6 +107,12 @@ typedef struct {
  * sharing a crossing edge with a listed cell is listed (mc_field.c closes the set). */
 ins_mc_status mc_extract(ins_mc_mesh *mesh, mc_vertex_edge **edges, const mc_extract_in *in,
                          int64_t *n_cells);
+
+/* mc_extract's path for a dense grid with every cell listed (mc_extract_dense.c): the
+ * same mesh, bit for bit. Sets *not_finite (and returns INS_MC_OK, mesh empty) when a
+ * sample is not finite, so that the block path can name the first one. */
+ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges,
+                               const mc_extract_in *in, int64_t *n_cells, int *not_finite);
 
 /* Blocks per axis for a grid: ceil(cells / MC_B). */
 static inline int mc_blocks_along(int samples) { return (samples - 1 + MC_B - 1) / MC_B; }
