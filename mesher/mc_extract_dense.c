@@ -224,6 +224,49 @@ static void block_count(const dense_x *x, int64_t lin)
     bc->n_triangles = nt;
 }
 
+/* Bits x0 .. x0 + width - 1 of a row of bitmap words. */
+static inline uint32_t word_bits(const uint64_t *w, int x0, int width)
+{
+    int s = x0 & 63;
+    uint64_t b = w[x0 >> 6] >> s;
+    if (s + width > 64)
+        b |= w[(x0 >> 6) + 1] << (64 - s);
+    return (uint32_t)b & ((1u << width) - 1);
+}
+
+/* Pass 1 for the row of blocks (by, bz). Most blocks have all samples on one side; the OR
+ * and AND of the 9 x 9 bitmap rows that the row of blocks spans tell them apart 64 samples
+ * at a time, so only the others load their rows. scratch: 2 * words. */
+static void block_row_count(const dense_x *x, int by, int bz, uint64_t *scratch)
+{
+    const int W = x->words;
+    const int64_t lin0 = ((int64_t)bz * x->nb[1] + by) * x->nb[0];
+    const geom g = geom_of(x, lin0);
+    uint64_t *any = scratch, *all = scratch + W;
+    for (int w = 0; w < W; w++) {
+        any[w] = 0;
+        all[w] = ~0ull;
+    }
+    for (int lz = 0; lz <= g.nc[2]; lz++)
+        for (int ly = 0; ly <= g.nc[1]; ly++) {
+            const uint64_t *s = x->sign + ((int64_t)(g.c0[2] + lz) * x->n[1] + g.c0[1] + ly) * W;
+            for (int w = 0; w < W; w++) {
+                any[w] |= s[w];
+                all[w] &= s[w];
+            }
+        }
+    for (int bx = 0; bx < x->nb[0]; bx++) {
+        int x0 = bx * MC_B, cells = x->n[0] - 1 - x0, width = (cells < MC_B ? cells : MC_B) + 1;
+        if (word_bits(any, x0, width) == 0 || word_bits(all, x0, width) == (1u << width) - 1) {
+            dense_block *bc = &x->blk[lin0 + bx];
+            bc->n_vertices = bc->n_triangles = 0;
+            bc->mixed = 0;
+        } else {
+            block_count(x, lin0 + bx);
+        }
+    }
+}
+
 /* Index of the vertex on the edge from global sample p along axis a, in its owner's cache. */
 static uint32_t vertex_at(const dense_x *x, const uint64_t *vbase, const int p[3], int a)
 {
@@ -245,14 +288,21 @@ static uint32_t vertex_at(const dense_x *x, const uint64_t *vbase, const int p[3
 }
 
 /* Fills local[] for the crossing edges in `bits` (bit lx) of row (ly, lz) on axis a, which
- * neighbouring blocks own. */
+ * neighbouring blocks own. Those with lx < own[0] have one owner, the one at lx = MC_B
+ * another; each owner holds its share as consecutive bits of one cache row, so one rank
+ * per owner gives all their indices. */
 static void halo_row(const dense_x *x, const geom *g, const uint64_t *vbase, uint32_t *local,
                      int a, int ly, int lz, uint32_t bits)
 {
-    for (; bits; bits &= bits - 1) {
-        int lx = __builtin_ctz(bits);
-        int p[3] = {g->c0[0] + lx, g->c0[1] + ly, g->c0[2] + lz};
-        local[a * S3 + (lz * MC_S + ly) * MC_S + lx] = vertex_at(x, vbase, p, a);
+    const uint32_t own_mask = (1u << g->own[0]) - 1;
+    for (int part = 0; part < 2; part++) {
+        uint32_t b = part ? bits & ~own_mask : bits & own_mask;
+        if (!b)
+            continue;
+        int p[3] = {g->c0[0] + __builtin_ctz(b), g->c0[1] + ly, g->c0[2] + lz};
+        uint32_t v = vertex_at(x, vbase, p, a);
+        for (; b; b &= b - 1)
+            local[a * S3 + (lz * MC_S + ly) * MC_S + __builtin_ctz(b)] = v++;
     }
 }
 
@@ -395,9 +445,22 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
     }
 
     /* Pass 1: edge caches and counts. */
-#pragma omp parallel for num_threads(nt) schedule(dynamic, 16)
-    for (int64_t i = 0; i < x.nb_total; i++)
-        block_count(&x, i);
+    const int64_t n_block_rows = (int64_t)x.nb[1] * x.nb[2];
+    int nomem = 0;
+#pragma omp parallel num_threads(nt) reduction(| : nomem)
+    {
+        uint64_t *scratch = malloc(sizeof(uint64_t) * 2 * (size_t)x.words);
+        nomem = scratch == NULL;
+#pragma omp for schedule(dynamic, 4)
+        for (int64_t r = 0; r < n_block_rows; r++)
+            if (scratch)
+                block_row_count(&x, (int)(r % x.nb[1]), (int)(r / x.nb[1]), scratch);
+        free(scratch);
+    }
+    if (nomem) {
+        st = mc_fail(INS_MC_ERR_NOMEM, "out of memory for a row of blocks");
+        goto done;
+    }
     TICK("pass1");
 
     vbase[0] = tbase[0] = 0;
@@ -426,7 +489,6 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
 
     TICK("alloc");
     /* Pass 2: emit. */
-    int nomem = 0;
 #pragma omp parallel num_threads(nt) reduction(| : nomem)
     {
         uint32_t *local = malloc(sizeof(uint32_t) * MC_EDGE_BITS);
