@@ -1,5 +1,5 @@
 # One Check suite per mesher/ concern; mc_test_util.c holds the analytic fields.
-foreach(t IN ITEMS tables shapes random field ops)
+foreach(t IN ITEMS tables shapes random field ops dense)
   ins_add_check_test(test_mesher_${t} SOURCES test_mc_${t}.c mc_test_util.c LIBS ins_mesher m)
 endforeach()
 
