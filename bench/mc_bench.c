@@ -90,14 +90,26 @@ static int run_mesher(row *r, const float *values, const ins_mc_grid *g, bench_f
     return 1;
 }
 
-/* The script beside this source file (its path as the compiler saw it). */
+/* The script beside this source file (its path as the compiler saw it; a relative one,
+ * as ccache's base_dir leaves it, is relative to the build directory of this executable). */
 static void default_script(char *out, size_t size)
 {
     const char *file = __FILE__, *slash = strrchr(file, '/');
+    int dir_len = slash ? (int)(slash - file) : 0;
+    char exe[4096] = "";
+    if (file[0] != '/') {
+        ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+        exe[n > 0 ? n : 0] = '\0';
+        char *end = strrchr(exe, '/');
+        if (end)
+            end[1] = '\0';
+        else
+            exe[0] = '\0';
+    }
     if (slash)
-        snprintf(out, size, "%.*s/mc_skimage.py", (int)(slash - file), file);
+        snprintf(out, size, "%s%.*s/mc_skimage.py", exe, dir_len, file);
     else
-        snprintf(out, size, "mc_skimage.py");
+        snprintf(out, size, "%smc_skimage.py", exe);
 }
 
 int main(int argc, char **argv)
