@@ -7,9 +7,11 @@
  * position) and at the corners of a cell whose case has an ambiguous face (the decider).
  *
  *   pass 0: sign bitmap, each row of x on its own (also checks that samples are finite);
- *   pass 1: per block, from its 9 x 9 sign rows: owned crossing edges (the edge cache),
- *           their popcount prefix, and the triangle count of its cells with surface
- *           (found 8 cells at a time: a cell has surface unless its 8 corners agree);
+ *   pass 1: per row of blocks, the blocks whose samples are all on one side (from the OR
+ *           and AND of its bitmap rows, 64 samples at a time); per other block, from
+ *           its 9 x 9 sign rows: owned crossing edges (the edge cache), their popcount
+ *           prefix, and the triangle count of its cells with surface (found 8 cells at
+ *           a time: a cell has surface unless its 8 corners agree);
  *   prefix sums over blocks in block order;
  *   pass 2: per block, vertices of its owned edges (cache bit order), a local table from
  *           each edge the block's cells use to its vertex index (the edges on the block's
@@ -26,11 +28,6 @@
 #endif
 
 #define S3 (MC_S * MC_S * MC_S)
-#ifdef MC_TIMING
-#define TICK(name) fprintf(stderr, "%s %.4f\n", name, omp_get_wtime() - t_start), t_start = omp_get_wtime()
-#else
-#define TICK(name) (void)0
-#endif
 
 typedef struct {
     uint64_t edges[MC_EDGE_WORDS];  /* bit (a * S3 + (lz * S + ly) * S + lx) */
@@ -46,7 +43,7 @@ typedef struct {
     int64_t nb_total;
     int64_t step[3];   /* sample index step along each axis */
     int words;         /* bitmap words per row of x */
-    uint64_t *sign;    /* [n[2] * n[1] * words]: bit x of row (y, z) = sample > iso */
+    uint64_t *sign;    /* [n[2] * n[1] * words]: bit x of row (y, z): sample - iso > 0 */
     dense_block *blk;  /* [nb_total] */
     int edge_off[12];  /* cache bit of cell edge e, relative to the cell's corner 0 */
 } dense_x;
@@ -107,15 +104,19 @@ static int sign_row(const float *src, int nx, float iso, uint64_t *out, int word
     return finite;
 }
 
-/* Bits x0 .. x0 + width - 1 (width <= 9) of row (y, z) of the bitmap. */
+/* Bits x0 .. x0 + width - 1 (width <= 9) of a row of bitmap words. */
+static inline uint32_t word_bits(const uint64_t *w, int x0, int width)
+{
+    int s = x0 & 63;
+    uint64_t b = w[x0 >> 6] >> s;
+    if (s + width > 64)
+        b |= w[(x0 >> 6) + 1] << (64 - s);
+    return (uint32_t)b & ((1u << width) - 1);
+}
+
 static inline uint32_t row_bits(const dense_x *x, int y, int z, int x0, int width)
 {
-    const uint64_t *w = x->sign + ((int64_t)z * x->n[1] + y) * x->words + (x0 >> 6);
-    int s = x0 & 63;
-    uint64_t b = w[0] >> s;
-    if (s + width > 64)
-        b |= w[1] << (64 - s);
-    return (uint32_t)b & ((1u << width) - 1);
+    return word_bits(x->sign + ((int64_t)z * x->n[1] + y) * x->words, x0, width);
 }
 
 /* The block's sign rows, rows[lz][ly] (bit lx). Returns 0 if all samples are on one side. */
@@ -224,16 +225,6 @@ static void block_count(const dense_x *x, int64_t lin)
     bc->n_triangles = nt;
 }
 
-/* Bits x0 .. x0 + width - 1 of a row of bitmap words. */
-static inline uint32_t word_bits(const uint64_t *w, int x0, int width)
-{
-    int s = x0 & 63;
-    uint64_t b = w[x0 >> 6] >> s;
-    if (s + width > 64)
-        b |= w[(x0 >> 6) + 1] << (64 - s);
-    return (uint32_t)b & ((1u << width) - 1);
-}
-
 /* Pass 1 for the row of blocks (by, bz). Most blocks have all samples on one side; the OR
  * and AND of the 9 x 9 bitmap rows that the row of blocks spans tell them apart 64 samples
  * at a time, so only the others load their rows. scratch: 2 * words. */
@@ -328,6 +319,10 @@ static void block_emit(const dense_x *x, int64_t lin, const uint64_t *vbase, con
         return;
     geom g = geom_of(x, lin);
     prefetch_block(x, &g);
+    if (lin + 1 < x->nb_total && x->blk[lin + 1].n_vertices) { /* most likely this thread's next */
+        geom next = geom_of(x, lin + 1);
+        prefetch_block(x, &next);
+    }
     uint32_t rows[MC_S][MC_S];
     load_rows(x, &g, rows);
     const ins_mc_grid *grid = x->in->grid;
@@ -420,9 +415,6 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
     const int64_t n_rows = (int64_t)x.n[1] * x.n[2];
     int nt = in->n_threads > 0 ? in->n_threads : omp_get_max_threads();
 
-#ifdef MC_TIMING
-    double t_start = omp_get_wtime();
-#endif
     ins_mc_status st = INS_MC_OK;
     uint64_t *vbase = malloc(sizeof(uint64_t) * (size_t)(x.nb_total + 1));
     uint64_t *tbase = malloc(sizeof(uint64_t) * (size_t)(x.nb_total + 1));
@@ -438,7 +430,6 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
 #pragma omp parallel for num_threads(nt) schedule(static) reduction(& : finite)
     for (int64_t r = 0; r < n_rows; r++)
         finite &= sign_row(x.v + r * x.n[0], x.n[0], in->iso, x.sign + r * x.words, x.words);
-    TICK("pass0");
     if (!finite) { /* the block path names the first such sample */
         *not_finite = 1;
         goto done;
@@ -461,7 +452,6 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
         st = mc_fail(INS_MC_ERR_NOMEM, "out of memory for a row of blocks");
         goto done;
     }
-    TICK("pass1");
 
     vbase[0] = tbase[0] = 0;
     for (int64_t i = 0; i < x.nb_total; i++) {
@@ -487,7 +477,6 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
         goto done;
     }
 
-    TICK("alloc");
     /* Pass 2: emit. */
 #pragma omp parallel num_threads(nt) reduction(| : nomem)
     {
@@ -499,7 +488,6 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
                 block_emit(&x, i, vbase, tbase, mesh, edges, local);
         free(local);
     }
-    TICK("pass2");
     if (nomem) {
         st = mc_fail(INS_MC_ERR_NOMEM, "out of memory for an edge table");
         goto done;
