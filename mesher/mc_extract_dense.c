@@ -3,20 +3,22 @@
  * so the mesh is the same bits, but the grid is read once, in order, into a sign bitmap
  * (one bit per sample: value - iso > 0), and everything that decides which cells and
  * edges carry surface works on that bitmap, a 9-bit row of a block at a time. Floats are
- * read again only where they are needed: at the two ends of each crossing edge (vertex
- * position) and at the corners of a cell whose case has an ambiguous face (the decider).
+ * read again only where they are needed, while they are still in cache: at the two ends
+ * of each crossing edge (its t) and at the corners of a cell whose case has an ambiguous
+ * face (the decider).
  *
- *   pass 0: sign bitmap, each row of x on its own (also checks that samples are finite);
- *   pass 1: per row of blocks, the blocks whose samples are all on one side (from the OR
- *           and AND of its bitmap rows, 64 samples at a time); per other block, from
- *           its 9 x 9 sign rows: owned crossing edges (the edge cache), their popcount
- *           prefix, and the triangle count of its cells with surface (found 8 cells at
- *           a time: a cell has surface unless its 8 corners agree);
+ *   passes 0 and 1, per slab of blocks (MC_B planes of samples), slabs in parallel:
+ *     the slab's sign planes (also checking that samples are finite), then per row of
+ *     blocks, the blocks whose samples are all on one side (from the OR and AND of its
+ *     bitmap rows, 64 samples at a time), and per other block, from its 9 x 9 sign rows:
+ *     owned crossing edges (the edge cache), their popcount prefix, their t, and the
+ *     triangle count of its cells with surface (found 8 cells at a time: a cell has
+ *     surface unless its 8 corners agree);
  *   prefix sums over blocks in block order;
- *   pass 2: per block, vertices of its owned edges (cache bit order), a local table from
- *           each edge the block's cells use to its vertex index (the edges on the block's
- *           high faces belong to neighbours and are looked up in their caches), then the
- *           triangles, cell by cell, through that table. */
+ *   pass 2, per block: vertices of its owned edges (cache bit order, from their t), a
+ *     local table from each edge the block's cells use to its vertex index (the edges on
+ *     the block's high faces belong to neighbours and are looked up in their caches),
+ *     then the triangles, cell by cell, through that table. */
 #include "mc_impl.h"
 #include "mc_tables.h"
 
@@ -34,7 +36,16 @@ typedef struct {
     uint16_t prefix[MC_EDGE_WORDS]; /* set bits in the words before */
     uint32_t n_vertices, n_triangles;
     int mixed; /* 0: every sample on one side; edges and prefix are then not set */
+    int t_list;     /* the t of its vertices, in cache bit order: lists[t_list].t + t_off */
+    uint32_t t_off;
 } dense_block;
+
+/* The t values that one thread's pass 1 computed, block after block. */
+typedef struct {
+    float *t;
+    size_t n, cap;
+    int failed; /* out of memory, or more than 2^32 - 1 */
+} t_list;
 
 typedef struct {
     const mc_extract_in *in;
@@ -46,7 +57,15 @@ typedef struct {
     uint64_t *sign;    /* [n[2] * n[1] * words]: bit x of row (y, z): sample - iso > 0 */
     dense_block *blk;  /* [nb_total] */
     int edge_off[12];  /* cache bit of cell edge e, relative to the cell's corner 0 */
+    t_list *lists;     /* [threads] */
 } dense_x;
+
+/* Where pass 1 reads sign rows: the bitmap, but plane z_top (the next slab's first, which
+ * another thread may be writing) from a private copy `top` (NULL: none). */
+typedef struct {
+    const uint64_t *top;
+    int z_top;
+} sign_view;
 
 typedef struct {
     int c0[3], nc[3], own[3], last[3];
@@ -114,20 +133,23 @@ static inline uint32_t word_bits(const uint64_t *w, int x0, int width)
     return (uint32_t)b & ((1u << width) - 1);
 }
 
-static inline uint32_t row_bits(const dense_x *x, int y, int z, int x0, int width)
+static inline const uint64_t *sign_row_at(const dense_x *x, const sign_view *sv, int y, int z)
 {
-    return word_bits(x->sign + ((int64_t)z * x->n[1] + y) * x->words, x0, width);
+    if (sv && sv->top && z == sv->z_top)
+        return sv->top + (int64_t)y * x->words;
+    return x->sign + ((int64_t)z * x->n[1] + y) * x->words;
 }
 
 /* The block's sign rows, rows[lz][ly] (bit lx). Returns 0 if all samples are on one side. */
-static int load_rows(const dense_x *x, const geom *g, uint32_t rows[MC_S][MC_S])
+static int load_rows(const dense_x *x, const sign_view *sv, const geom *g,
+                     uint32_t rows[MC_S][MC_S])
 {
     const int width = g->nc[0] + 1;
     const uint32_t full = (1u << width) - 1;
     uint32_t any = 0, all = full;
     for (int lz = 0; lz <= g->nc[2]; lz++)
         for (int ly = 0; ly <= g->nc[1]; ly++) {
-            uint32_t r = row_bits(x, g->c0[1] + ly, g->c0[2] + lz, g->c0[0], width);
+            uint32_t r = word_bits(sign_row_at(x, sv, g->c0[1] + ly, g->c0[2] + lz), g->c0[0], width);
             rows[lz][ly] = r;
             any |= r;
             all &= r;
@@ -185,14 +207,53 @@ static inline int cell_entry(const dense_x *x, int cs, int gx, int gy, int gz)
     return entry;
 }
 
+/* Room for cap values (the list keeps its values when this fails). */
+static int t_list_reserve(t_list *l, size_t cap)
+{
+    float *t = cap <= UINT32_MAX ? realloc(l->t, sizeof(float) * cap) : NULL;
+    if (!t) {
+        l->failed = 1;
+        return 0;
+    }
+    l->t = t;
+    l->cap = cap;
+    return 1;
+}
+
+/* The t of each owned vertex of the block, in cache bit order, onto list `id`, while the
+ * slab's samples are still in cache (pass 2 would miss on them). */
+static void block_t(const dense_x *x, dense_block *bc, const geom *g, int id)
+{
+    t_list *l = &x->lists[id];
+    bc->t_list = id;
+    bc->t_off = (uint32_t)l->n;
+    if (l->failed || (l->n + bc->n_vertices > l->cap &&
+                      !t_list_reserve(l, 2 * (l->n + bc->n_vertices))))
+        return;
+    const float iso = x->in->iso;
+    float *out = l->t + l->n;
+    for (int w = 0; w < MC_EDGE_WORDS; w++)
+        for (uint64_t word = bc->edges[w]; word; word &= word - 1) {
+            int bit = w * 64 + __builtin_ctzll(word);
+            int idx = bit % S3, a = bit / S3;
+            int l3[3] = {idx % MC_S, (idx / MC_S) % MC_S, idx / (MC_S * MC_S)};
+            const float *s = x->v + ((g->c0[2] + l3[2]) * x->step[2] +
+                                     (g->c0[1] + l3[1]) * x->step[1] + g->c0[0] + l3[0]);
+            float d0 = s[0] - iso, d1 = s[x->step[a]] - iso;
+            float t = d0 / (d0 - d1);
+            *out++ = t < MC_T_MIN ? MC_T_MIN : t > 1 - MC_T_MIN ? 1 - MC_T_MIN : t;
+        }
+    l->n += bc->n_vertices;
+}
+
 /* Pass 1 for one block. */
-static void block_count(const dense_x *x, int64_t lin)
+static void block_count(const dense_x *x, const sign_view *sv, int64_t lin, int list_id)
 {
     dense_block *bc = &x->blk[lin];
     geom g = geom_of(x, lin);
     uint32_t rows[MC_S][MC_S];
     bc->n_vertices = bc->n_triangles = 0;
-    bc->mixed = load_rows(x, &g, rows);
+    bc->mixed = load_rows(x, sv, &g, rows);
     if (!bc->mixed)
         return;
     memset(bc->edges, 0, sizeof bc->edges);
@@ -213,6 +274,7 @@ static void block_count(const dense_x *x, int64_t lin)
         nv += (uint32_t)pop64(bc->edges[w]);
     }
     bc->n_vertices = nv;
+    block_t(x, bc, &g, list_id);
     uint32_t nt = 0;
     for (int lz = 0; lz < g.nc[2]; lz++)
         for (int ly = 0; ly < g.nc[1]; ly++)
@@ -228,7 +290,8 @@ static void block_count(const dense_x *x, int64_t lin)
 /* Pass 1 for the row of blocks (by, bz). Most blocks have all samples on one side; the OR
  * and AND of the 9 x 9 bitmap rows that the row of blocks spans tell them apart 64 samples
  * at a time, so only the others load their rows. scratch: 2 * words. */
-static void block_row_count(const dense_x *x, int by, int bz, uint64_t *scratch)
+static void block_row_count(const dense_x *x, const sign_view *sv, int by, int bz,
+                            uint64_t *scratch, int list_id)
 {
     const int W = x->words;
     const int64_t lin0 = ((int64_t)bz * x->nb[1] + by) * x->nb[0];
@@ -240,7 +303,7 @@ static void block_row_count(const dense_x *x, int by, int bz, uint64_t *scratch)
     }
     for (int lz = 0; lz <= g.nc[2]; lz++)
         for (int ly = 0; ly <= g.nc[1]; ly++) {
-            const uint64_t *s = x->sign + ((int64_t)(g.c0[2] + lz) * x->n[1] + g.c0[1] + ly) * W;
+            const uint64_t *s = sign_row_at(x, sv, g.c0[1] + ly, g.c0[2] + lz);
             for (int w = 0; w < W; w++) {
                 any[w] |= s[w];
                 all[w] &= s[w];
@@ -253,7 +316,7 @@ static void block_row_count(const dense_x *x, int by, int bz, uint64_t *scratch)
             bc->n_vertices = bc->n_triangles = 0;
             bc->mixed = 0;
         } else {
-            block_count(x, lin0 + bx);
+            block_count(x, sv, lin0 + bx, list_id);
         }
     }
 }
@@ -297,19 +360,6 @@ static void halo_row(const dense_x *x, const geom *g, const uint64_t *vbase, uin
     }
 }
 
-/* Asks for the block's samples at once: the vertex loop below reads them in three sweeps
- * (one per axis), and would otherwise wait on each row's cache miss in turn. */
-static void prefetch_block(const dense_x *x, const geom *g)
-{
-    for (int lz = 0; lz <= g->nc[2]; lz++)
-        for (int ly = 0; ly <= g->nc[1]; ly++) {
-            const float *row = x->v + ((g->c0[2] + lz) * x->step[2] + (g->c0[1] + ly) * x->step[1] +
-                                       g->c0[0]);
-            __builtin_prefetch(row);
-            __builtin_prefetch(row + g->nc[0]);
-        }
-}
-
 /* Pass 2 for one block; local[] is scratch of MC_EDGE_BITS entries. */
 static void block_emit(const dense_x *x, int64_t lin, const uint64_t *vbase, const uint64_t *tbase,
                        ins_mc_mesh *mesh, mc_vertex_edge *edges, uint32_t *local)
@@ -318,14 +368,10 @@ static void block_emit(const dense_x *x, int64_t lin, const uint64_t *vbase, con
     if (bc->n_vertices == 0 && bc->n_triangles == 0)
         return;
     geom g = geom_of(x, lin);
-    prefetch_block(x, &g);
-    if (lin + 1 < x->nb_total && x->blk[lin + 1].n_vertices) { /* most likely this thread's next */
-        geom next = geom_of(x, lin + 1);
-        prefetch_block(x, &next);
-    }
     uint32_t rows[MC_S][MC_S];
-    load_rows(x, &g, rows);
+    load_rows(x, NULL, &g, rows);
     const ins_mc_grid *grid = x->in->grid;
+    const float *tv = x->lists[bc->t_list].t + bc->t_off;
     const float iso = x->in->iso;
 
     /* Owned vertices, in cache bit order. */
@@ -337,22 +383,20 @@ static void block_emit(const dense_x *x, int64_t lin, const uint64_t *vbase, con
             int l[3] = {idx % MC_S, (idx / MC_S) % MC_S, idx / (MC_S * MC_S)}, p[3];
             for (int b = 0; b < 3; b++)
                 p[b] = g.c0[b] + l[b];
-            const float *s = x->v + (p[2] * x->step[2] + p[1] * x->step[1] + p[0]);
-            float d0 = s[0] - iso, d1 = s[x->step[a]] - iso;
-            float t = d0 / (d0 - d1);
-            t = t < MC_T_MIN ? MC_T_MIN : t > 1 - MC_T_MIN ? 1 - MC_T_MIN : t;
+            float t = *tv++;
             float *out = mesh->vertices + 3 * v;
             for (int b = 0; b < 3; b++)
                 out[b] = (b == a) ? (float)((double)grid->origin[b] +
                                             (double)grid->spacing[b] * ((double)p[b] + t))
                                   : mc_grid_coord(grid, b, p[b]);
             if (edges) {
+                const float *s = x->v + (p[2] * x->step[2] + p[1] * x->step[1] + p[0]);
                 mc_vertex_edge *ve = &edges[v];
                 for (int b = 0; b < 3; b++)
                     ve->p[b] = p[b];
                 ve->axis = a;
-                ve->d0 = d0;
-                ve->d1 = d1;
+                ve->d0 = s[0] - iso;
+                ve->d1 = s[x->step[a]] - iso;
             }
             local[bit] = (uint32_t)v++;
         }
@@ -420,36 +464,50 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
     uint64_t *tbase = malloc(sizeof(uint64_t) * (size_t)(x.nb_total + 1));
     x.sign = malloc(sizeof(uint64_t) * (size_t)(n_rows * x.words));
     x.blk = malloc(sizeof(dense_block) * (size_t)x.nb_total);
-    if (!vbase || !tbase || !x.sign || !x.blk) {
+    x.lists = calloc((size_t)nt, sizeof(t_list));
+    if (!vbase || !tbase || !x.sign || !x.blk || !x.lists) {
         st = mc_fail(INS_MC_ERR_NOMEM, "out of memory for %lld blocks", (long long)x.nb_total);
         goto done;
     }
 
-    /* Pass 0: the sign bitmap, in memory order. */
-    int finite = 1;
-#pragma omp parallel for num_threads(nt) schedule(static) reduction(& : finite)
-    for (int64_t r = 0; r < n_rows; r++)
-        finite &= sign_row(x.v + r * x.n[0], x.n[0], in->iso, x.sign + r * x.words, x.words);
-    if (!finite) { /* the block path names the first such sample */
-        *not_finite = 1;
-        goto done;
-    }
-
-    /* Pass 1: edge caches and counts. */
-    const int64_t n_block_rows = (int64_t)x.nb[1] * x.nb[2];
-    int nomem = 0;
-#pragma omp parallel num_threads(nt) reduction(| : nomem)
+    /* Passes 0 and 1, one slab of blocks (MC_B planes) at a time, so that pass 1 finds
+     * the slab's samples still in cache: the slab's sign planes (its first plane above,
+     * the next slab's, as a private copy), then its rows of blocks. */
+    int finite = 1, nomem = 0;
+#pragma omp parallel num_threads(nt) reduction(& : finite) reduction(| : nomem)
     {
-        uint64_t *scratch = malloc(sizeof(uint64_t) * 2 * (size_t)x.words);
-        nomem = scratch == NULL;
-#pragma omp for schedule(dynamic, 4)
-        for (int64_t r = 0; r < n_block_rows; r++)
-            if (scratch)
-                block_row_count(&x, (int)(r % x.nb[1]), (int)(r / x.nb[1]), scratch);
+        const int id = omp_get_thread_num(), ny = x.n[1], nz = x.n[2];
+        uint64_t *scratch = malloc(sizeof(uint64_t) * (size_t)x.words * (size_t)(ny + 2));
+        nomem = !scratch || !t_list_reserve(&x.lists[id], 4096);
+#pragma omp for schedule(dynamic, 1)
+        for (int bz = 0; bz < x.nb[2]; bz++) {
+            if (nomem)
+                continue;
+            int z0 = bz * MC_B, z1 = bz == x.nb[2] - 1 ? nz : z0 + MC_B;
+            for (int64_t r = (int64_t)z0 * ny; r < (int64_t)z1 * ny; r++)
+                finite &= sign_row(x.v + r * x.n[0], x.n[0], in->iso, x.sign + r * x.words,
+                                   x.words);
+            sign_view sv = {NULL, -1};
+            if (z1 < nz) { /* the plane's own slab checks it */
+                uint64_t *top = scratch + 2 * x.words;
+                for (int y = 0; y < ny; y++)
+                    sign_row(x.v + ((int64_t)z1 * ny + y) * x.n[0], x.n[0], in->iso,
+                             top + (int64_t)y * x.words, x.words);
+                sv.top = top;
+                sv.z_top = z1;
+            }
+            for (int by = 0; by < x.nb[1]; by++)
+                block_row_count(&x, &sv, by, bz, scratch, id);
+        }
+        nomem |= x.lists[id].failed;
         free(scratch);
     }
     if (nomem) {
-        st = mc_fail(INS_MC_ERR_NOMEM, "out of memory for a row of blocks");
+        st = mc_fail(INS_MC_ERR_NOMEM, "out of memory for a slab of blocks");
+        goto done;
+    }
+    if (!finite) { /* the block path names the first such sample */
+        *not_finite = 1;
         goto done;
     }
 
@@ -507,5 +565,9 @@ done:
     free(tbase);
     free(x.sign);
     free(x.blk);
+    if (x.lists)
+        for (int k = 0; k < nt; k++)
+            free(x.lists[k].t);
+    free(x.lists);
     return st;
 }
