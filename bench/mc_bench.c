@@ -10,7 +10,8 @@
  * ins_mc_mesh_field (callback, so it includes the field's evaluations), then runs
  * `PYTHON mc_skimage.py FILE N N N 0` (default /usr/bin/python3 and the script next to
  * this file) in the same run. Prints a table: method, seconds (best of R, default 3;
- * meshing only, the array already in memory), vertices, triangles, field evaluations. */
+ * meshing only, the array already in memory), vertices, triangles, field evaluations and
+ * the speed-up over scikit-image (its seconds over the row's). */
 #include "ins_mesher.h"
 
 #include <math.h>
@@ -217,16 +218,18 @@ int main(int argc, char **argv)
     if (ok) {
         printf("field %s, %d^3 samples over [-1, 1]^3, iso 0; best of %d; meshing only\n",
                f.torus ? "torus" : "gyroid-in-ball", n, repeats);
-        printf("| %-32s | %8s | %10s | %10s | %12s |\n", "method", "seconds", "vertices",
-               "triangles", "evaluations");
-        printf("|%.34s|%.10s|%.12s|%.12s|%.14s|\n", "-----------------------------------",
-               "----------", "------------", "------------", "--------------");
+        printf("| %-32s | %8s | %10s | %10s | %12s | %10s |\n", "method", "seconds", "vertices",
+               "triangles", "evaluations", "x skimage");
+        printf("|%.34s|%.10s|%.12s|%.12s|%.14s|%.12s|\n", "-----------------------------------",
+               "----------", "------------", "------------", "--------------", "------------");
         for (int r = 0; r < (have_sk ? 4 : 3); r++) {
-            char ev[32] = "-";
+            char ev[32] = "-", ratio[32] = "-";
             if (rows[r].evals >= 0)
                 snprintf(ev, sizeof ev, "%lld", rows[r].evals);
-            printf("| %-32s | %8.3f | %10zu | %10zu | %12s |\n", rows[r].method, rows[r].seconds,
-                   rows[r].vertices, rows[r].triangles, ev);
+            if (have_sk && rows[r].seconds > 0) /* skimage's time over this row's */
+                snprintf(ratio, sizeof ratio, "%.2f", rows[3].seconds / rows[r].seconds);
+            printf("| %-32s | %8.3f | %10zu | %10zu | %12s | %10s |\n", rows[r].method,
+                   rows[r].seconds, rows[r].vertices, rows[r].triangles, ev, ratio);
         }
     }
     if (!raw) {
