@@ -149,7 +149,8 @@ static int load_rows(const dense_x *x, const sign_view *sv, const geom *g,
     uint32_t any = 0, all = full;
     for (int lz = 0; lz <= g->nc[2]; lz++)
         for (int ly = 0; ly <= g->nc[1]; ly++) {
-            uint32_t r = word_bits(sign_row_at(x, sv, g->c0[1] + ly, g->c0[2] + lz), g->c0[0], width);
+            const uint64_t *s = sign_row_at(x, sv, g->c0[1] + ly, g->c0[2] + lz);
+            uint32_t r = word_bits(s, g->c0[0], width);
             rows[lz][ly] = r;
             any |= r;
             all &= r;
