@@ -1,16 +1,26 @@
-/* Throughput of the libins passes: a table of points per second for the query pass (with
- * mean Broyden iterations and the valid-root rate), the repose pass and a training step,
- * for presets and thread counts; and, in the same run, the PyTorch reference
- * (bench/torch_bench.py) on the same model and inputs.
- * Usage: ins_bench [--quick] [--no-torch] [--python PATH] [--preset small|paper]. */
+/* Throughput of the libins passes against the machine's limit and against PyTorch: one
+ * markdown table of points per second for the query pass, the repose pass and a training
+ * step, for presets and thread counts, each pass's GFLOP/s as a fraction of the same run's
+ * sgemm rate at that thread count, and the PyTorch reference (bench/torch_bench.py, the
+ * fast variant of bench/torch_fast.py) on the same checkpoint and inputs, with the C/PyTorch
+ * ratio per pass and the largest differences between their outputs. The header says what
+ * the CPU reports at run time, OpenBLAS's build and the load average. */
+#define _DEFAULT_SOURCE /* getloadavg */
+#include <cblas.h>
+#include <cpuid.h>
+#include <getopt.h>
 #include <omp.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 
 #include "bench_model.h"
+#include "profile.h"
 
 #define BONES BENCH_BONES
+#define MAX_THREADS 64
 
 static double now(void)
 {
@@ -21,8 +31,105 @@ static double now(void)
 
 typedef struct {
     double query_pps, iters, valid_rate, repose_pps, train_pps;
+    /* floating-point operations per point of each pass (libins's GEMM counter) */
+    double query_fpp, repose_fpp, train_fpp;
+    /* PyTorch only: its outputs against C's (NAN when not compared) */
+    double d_logit, d_repose, d_loss, d_gnorm, validity_differs;
     int n;
 } row;
+
+typedef struct {
+    int quick, torch, variants, repeats;
+    double seconds;
+    const char *python;
+} bench_opts;
+
+/* ---- the machine ---------------------------------------------------------------------- */
+
+static void cpu_model(char *out, size_t size)
+{
+    snprintf(out, size, "unknown");
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    if (!f) return;
+    char line[512];
+    while (fgets(line, sizeof line, f))
+        if (!strncmp(line, "model name", 10)) {
+            char *c = strchr(line, ':');
+            if (c) {
+                c += 1 + (c[1] == ' ');
+                c[strcspn(c, "\n")] = 0;
+                snprintf(out, size, "%s", c);
+            }
+            break;
+        }
+    fclose(f);
+}
+
+/* The features the CPU reports through cpuid now (not what the compiler targeted). */
+static void cpu_features(char *out, size_t size)
+{
+    unsigned a, b, c, d, b7 = 0, c7 = 0, d7 = 0, a71 = 0;
+    unsigned c1 = __get_cpuid(1, &a, &b, &c, &d) ? c : 0;
+    if (__get_cpuid_count(7, 0, &a, &b, &c, &d)) b7 = b, c7 = c, d7 = d;
+    if (__get_cpuid_count(7, 1, &a, &b, &c, &d)) a71 = a;
+    struct { const char *name; int on; } f[] = {
+        {"avx2", (b7 >> 5) & 1},         {"fma", (c1 >> 12) & 1},
+        {"avx512f", (b7 >> 16) & 1},     {"avx512bw", (b7 >> 30) & 1},
+        {"avx512vl", (b7 >> 31) & 1},    {"avx512_vnni", (c7 >> 11) & 1},
+        {"avx512_bf16", (a71 >> 5) & 1}, {"amx_tile", (d7 >> 24) & 1},
+        {"amx_bf16", (d7 >> 22) & 1},    {"amx_int8", (d7 >> 25) & 1},
+    };
+    size_t used = 0;
+    out[0] = 0;
+    for (size_t i = 0; i < sizeof f / sizeof f[0]; i++)
+        used += snprintf(out + used, used < size ? size - used : 0, "%s%s%s", i ? " " : "",
+                         f[i].on ? "" : "-", f[i].name);
+}
+
+static void print_load(const char *when)
+{
+    double l[3];
+    if (getloadavg(l, 3) == 3) printf("- load average at %s: %.2f %.2f %.2f\n", when, l[0], l[1], l[2]);
+}
+
+static void print_header(void)
+{
+    char model[256], feats[512], date[64];
+    time_t t = time(NULL);
+    strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", gmtime(&t));
+    cpu_model(model, sizeof model);
+    cpu_features(feats, sizeof feats);
+    const char *core = getenv("OPENBLAS_CORETYPE");
+    printf("- date: %s\n- CPU: %s (%d logical CPUs online)\n", date, model, omp_get_num_procs());
+    printf("- CPU features (cpuid at run time; '-' absent): %s\n", feats);
+    printf("- OpenBLAS: %s; core %s; OPENBLAS_CORETYPE %s\n", openblas_get_config(),
+           openblas_get_corename(), core ? core : "not set");
+    print_load("start");
+}
+
+/* OpenBLAS sgemm on 1024^3 at the given thread count: GFLOP/s, best of a few. */
+static double sgemm_rate(int threads, double seconds)
+{
+    const int N = 1024;
+    omp_set_num_threads(threads);
+    openblas_set_num_threads(threads);
+    float *a = malloc(sizeof(float) * N * N), *b = malloc(sizeof(float) * N * N);
+    float *c = malloc(sizeof(float) * N * N);
+    if (!a || !b || !c) abort();
+    for (int i = 0; i < N * N; i++) a[i] = (float)(i % 7) * 0.1f, b[i] = (float)(i % 5) * 0.1f;
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, N, N, N, 1, a, N, b, N, 0, c, N);
+    double best = 0, t_end = now() + seconds;
+    do {
+        double t0 = now();
+        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, N, N, N, 1, a, N, b, N, 0, c, N);
+        double g = 2e-9 * N * N * (double)N / (now() - t0);
+        if (g > best) best = g;
+    } while (now() < t_end);
+    free(a), free(b), free(c);
+    return best;
+}
+
+/* ---- the C passes --------------------------------------------------------------------- */
 
 /* Inputs for PyTorch: float32 bones [2,J,3,4], deformed [n,3], canonical [n,3], labels [n]. */
 static void save_inputs(const char *path, ins_real (*bones)[BONES][12], const ins_real *xd,
@@ -37,9 +144,49 @@ static void save_inputs(const char *path, ins_real (*bones)[BONES][12], const in
     fclose(f);
 }
 
-static row measure(ins_preset p, int threads, int quick, const char *save_dir)
+/* C's outputs for PyTorch to compare with: logits [n], reposed [n,3], loss, gradient norm. */
+static void save_outputs(const char *path, const ins_real *logit, const ins_real *xd_out, int n,
+                         double loss, double gnorm)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f) abort();
+    fwrite(logit, sizeof(ins_real), (size_t)n, f);
+    fwrite(xd_out, sizeof(ins_real), 3 * (size_t)n, f);
+    float tail[2] = {(float)loss, (float)gnorm};
+    fwrite(tail, sizeof(float), 2, f);
+    fclose(f);
+}
+
+/* Floating-point operations libins's GEMM counter saw in the calls since the last reset. */
+static double counted_flops(void)
+{
+    ins_prof_entry e[INS_PROF_PARTS];
+    ins_prof_read(e);
+    double macs = 0;
+    for (int p = 0; p < INS_PROF_PARTS; p++) macs += e[p].macs;
+    return 2 * macs;
+}
+
+/* Runs fn until min_time has passed, repeats times; the best rate in calls per second. */
+#define BEST_RATE(out, repeats, min_time, body)                                              \
+    do {                                                                                     \
+        out = 0;                                                                             \
+        for (int rep_ = 0; rep_ < (repeats); rep_++) {                                       \
+            int calls_ = 0;                                                                  \
+            double t0_ = now();                                                              \
+            do {                                                                             \
+                body;                                                                        \
+                calls_++;                                                                    \
+            } while (now() - t0_ < (min_time));                                              \
+            double r_ = calls_ / (now() - t0_);                                              \
+            if (r_ > out) out = r_;                                                          \
+        }                                                                                    \
+    } while (0)
+
+static row measure(ins_preset p, int threads, const bench_opts *o, const char *save_dir)
 {
     omp_set_num_threads(threads);
+    openblas_set_num_threads(1); /* libins calls BLAS inside its own parallel tiles */
     ins_config cfg;
     ins_config_preset(&cfg, p, INS_VARIANT_INS, BONES);
     float joints[3 * BONES];
@@ -55,7 +202,7 @@ static row measure(ins_preset p, int threads, int quick, const char *save_dir)
     ins_pose pose;
     if (ins_pose_prepare(&pose, m, &bones[0][0][0])) abort();
     int n = p == INS_PRESET_PAPER ? 512 : 2048;
-    if (quick) n /= 4;
+    if (o->quick) n /= 4;
     ins_real *xc = malloc(sizeof(ins_real) * 3 * n), *xd = malloc(sizeof(ins_real) * 3 * n);
     ins_real *xd_out = malloc(sizeof(ins_real) * 3 * n);
     ins_real *logit = malloc(sizeof(ins_real) * n), *labels = malloc(sizeof(ins_real) * n);
@@ -64,129 +211,259 @@ static row measure(ins_preset p, int threads, int quick, const char *save_dir)
     ins_repose(m, &pose, xc, n / 2, xd);
     for (int i = 3 * (n / 2); i < 3 * n; i++) xd[i] = (ins_real)(ins_rng_uniform(&r) - 0.5);
     for (int i = 0; i < n; i++) labels[i] = ins_rng_uniform(&r) < 0.5;
+    row out = {0};
+    out.n = n;
+    double min_time = o->seconds;
+    int init[INS_MAX_BONES];
+    for (int k = 0; k < cfg.train_init_bones; k++) init[k] = k * BONES / cfg.train_init_bones;
+    ins_query_opts to = {.init_bones = init, .n_init = cfg.train_init_bones, .combine = INS_COMBINE_BLEND};
+
+    /* one untimed call of each pass with the flop counter on (the same bits either way) */
+    ins_query_stats st = {0};
+    ins_query_out qo = {.logit = logit};
+    ins_prof_enable(1);
+    ins_prof_reset();
+    ins_query(m, &pose, xd, n, NULL, &qo, &st);
+    out.query_fpp = counted_flops() / n;
+    ins_prof_reset();
+    ins_repose(m, &pose, xc, n, xd_out);
+    out.repose_fpp = counted_flops() / n;
+    ins_prof_reset();
+    double loss, gnorm = 0;
+    ins_model_zero_grad(m);
+    ins_loss_backward(m, 2, &bones[0][0][0], xd, labels, n / 2, &to, &loss, NULL);
+    out.train_fpp = counted_flops() / (2 * (n / 2));
+    ins_prof_enable(0);
+    out.iters = (double)st.iterations / st.candidates;
+    out.valid_rate = (double)st.valid / st.candidates;
     if (save_dir) {
         char path[512];
         snprintf(path, sizeof path, "%s/%s.safetensors", save_dir, ins_preset_name(p));
         if (ins_checkpoint_save(m, path)) abort();
         snprintf(path, sizeof path, "%s/%s.f32", save_dir, ins_preset_name(p));
         save_inputs(path, bones, xd, xc, labels, n);
+        /* the first step's gradient norm before clipping, as ins_adam_step takes it */
+        const ins_real *g = ins_model_grads(m);
+        double ss = 0;
+        for (size_t i = 0; i < ins_model_num_params(m); i++) ss += (double)g[i] * g[i];
+        gnorm = sqrt(ss);
+        snprintf(path, sizeof path, "%s/%s.c.f32", save_dir, ins_preset_name(p));
+        save_outputs(path, logit, xd_out, n, loss, gnorm);
     }
-    row out = {0};
-    double min_time = quick ? 0.3 : 1.0;
 
-    ins_query_stats st = {0};
-    int reps = 0;
-    double t0 = now();
-    do {
-        ins_query_out o = {.logit = logit};
-        ins_query(m, &pose, xd, n, NULL, &o, &st);
-        reps++;
-    } while (now() - t0 < min_time);
-    out.query_pps = (double)reps * n / (now() - t0);
-    out.n = n;
-    out.iters = (double)st.iterations / st.candidates;
-    out.valid_rate = (double)st.valid / st.candidates;
-
-    reps = 0;
-    t0 = now();
-    do {
-        ins_repose(m, &pose, xc, n, xd_out);
-        reps++;
-    } while (now() - t0 < min_time);
-    out.repose_pps = (double)reps * n / (now() - t0);
-
+    double calls;
+    BEST_RATE(calls, o->repeats, min_time, {
+        ins_query_out q = {.logit = logit};
+        ins_query(m, &pose, xd, n, NULL, &q, NULL);
+    });
+    out.query_pps = calls * n;
+    BEST_RATE(calls, o->repeats, min_time, ins_repose(m, &pose, xc, n, xd_out));
+    out.repose_pps = calls * n;
     /* a training step: 2 frames, the training subset of init bones, then Adam */
-    int init[INS_MAX_BONES];
-    for (int k = 0; k < cfg.train_init_bones; k++) init[k] = k * BONES / cfg.train_init_bones;
-    ins_query_opts to = {.init_bones = init, .n_init = cfg.train_init_bones, .combine = INS_COMBINE_BLEND};
-    reps = 0;
-    t0 = now();
-    do {
+    BEST_RATE(calls, o->repeats, min_time, {
         ins_model_zero_grad(m);
-        double loss;
         ins_loss_backward(m, 2, &bones[0][0][0], xd, labels, n / 2, &to, &loss, NULL);
         ins_adam_step(m, NULL);
-        reps++;
-    } while (now() - t0 < min_time);
-    out.train_pps = (double)reps * 2 * (n / 2) / (now() - t0);
+    });
+    out.train_pps = calls * 2 * (n / 2);
     ins_pose_free(&pose);
     free(xc), free(xd), free(xd_out), free(logit), free(labels);
     ins_model_free(m);
     return out;
 }
 
-/* The PyTorch reference on the inputs saved for preset p: one CSV line, or 0 on failure. */
-static int torch_row(row *out, const char *python, const char *dir, ins_preset p, int n,
-                     int threads, double seconds)
+/* ---- PyTorch -------------------------------------------------------------------------- */
+
+/* The PyTorch reference on the inputs saved for preset p (torch_bench.py's CSV line); 0 on
+ * failure. Its flop counts are C's: the same functions on the same inputs. */
+static int torch_row(row *out, const row *c, const bench_opts *o, const char *dir, ins_preset p,
+                     int threads)
 {
     char cmd[2048];
-    snprintf(cmd, sizeof cmd, "%s %s/torch_bench.py %s/%s.safetensors %s/%s.f32 %d %d %g",
-             python, INS_BENCH_DIR, dir, ins_preset_name(p), dir, ins_preset_name(p), n, threads,
-             seconds);
+    const char *name = ins_preset_name(p);
+    snprintf(cmd, sizeof cmd,
+             "%s %s/torch_bench.py %s/%s.safetensors %s/%s.f32 %d %d %g --repeats %d --check %s/%s.c.f32%s",
+             o->python, INS_BENCH_DIR, dir, name, dir, name, c->n, threads, o->seconds, o->repeats, dir, name,
+             o->variants ? " --variants" : "");
+    fflush(stdout);
     FILE *f = popen(cmd, "r");
     if (!f) return 0;
-    row r = {0};
-    int ok = fscanf(f, "%lf,%lf,%lf,%lf", &r.query_pps, &r.valid_rate, &r.repose_pps, &r.train_pps) == 4;
+    row r = *c;
+    int ok = fscanf(f, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &r.query_pps, &r.valid_rate,
+                    &r.repose_pps, &r.train_pps, &r.iters, &r.d_logit, &r.d_repose, &r.d_loss,
+                    &r.d_gnorm, &r.validity_differs) == 10;
     ok = pclose(f) == 0 && ok;
-    r.iters = NAN;
     *out = r;
     return ok;
 }
 
-static void print_row(const char *impl, ins_preset p, int t, const row *r)
+/* ---- the table ------------------------------------------------------------------------ */
+
+static void pass_cells(char *buf, size_t size, double pps, double fpp, double sgemm)
 {
-    char it[32] = "-";
-    if (!isnan(r->iters)) snprintf(it, sizeof it, "%.2f", r->iters);
-    printf("| %s | %s | %d | %.0f | %s | %.1f%% | %.0f | %.0f |\n", impl, ins_preset_name(p), t,
-           r->query_pps, it, 100 * r->valid_rate, r->repose_pps, r->train_pps);
+    double g = 1e-9 * pps * fpp;
+    snprintf(buf, size, "%.0f | %.1f | %.0f%%", pps, g, 100 * g / sgemm);
+}
+
+static void print_row(const char *impl, ins_preset p, int t, const row *r, double sgemm)
+{
+    char q[96], rp[96], tr[96];
+    pass_cells(q, sizeof q, r->query_pps, r->query_fpp, sgemm);
+    pass_cells(rp, sizeof rp, r->repose_pps, r->repose_fpp, sgemm);
+    pass_cells(tr, sizeof tr, r->train_pps, r->train_fpp, sgemm);
+    printf("| %s | %s | %d | %.0f | %s | %s | %s | %.2f | %.1f%% |\n", impl, ins_preset_name(p),
+           t, sgemm, q, rp, tr, r->iters, 100 * r->valid_rate);
     fflush(stdout);
+}
+
+static void print_ratio(ins_preset p, int t, const row *c, const row *py)
+{
+    printf("| C / PyTorch | %s | %d | | %.2fx | | | %.2fx | | | %.2fx | | | |\n", ins_preset_name(p), t,
+           c->query_pps / py->query_pps, c->repose_pps / py->repose_pps,
+           c->train_pps / py->train_pps);
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: ins_bench [--quick] [--no-torch] [--python PATH] [--preset small|paper]...\n"
+            "                 [--threads N]... [--seconds S] [--repeats R] [--torch-variants]\n"
+            "                 [--keep DIR]\n"
+            "  --quick           a quarter of the points, 0.3 s per measurement\n"
+            "  --no-torch        C only\n"
+            "  --python PATH     the Python with torch (default /usr/bin/python3)\n"
+            "  --preset P        small or paper (repeatable; default both)\n"
+            "  --threads N       thread count (repeatable; default 1 and 2)\n"
+            "  --seconds S       minimum time of one measurement (default 1)\n"
+            "  --repeats R       measurements per pass, the best kept (default 1)\n"
+            "  --torch-variants  also time every PyTorch variant (lines '# variant ...' on stderr)\n"
+            "  --keep DIR        write the checkpoints, inputs and C outputs for torch_bench.py\n"
+            "                    in DIR (an existing directory) and keep them\n");
 }
 
 int main(int argc, char **argv)
 {
-    int quick = 0, torch = 1, only = -1;
-    const char *python = "/usr/bin/python3";
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--quick")) quick = 1;
-        else if (!strcmp(argv[i], "--no-torch")) torch = 0;
-        else if (!strcmp(argv[i], "--python") && i + 1 < argc) python = argv[++i];
-        else if (!strcmp(argv[i], "--preset") && i + 1 < argc) {
+    bench_opts o = {.torch = 1, .repeats = 1, .seconds = -1, .python = "/usr/bin/python3"};
+    int presets[INS_PRESET_COUNT], n_presets = 0, threads[MAX_THREADS], n_threads = 0;
+    static const struct option longopts[] = {
+        {"quick", no_argument, 0, 'q'},        {"no-torch", no_argument, 0, 'n'},
+        {"python", required_argument, 0, 'p'}, {"preset", required_argument, 0, 'P'},
+        {"threads", required_argument, 0, 't'}, {"seconds", required_argument, 0, 's'},
+        {"repeats", required_argument, 0, 'r'}, {"torch-variants", no_argument, 0, 'v'},
+        {"keep", required_argument, 0, 'k'},   {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    const char *keep = NULL;
+    int ch;
+    while ((ch = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
+        char *end;
+        switch (ch) {
+        case 'q': o.quick = 1; break;
+        case 'n': o.torch = 0; break;
+        case 'p': o.python = optarg; break;
+        case 'v': o.variants = 1; break;
+        case 'k': keep = optarg; break;
+        case 'P': {
             ins_preset p;
-            if (ins_preset_parse(argv[++i], &p)) {
-                fprintf(stderr, "ins_bench: %s\n", ins_last_error());
-                return 2;
+            if (ins_preset_parse(optarg, &p) || p == INS_PRESET_TINY) {
+                fprintf(stderr, "ins_bench: preset '%s': small or paper\n", optarg);
+                return 1;
             }
-            only = p;
+            if (n_presets < INS_PRESET_COUNT) presets[n_presets++] = p;
+            break;
         }
-        else {
-            fprintf(stderr, "usage: ins_bench [--quick] [--no-torch] [--python PATH] [--preset small|paper]\n");
-            return 2;
+        case 't': {
+            long t = strtol(optarg, &end, 10);
+            if (*end || t < 1 || t > MAX_THREADS || n_threads == MAX_THREADS) {
+                fprintf(stderr, "ins_bench: --threads '%s': a count from 1 to %d\n", optarg, MAX_THREADS);
+                return 1;
+            }
+            threads[n_threads++] = (int)t;
+            break;
+        }
+        case 's':
+            o.seconds = strtod(optarg, &end);
+            if (*end || !(o.seconds > 0)) {
+                fprintf(stderr, "ins_bench: --seconds '%s': a positive number\n", optarg);
+                return 1;
+            }
+            break;
+        case 'r': {
+            long r = strtol(optarg, &end, 10);
+            if (*end || r < 1 || r > 100) {
+                fprintf(stderr, "ins_bench: --repeats '%s': a count from 1 to 100\n", optarg);
+                return 1;
+            }
+            o.repeats = (int)r;
+            break;
+        }
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 1;
         }
     }
-    char dir[] = "/tmp/ins_bench_XXXXXX";
-    if (torch && !mkdtemp(dir)) {
+    if (optind < argc) {
+        usage(stderr);
+        return 1;
+    }
+    struct stat kst;
+    if (keep && (stat(keep, &kst) || !S_ISDIR(kst.st_mode))) {
+        fprintf(stderr, "ins_bench: --keep %s: not a directory\n", keep);
+        return 1;
+    }
+    if (o.seconds < 0) o.seconds = o.quick ? 0.3 : 1.0;
+    if (!n_presets) presets[n_presets++] = INS_PRESET_SMALL, presets[n_presets++] = INS_PRESET_PAPER;
+    if (!n_threads) threads[n_threads++] = 1, threads[n_threads++] = 2;
+    char dir[512] = "/tmp/ins_bench_XXXXXX";
+    if (keep) snprintf(dir, sizeof dir, "%s", keep);
+    else if (o.torch && !mkdtemp(dir)) {
         perror("ins_bench: mkdtemp");
         return 1;
     }
-    ins_preset presets[2] = {INS_PRESET_SMALL, INS_PRESET_PAPER};
-    printf("%d bones; points per second (query: all bones as inits; training step: 2 frames, "
-           "the preset's training inits, then Adam)\n\n", BONES);
-    printf("| impl | preset | threads | query pts/s | mean Broyden iters | valid roots | repose pts/s | train-step pts/s |\n");
-    printf("|---|---|---|---|---|---|---|---|\n");
-    for (int p = 0; p < 2; p++)
-        for (int t = 1; t <= 2 && (only < 0 || (int)presets[p] == only); t++) {
-            row r = measure(presets[p], t, quick, torch && t == 1 ? dir : NULL);
-            print_row("C (libins)", presets[p], t, &r);
+    print_header();
+    double sgemm[MAX_THREADS];
+    for (int i = 0; i < n_threads; i++) {
+        sgemm[i] = sgemm_rate(threads[i], o.quick ? 0.3 : 1.0);
+        printf("- sgemm 1024^3, %d thread%s: %.1f GFLOP/s\n", threads[i], threads[i] > 1 ? "s" : "",
+               sgemm[i]);
+    }
+    printf("\n%d bones. Points per second; GFLOP/s from libins's GEMM flop count per point of each "
+           "pass (the PyTorch rows' too: the same functions on the same inputs) and its share of "
+           "the sgemm rate at the row's thread count. Query: all bones as inits, maximum over "
+           "candidates. Training step: 2 frames, the preset's training inits, SNARF's blend, "
+           "implicit backward, Adam.\n\n", BONES);
+    printf("| impl | preset | threads | sgemm GFLOP/s | query pts/s | GFLOP/s | %% sgemm | repose pts/s "
+           "| GFLOP/s | %% sgemm | train pts/s | GFLOP/s | %% sgemm | Broyden iters | valid roots |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    char checks[INS_PRESET_COUNT * MAX_THREADS][256];
+    int n_checks = 0;
+    for (int pi = 0; pi < n_presets; pi++)
+        for (int ti = 0; ti < n_threads; ti++) {
+            ins_preset p = (ins_preset)presets[pi];
+            int t = threads[ti];
+            row r = measure(p, t, &o, (o.torch || keep) && ti == 0 ? dir : NULL);
+            print_row("C (libins)", p, t, &r, sgemm[ti]);
+            if (!o.torch) continue;
             row tr;
-            if (torch) {
-                if (torch_row(&tr, python, dir, presets[p], r.n, t, quick ? 0.3 : 1.0))
-                    print_row("PyTorch reference", presets[p], t, &tr);
-                else
-                    printf("| PyTorch reference | %s | %d | failed to run (%s with torch?) |\n",
-                           ins_preset_name(presets[p]), t, python);
+            if (torch_row(&tr, &r, &o, dir, p, t)) {
+                print_row("PyTorch (torch_fast)", p, t, &tr, sgemm[ti]);
+                print_ratio(p, t, &r, &tr);
+                snprintf(checks[n_checks++], sizeof checks[0],
+                         "| %s | %d | %.2g | %.0f | %.2g | %.2g | %.2g |", ins_preset_name(p), t,
+                         tr.d_logit, tr.validity_differs, tr.d_repose, tr.d_loss, tr.d_gnorm);
+            } else {
+                printf("| PyTorch | %s | %d | failed to run (%s with torch?) |\n",
+                       ins_preset_name(p), t, o.python);
             }
         }
-    if (torch) {
+    if (n_checks) {
+        printf("\nPyTorch's outputs against C's (query logits, points whose has-a-root differs, "
+               "reposed points; first training step's loss and gradient norm before clipping):\n\n"
+               "| preset | threads | max abs logit diff | no-root differs | max abs repose diff "
+               "| loss rel diff | grad norm rel diff |\n|---|---|---|---|---|---|---|\n");
+        for (int i = 0; i < n_checks; i++) printf("%s\n", checks[i]);
+    }
+    printf("\n");
+    print_load("end");
+    if (o.torch && !keep) {
         char cmd[600];
         snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
         if (system(cmd) != 0) fprintf(stderr, "ins_bench: could not remove %s\n", dir);

@@ -1,145 +1,249 @@
 #!/usr/bin/python3
 """The PyTorch reference's throughput on the same model and inputs as ins_bench.
 
-Usage: torch_bench.py MODEL.safetensors INPUTS.f32 N THREADS SECONDS
+Usage: torch_bench.py MODEL.safetensors INPUTS.f32 N THREADS SECONDS [--check C.f32]
+                      [--variant NAME] [--variants] [--repeats R]
 
 INPUTS.f32 (written by ins_bench): little-endian float32 bones [2,J,3,4], deformed points
 [N,3] (all N for the query pass; two frames of N/2 for a training step), canonical points
-[N,3], labels [N]. Prints one CSV line: query_pts_s,valid_rate,repose_pts_s,train_pts_s
-The passes follow SPEC 1 as tests/reference/ins_reference.py builds them (float32, batched
-over all points and candidates as PyTorch code would be written).
+[N,3], labels [N]. C.f32 (written by ins_bench, optional): the C library's query logits [N],
+reposed points [N,3], the first training step's loss and gradient norm (before Adam).
+
+Prints one CSV line: query_pts_s,valid_rate,repose_pts_s,train_pts_s,mean_iters,
+max_abs_logit_diff,max_abs_repose_diff,loss_rel_diff,grad_norm_rel_diff,points_validity_differs
+(the last five nan without --check). --variants prints, before it, one line per variant
+("# variant query repose train"), to stderr.
+
+Variants (the passes are the same functions, SPEC 1 and 3, as tests/reference/ins_reference.py
+builds them; bench/torch_fast.py says what the fast ones rearrange):
+  reference      ins_reference.py's own functions, batched over points and candidates
+  fast-unfused   torch_fast, the coupling layers' two maps as two networks
+  fast-bmm       torch_fast, the two maps' later layers as one batched product (baddbmm)
+  fast-masked    torch_fast, Broyden on all candidates with a mask
+  fast-chunkC    torch_fast, query and repose C points at a time (cache-sized activations)
+  fast           torch_fast (the default: fused maps, Broyden on the active candidates)
 """
 import json
+import math
 import os
 import sys
 import time
 
 import numpy as np
 import torch
+import torch.nn.functional as tf
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "reference"))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "tests", "reference"))
+sys.path.insert(0, HERE)
 import ins_reference as R  # noqa: E402
-
-BLEND = 5.0
-
-
-def pin_inverse(ref, name, y, z):
-    """H^-1: the coupling layers undone in reverse order."""
-    sp, emb = ref.softplus(1.0), ref.sine(ref.cfg["embed_omega"])
-    depth = ref.cfg["map_layers"] + 1
-    x = y
-    for l in reversed(range(ref.cfg["pin_layers"])):
-        axis = (l // 2) % 3
-        a, b = (axis + 1) % 3, (axis + 2) % 3
-        cols = [x[:, 0], x[:, 1], x[:, 2]]
-        if l % 2 == 0:
-            e = ref.mlp(f"{name}.{l}.embed", 1, x[:, axis:axis + 1], emb, emb)
-            g = ref.mlp(f"{name}.{l}.map_r", depth, e, sp, None, z)[:, 0]
-            t = ref.mlp(f"{name}.{l}.map_t", depth, e, sp, None, z)
-            c, s = torch.cos(g), torch.sin(g)
-            xa, xb = x[:, a] - t[:, 0], x[:, b] - t[:, 1]
-            cols[a], cols[b] = c * xa + s * xb, -s * xa + c * xb
-        else:
-            e = ref.mlp(f"{name}.{l}.embed", 1, torch.stack([x[:, a], x[:, b]], 1), emb, emb)
-            cols[axis] = x[:, axis] - ref.mlp(f"{name}.{l}.map_t", depth, e, sp, None, z)[:, 0]
-        x = torch.stack(cols, dim=1)
-    return x
+import torch_fast  # noqa: E402
 
 
-def candidates(ref, bones, xp, init, tol=1e-5, iters=50):
-    """Roots of LBS(q) = x' from each init bone: q [n*K,3], valid [n*K], Broyden steps."""
-    K, n = len(init), xp.shape[0]
-    binv_R = bones[init, :, :3].transpose(1, 2)
-    q0 = torch.einsum("kij,nkj->nki", binv_R, xp[:, None, :] - bones[init, :, 3][None])
-    target = xp.repeat_interleave(K, 0)
-    q, valid, _ = R.broyden(ref, bones, target, q0.reshape(-1, 3).clone(), tol, iters)
-    return q, valid, target
+class Reference:
+    """The passes from ins_reference.py's functions as they are (float32)."""
 
+    def __init__(self, ref):
+        self.ref, self.J = ref, ref.J
 
-def query(ref, bones, xd):
-    with torch.no_grad():
-        z = ref.pose_code(bones)
-        xp = ref.pin("pin_d", xd, z)
-        q, valid, _ = candidates(ref, bones, xp, list(range(ref.J)))
-        s = torch.full((q.shape[0],), R.NO_ROOT_LOGIT)
-        s[valid] = ref.occupancy(ref.pin("pin_c", q[valid], z), z)
-        return s.reshape(xd.shape[0], -1).max(1).values, valid
-
-
-def repose(ref, bones, xc):
-    with torch.no_grad():
-        z = ref.pose_code(bones)
-        q = pin_inverse(ref, "pin_c", xc, z)
-        xp, _ = ref.lbs(q, bones)
-        return pin_inverse(ref, "pin_d", xp, z)
-
-
-def train_step(ref, opt, bones2, xd, labels, init):
-    opt.zero_grad()
-    n = xd.shape[0] // 2
-    loss = 0
-    for f in range(2):
-        bones, x, y = bones2[f], xd[f * n:(f + 1) * n], labels[f * n:(f + 1) * n]
-        z = ref.pose_code(bones)
-        xp = ref.pin("pin_d", x, z)
-        qs, valid, target = candidates(ref, bones, xp.detach(), init)
+    def candidates(self, mb, xp, init):
         K = len(init)
-        # implicit function theorem at the roots: dq/dx' = J^-1, dq/dsigma = -J^-1 dLBS/dsigma
-        qv = qs[valid]
-        Jinv = torch.linalg.inv(R.lbs_jacobian(ref, qv, bones))
-        xp_rep = xp.repeat_interleave(K, 0)[valid]
-        lbs_q, _ = ref.lbs(qv, bones)
-        q = qv - (Jinv @ (lbs_q - xp_rep).unsqueeze(2)).squeeze(2)
-        s = ref.occupancy(ref.pin("pin_c", q, z), z)
-        full = torch.full((n * K,), -1e9)
-        full = full.masked_scatter(valid, s)
-        full = full.reshape(n, K)
-        a = torch.softmax(BLEND * full, dim=1)
-        logit = (a * torch.where(full > -1e8, full, torch.zeros_like(full))).sum(1)
-        has = valid.reshape(n, K).any(1)
-        logit = torch.where(has, logit, torch.full_like(logit, R.NO_ROOT_LOGIT))
-        loss = loss + torch.nn.functional.binary_cross_entropy_with_logits(logit, y, reduction="sum")
-    (loss / (2 * n)).backward()
-    torch.nn.utils.clip_grad_norm_([p for g in opt.param_groups for p in g["params"]], ref.cfg["clip_norm"])
-    opt.step()
+        Rk, tk = mb[init, :, :3], mb[init, :, 3]
+        q0 = torch.einsum("kji,nkj->nki", Rk, xp[:, None, :] - tk[None]).reshape(-1, 3)
+        target = xp.repeat_interleave(K, dim=0)
+        return R.broyden(self.ref, mb, target, q0.clone(), 1e-5, 50)
+
+    def query(self, bones, xd):
+        ref = self.ref
+        with torch.no_grad():
+            to_model, _, mb = ref.frame(bones)
+            z = ref.pose_code(bones)
+            xp = ref.pin("pin_d", ref.apply(to_model, xd), z)
+            q, valid, _ = self.candidates(mb, xp, list(range(self.J)))
+            s = torch.full((q.shape[0],), -math.inf)
+            s[valid] = ref.occupancy(ref.pin("pin_c", q[valid], z), z)
+            s = s.reshape(xd.shape[0], -1).max(1).values
+            has = valid.reshape(xd.shape[0], -1).any(1)
+            return torch.where(has, s, torch.full_like(s, R.NO_ROOT_LOGIT)), valid, float("nan")
+
+    def repose(self, bones, xc):
+        with torch.no_grad():
+            return self.ref.repose(xc, bones)[0]
+
+    def loss(self, bones_f, points_f, labels_f, init):
+        ref = self.ref
+        F, n = points_f.shape[0], points_f.shape[1]
+        K = len(init)
+        logits = []
+        for f in range(F):
+            to_model, _, mb = ref.frame(bones_f[f])
+            z = ref.pose_code(bones_f[f])
+            xp = ref.pin("pin_d", ref.apply(to_model, points_f[f]), z)
+            with torch.no_grad():
+                q, valid, _ = self.candidates(mb, xp.detach(), init)
+            idx = torch.nonzero(valid).flatten()
+            owner = idx // K
+            q0 = q[idx]
+            Jinv = torch.linalg.inv(R.lbs_jacobian(ref, q0, mb))
+            lq, _ = ref.lbs(q0, mb)
+            qq = q0 - R.CappedImplicit.apply(lq - xp[owner], Jinv)
+            s_valid = ref.occupancy(ref.pin("pin_c", qq, z), z)
+            s = torch.zeros(n * K, dtype=s_valid.dtype).index_put((idx,), s_valid).reshape(n, K)
+            vm = valid.reshape(n, K)
+            has = vm.any(1)
+            pk = torch.sigmoid(s.double())
+            a = torch.softmax(torch.where(vm, R.BLEND_WEIGHT * pk, torch.full_like(pk, -math.inf)), 1)
+            a = torch.where(vm, a, torch.zeros_like(a))
+            p = (a * torch.where(vm, pk, torch.zeros_like(pk))).sum(1)
+            p = p.clamp(R.BLEND_EPS, 1 - R.BLEND_EPS)
+            blend = torch.log(p / (1 - p))
+            logits.append(torch.where(has, blend, torch.full_like(blend, R.NO_ROOT_LOGIT)))
+        logit = torch.stack(logits)
+        return tf.binary_cross_entropy_with_logits(logit, labels_f.double(), reduction="mean")
+
+
+def make(variant, ref):
+    if variant == "reference":
+        return Reference(ref)
+    if variant == "fast":
+        return torch_fast.Fast(ref)
+    if variant == "fast-bmm":
+        return torch_fast.Fast(ref, fused="bmm")
+    if variant == "fast-unfused":
+        return torch_fast.Fast(ref, fused=False)
+    if variant == "fast-masked":
+        return torch_fast.Fast(ref, masked=True)
+    if variant.startswith("fast-chunk"):
+        return torch_fast.Fast(ref, chunk=int(variant[len("fast-chunk"):]))
+    sys.exit(f"torch_bench.py: unknown variant '{variant}'")
+
+
+class Trainer:
+    """A training step as ins_bench's: zero the gradients, the loss of two frames and its
+    backward, the whole gradient's L2 norm clipped, Adam with the two learning-rate groups."""
+
+    def __init__(self, impl, ref, cfg):
+        self.impl, self.ref, self.cfg = impl, ref, cfg
+        pin = [p for name, p in ref.p.items() if name.startswith("pin_")]
+        rest = [p for name, p in ref.p.items() if not name.startswith("pin_")]
+        self.params = pin + rest
+        groups = [{"params": pin, "lr": cfg["lr_pin"]}, {"params": rest, "lr": cfg["lr_rest"]}]
+        self.opt = torch.optim.Adam([g for g in groups if g["params"]], foreach=True)
+
+    def step(self, bones2, pts2, labels2, init):
+        for p in self.params:
+            p.grad = None
+        loss = self.impl.loss(bones2, pts2, labels2, init)
+        loss.backward()
+        norm = torch.nn.utils.clip_grad_norm_(self.params, self.cfg["clip_norm"])
+        self.opt.step()
+        return float(loss), float(norm)
+
+
+REPEATS = 1
 
 
 def rate(fn, n, seconds):
-    reps, t0 = 0, time.perf_counter()
-    while True:
-        fn()
-        reps += 1
-        if time.perf_counter() - t0 >= seconds:
-            return reps * n / (time.perf_counter() - t0)
+    """Points per second of fn (n points a call), the best of REPEATS runs of >= seconds:
+    (per wall-clock second, per CPU-second of this process). The second is the steadier on
+    a loaded machine (it counts only the time this process ran), at one thread."""
+    fn()  # warm-up: allocator, OpenMP pool
+    best, best_cpu = 0, 0
+    for _ in range(REPEATS):
+        reps, t0, c0 = 0, time.perf_counter(), time.process_time()
+        while True:
+            fn()
+            reps += 1
+            if time.perf_counter() - t0 >= seconds:
+                break
+        best = max(best, reps * n / (time.perf_counter() - t0))
+        best_cpu = max(best_cpu, reps * n / max(time.process_time() - c0, 1e-9))
+    return best, best_cpu
 
 
-def main(argv):
-    if len(argv) != 6:
-        sys.exit(__doc__)
-    model, inputs, n, threads, seconds = argv[1], argv[2], int(argv[3]), int(argv[4]), float(argv[5])
-    torch.set_num_threads(threads)
+def load(model, inputs, n):
     arrays, meta = R.read_safetensors(model)
     cfg = json.loads(meta["config"])
-    ref = R.Reference(cfg, arrays, torch.float32)
     J = cfg["n_bones"]
     raw = np.fromfile(inputs, dtype="<f4")
     sizes = [2 * J * 12, n * 3, n * 3, n]
+    if raw.size != sum(sizes):
+        sys.exit(f"torch_bench.py: {inputs} holds {raw.size} floats, expected {sum(sizes)}")
     parts = np.split(raw, np.cumsum(sizes)[:-1])
     bones2 = torch.tensor(parts[0].reshape(2, J, 3, 4))
     xd = torch.tensor(parts[1].reshape(n, 3))
     xc = torch.tensor(parts[2].reshape(n, 3))
     labels = torch.tensor(parts[3])
+    return arrays, cfg, bones2, xd, xc, labels
 
-    _, valid = query(ref, bones2[0], xd)
-    q_pps = rate(lambda: query(ref, bones2[0], xd), n, seconds)
-    r_pps = rate(lambda: repose(ref, bones2[0], xc), n, seconds)
+
+def run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check=None):
+    """(query, valid rate, repose, train points/s, mean iterations, the checks' 5 numbers)"""
+    n, J = xd.shape[0], cfg["n_bones"]
+    ref = R.Reference(cfg, arrays, torch.float32)  # fresh parameters: training changes them
+    impl = make(variant, ref)
+    logit, valid, iters = impl.query(bones2[0], xd)
+    mean_iters = iters / valid.numel() if isinstance(iters, int) else float("nan")
+    rep = impl.repose(bones2[0], xc)
     K = cfg["train_init_bones"]
     init = [k * J // K for k in range(K)]
-    groups = [{"params": [p for name, p in ref.p.items() if name.startswith("pin_")], "lr": cfg["lr_pin"]},
-              {"params": [p for name, p in ref.p.items() if not name.startswith("pin_")], "lr": cfg["lr_rest"]}]
-    opt = torch.optim.Adam([g for g in groups if g["params"]])
-    t_pps = rate(lambda: train_step(ref, opt, bones2, xd, labels, init), n, seconds)
-    print(f"{q_pps:.0f},{float(valid.float().mean()):.3f},{r_pps:.0f},{t_pps:.0f}")
+    pts2, lab2 = xd[: 2 * (n // 2)].reshape(2, n // 2, 3), labels[: 2 * (n // 2)].reshape(2, n // 2)
+    trainer = Trainer(impl, ref, cfg)
+    loss, gnorm = trainer.step(bones2, pts2, lab2, init)
+    checks = [float("nan")] * 5
+    if check is not None:
+        c_logit, c_rep, c_loss, c_gnorm = check
+        checks = [float((logit - c_logit).abs().max()), float((rep - c_rep).abs().max()),
+                  abs(loss - c_loss) / abs(c_loss), abs(gnorm - c_gnorm) / abs(c_gnorm),
+                  int(((logit == R.NO_ROOT_LOGIT) != (c_logit == R.NO_ROOT_LOGIT)).sum())]
+    q_pps = rate(lambda: impl.query(bones2[0], xd), n, seconds)
+    r_pps = rate(lambda: impl.repose(bones2[0], xc), n, seconds)
+    t_pps = rate(lambda: trainer.step(bones2, pts2, lab2, init), 2 * (n // 2), seconds)
+    return q_pps, float(valid.float().mean()), r_pps, t_pps, mean_iters, checks
+
+
+def main(argv):
+    global REPEATS
+    args, variant, variants, check_path = [], "fast", False, None
+    i = 1
+    while i < len(argv):
+        if argv[i] == "--variant" and i + 1 < len(argv):
+            variant, i = argv[i + 1], i + 2
+        elif argv[i] == "--check" and i + 1 < len(argv):
+            check_path, i = argv[i + 1], i + 2
+        elif argv[i] == "--repeats" and i + 1 < len(argv):
+            REPEATS, i = int(argv[i + 1]), i + 2
+        elif argv[i] == "--variants":
+            variants, i = True, i + 1
+        else:
+            args.append(argv[i])
+            i += 1
+    if len(args) != 5:
+        sys.exit(__doc__)
+    model, inputs, n, threads, seconds = args[0], args[1], int(args[2]), int(args[3]), float(args[4])
+    torch.set_num_threads(threads)
+    arrays, cfg, bones2, xd, xc, labels = load(model, inputs, n)
+    check = None
+    if check_path:
+        raw = np.fromfile(check_path, dtype="<f4")
+        if raw.size != 4 * n + 2:
+            sys.exit(f"torch_bench.py: {check_path} holds {raw.size} floats, expected {4 * n + 2}")
+        check = (torch.tensor(raw[:n]), torch.tensor(raw[n:4 * n].reshape(n, 3)),
+                 float(raw[4 * n]), float(raw[4 * n + 1]))
+    result = None
+    if variants:
+        for v in ("reference", "fast-unfused", "fast-bmm", "fast-masked", "fast-chunk128", "fast"):
+            r = run(v, arrays, cfg, bones2, xd, xc, labels, seconds, check)
+            print(f"# {v}: query {r[0][0]:.0f} repose {r[2][0]:.0f} train {r[3][0]:.0f} pts/s; "
+                  f"per CPU-second query {r[0][1]:.0f} repose {r[2][1]:.0f} train {r[3][1]:.0f}; "
+                  f"max abs logit diff {r[5][0]:.2g}", file=sys.stderr, flush=True)
+            if v == variant:
+                result = r
+    if result is None:
+        result = run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check)
+    q, valid, rp, t, it, checks = result
+    print(",".join([f"{q[0]:.1f}", f"{valid:.4f}", f"{rp[0]:.1f}", f"{t[0]:.1f}", f"{it:.3f}"]
+                   + [f"{c:.3g}" for c in checks]))
 
 
 if __name__ == "__main__":
