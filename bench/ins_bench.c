@@ -167,20 +167,21 @@ static double counted_flops(void)
     return 2 * macs;
 }
 
-/* Runs fn until min_time has passed, repeats times; the best rate in calls per second. */
+/* Runs body until min_time has passed, repeats times; out: calls per second of the fastest
+ * call (on a shared machine the fastest call is the one least disturbed by the others). */
 #define BEST_RATE(out, repeats, min_time, body)                                              \
     do {                                                                                     \
-        out = 0;                                                                             \
+        double best_ = 1e30;                                                                 \
         for (int rep_ = 0; rep_ < (repeats); rep_++) {                                       \
-            int calls_ = 0;                                                                  \
-            double t0_ = now();                                                              \
+            double t0_ = now(), t_;                                                          \
             do {                                                                             \
+                double c_ = now();                                                           \
                 body;                                                                        \
-                calls_++;                                                                    \
-            } while (now() - t0_ < (min_time));                                              \
-            double r_ = calls_ / (now() - t0_);                                              \
-            if (r_ > out) out = r_;                                                          \
+                t_ = now();                                                                  \
+                if (t_ - c_ < best_) best_ = t_ - c_;                                        \
+            } while (t_ - t0_ < (min_time));                                                 \
         }                                                                                    \
+        out = 1 / best_;                                                                     \
     } while (0)
 
 static row measure(ins_preset p, int threads, const bench_opts *o, const char *save_dir)
@@ -284,7 +285,7 @@ static int torch_row(row *out, const row *c, const bench_opts *o, const char *di
     snprintf(cmd, sizeof cmd,
              "%s %s/torch_bench.py %s/%s.safetensors %s/%s.f32 %d %d %g --repeats %d --check %s/%s.c.f32%s",
              o->python, INS_BENCH_DIR, dir, name, dir, name, c->n, threads, o->seconds, o->repeats, dir, name,
-             o->variants ? " --variants" : "");
+             o->variants ? " --variants 5" : "");
     fflush(stdout);
     FILE *f = popen(cmd, "r");
     if (!f) return 0;

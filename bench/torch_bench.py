@@ -2,7 +2,7 @@
 """The PyTorch reference's throughput on the same model and inputs as ins_bench.
 
 Usage: torch_bench.py MODEL.safetensors INPUTS.f32 N THREADS SECONDS [--check C.f32]
-                      [--variant NAME] [--variants] [--repeats R]
+                      [--variant NAME] [--variants ROUNDS] [--repeats R]
 
 INPUTS.f32 (written by ins_bench): little-endian float32 bones [2,J,3,4], deformed points
 [N,3] (all N for the query pass; two frames of N/2 for a training step), canonical points
@@ -11,17 +11,20 @@ reposed points [N,3], the first training step's loss and gradient norm (before A
 
 Prints one CSV line: query_pts_s,valid_rate,repose_pts_s,train_pts_s,mean_iters,
 max_abs_logit_diff,max_abs_repose_diff,loss_rel_diff,grad_norm_rel_diff,points_validity_differs
-(the last five nan without --check). --variants prints, before it, one line per variant
-("# variant query repose train"), to stderr.
+(the last five nan without --check). Rates come from the fastest call (ins_bench's rule).
+--variants ROUNDS first times every variant below, their calls interleaved for ROUNDS rounds
+per pass, and prints one line per variant ("# variant: query Q repose R train T pts/s") to
+stderr.
 
 Variants (the passes are the same functions, SPEC 1 and 3, as tests/reference/ins_reference.py
 builds them; bench/torch_fast.py says what the fast ones rearrange):
   reference      ins_reference.py's own functions, batched over points and candidates
   fast-unfused   torch_fast, the coupling layers' two maps as two networks
-  fast-bmm       torch_fast, the two maps' later layers as one batched product (baddbmm)
+  fast-blockdiag torch_fast, the two maps' later layers as block-diagonal products
   fast-masked    torch_fast, Broyden on all candidates with a mask
-  fast-chunkC    torch_fast, query and repose C points at a time (cache-sized activations)
-  fast           torch_fast (the default: fused maps, Broyden on the active candidates)
+  fast-chunkC    torch_fast, the query C points at a time (0: all at once)
+  fast           torch_fast (the default: the two maps side by side through baddbmm, Broyden
+                 on the active candidates, the query 128 points at a time)
 """
 import json
 import math
@@ -102,13 +105,16 @@ class Reference:
         return tf.binary_cross_entropy_with_logits(logit, labels_f.double(), reduction="mean")
 
 
+VARIANTS = ("reference", "fast-unfused", "fast-blockdiag", "fast-masked", "fast-chunk0", "fast")
+
+
 def make(variant, ref):
     if variant == "reference":
         return Reference(ref)
     if variant == "fast":
         return torch_fast.Fast(ref)
-    if variant == "fast-bmm":
-        return torch_fast.Fast(ref, fused="bmm")
+    if variant == "fast-blockdiag":
+        return torch_fast.Fast(ref, fused=True)
     if variant == "fast-unfused":
         return torch_fast.Fast(ref, fused=False)
     if variant == "fast-masked":
@@ -144,21 +150,50 @@ REPEATS = 1
 
 
 def rate(fn, n, seconds):
-    """Points per second of fn (n points a call), the best of REPEATS runs of >= seconds:
-    (per wall-clock second, per CPU-second of this process). The second is the steadier on
-    a loaded machine (it counts only the time this process ran), at one thread."""
+    """Points per second of fn (n points a call) from its fastest call, calls repeated for
+    >= seconds, REPEATS times (as ins_bench times the C passes): (per wall-clock second, per
+    CPU-second of this process)."""
     fn()  # warm-up: allocator, OpenMP pool
-    best, best_cpu = 0, 0
+    best, best_cpu = math.inf, math.inf
     for _ in range(REPEATS):
-        reps, t0, c0 = 0, time.perf_counter(), time.process_time()
+        t0 = time.perf_counter()
         while True:
+            c0, p0 = time.perf_counter(), time.process_time()
             fn()
-            reps += 1
-            if time.perf_counter() - t0 >= seconds:
+            t, p = time.perf_counter(), time.process_time()
+            best, best_cpu = min(best, t - c0), min(best_cpu, max(p - p0, 1e-9))
+            if t - t0 >= seconds:
                 break
-        best = max(best, reps * n / (time.perf_counter() - t0))
-        best_cpu = max(best_cpu, reps * n / max(time.process_time() - c0, 1e-9))
-    return best, best_cpu
+    return n / best, n / best_cpu
+
+
+def compare(variants, arrays, cfg, bones2, xd, xc, labels, rounds):
+    """Every variant's fastest call of each pass, the variants' calls interleaved round by
+    round so that the machine's load changes hit them alike. Lines '# ...' on stderr."""
+    n, J = xd.shape[0], cfg["n_bones"]
+    K = cfg["train_init_bones"]
+    init = [k * J // K for k in range(K)]
+    pts2, lab2 = xd[: 2 * (n // 2)].reshape(2, n // 2, 3), labels[: 2 * (n // 2)].reshape(2, n // 2)
+    impls = {}
+    for v in variants:
+        ref = R.Reference(cfg, arrays, torch.float32)
+        impl = make(v, ref)
+        impls[v] = (impl, Trainer(impl, ref, cfg))
+    passes = {"query": (lambda i, t: i.query(bones2[0], xd), n),
+              "repose": (lambda i, t: i.repose(bones2[0], xc), n),
+              "train": (lambda i, t: t.step(bones2, pts2, lab2, init), 2 * (n // 2))}
+    best = {(v, p): math.inf for v in variants for p in passes}
+    for p, (fn, pts) in passes.items():
+        for v in variants:
+            fn(*impls[v])  # warm-up
+        for _ in range(rounds):
+            for v in variants:
+                t0 = time.perf_counter()
+                fn(*impls[v])
+                best[v, p] = min(best[v, p], time.perf_counter() - t0)
+    for v in variants:
+        cells = " ".join(f"{p} {passes[p][1] / best[v, p]:.0f}" for p in passes)
+        print(f"# {v}: {cells} pts/s (fastest of {rounds} interleaved calls)", file=sys.stderr)
 
 
 def load(model, inputs, n):
@@ -204,7 +239,7 @@ def run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check=None):
 
 def main(argv):
     global REPEATS
-    args, variant, variants, check_path = [], "fast", False, None
+    args, variant, variants, check_path = [], "fast", 0, None
     i = 1
     while i < len(argv):
         if argv[i] == "--variant" and i + 1 < len(argv):
@@ -213,8 +248,8 @@ def main(argv):
             check_path, i = argv[i + 1], i + 2
         elif argv[i] == "--repeats" and i + 1 < len(argv):
             REPEATS, i = int(argv[i + 1]), i + 2
-        elif argv[i] == "--variants":
-            variants, i = True, i + 1
+        elif argv[i] == "--variants" and i + 1 < len(argv):
+            variants, i = int(argv[i + 1]), i + 2
         else:
             args.append(argv[i])
             i += 1
@@ -230,17 +265,9 @@ def main(argv):
             sys.exit(f"torch_bench.py: {check_path} holds {raw.size} floats, expected {4 * n + 2}")
         check = (torch.tensor(raw[:n]), torch.tensor(raw[n:4 * n].reshape(n, 3)),
                  float(raw[4 * n]), float(raw[4 * n + 1]))
-    result = None
     if variants:
-        for v in ("reference", "fast-unfused", "fast-bmm", "fast-masked", "fast-chunk128", "fast"):
-            r = run(v, arrays, cfg, bones2, xd, xc, labels, seconds, check)
-            print(f"# {v}: query {r[0][0]:.0f} repose {r[2][0]:.0f} train {r[3][0]:.0f} pts/s; "
-                  f"per CPU-second query {r[0][1]:.0f} repose {r[2][1]:.0f} train {r[3][1]:.0f}; "
-                  f"max abs logit diff {r[5][0]:.2g}", file=sys.stderr, flush=True)
-            if v == variant:
-                result = r
-    if result is None:
-        result = run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check)
+        compare(VARIANTS, arrays, cfg, bones2, xd, xc, labels, variants)
+    result = run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check)
     q, valid, rp, t, it, checks = result
     print(",".join([f"{q[0]:.1f}", f"{valid:.4f}", f"{rp[0]:.1f}", f"{t[0]:.1f}", f"{it:.3f}"]
                    + [f"{c:.3g}" for c in checks]))

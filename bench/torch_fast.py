@@ -6,12 +6,16 @@ named parameter tensors, rearranged the way a careful PyTorch user would:
 - the pose code's columns of a first layer are folded into its bias once per pose
   (W [x | z] + b = W_x x + (W_z z + b)), the weight normalisation and the sine's omega and
   the LBS softmax scale folded into the weights, once per call;
-- fused (the default): a coupling layer's two maps (rotation and shift) share one first
-  product, [W_r; W_t] e, and one last product, block-diagonal;
+- a coupling layer's two maps (rotation and shift) share one first product, [W_r; W_t] e,
+  then run side by side as one batched product per layer (fused="bmm", the default), or
+  as block-diagonal products (fused=True: twice the later layers' flops, fewer calls), or
+  as two networks (fused=False);
 - LBS blends the bone transforms with one product, w [m, J] @ [J, 12] (its rotation part is
   the Broyden's initial Jacobian too);
 - Broyden on the active candidates only (compacted each iteration), or ("masked") on all of
   them with a mask;
+- the query 128 points (3072 candidates with 24 bones) at a time, which keeps a layer's
+  activations in cache (the repose pass, with one row per point, is faster whole);
 - the training step's Jacobian at the roots by forward-mode tangents through the LBS network
   (three tangent rows per candidate in the same products), not three backward passes.
 """
@@ -55,10 +59,10 @@ class Weights:
 
 
 class Fast:
-    def __init__(self, ref, fused=True, masked=False, chunk=0):
+    def __init__(self, ref, fused="bmm", masked=False, chunk=128):
         self.ref, self.cfg, self.J = ref, ref.cfg, ref.J
         self.fused, self.masked = fused, masked
-        self.chunk = chunk  # query and repose: points per chunk (0: all at once)
+        self.chunk = chunk  # query: points per chunk (0: all at once)
         self.emb_omega = float(self.cfg["embed_omega"])
         self.occ_omega = float(self.cfg["occ_omega"])
 
@@ -381,7 +385,7 @@ class Fast:
     def repose(self, bones, xc):
         with torch.inference_mode():
             P = self.prepare(bones)
-            return torch.cat([self.repose_points(P, x) for x in self.chunks(xc)])
+            return self.repose_points(P, xc)
 
     def repose_points(self, P, xc):
         q = self.ref.to_model_canonical(xc)
