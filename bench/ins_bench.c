@@ -8,6 +8,7 @@
 #define _DEFAULT_SOURCE /* getloadavg */
 #include <cblas.h>
 #include <cpuid.h>
+#include <errno.h>
 #include <getopt.h>
 #include <omp.h>
 #include <stdio.h>
@@ -104,6 +105,9 @@ static void print_header(void)
     printf("- CPU features (cpuid at run time; '-' absent): %s\n", feats);
     printf("- OpenBLAS: %s; core %s; OPENBLAS_CORETYPE %s\n", openblas_get_config(),
            openblas_get_corename(), core ? core : "not set");
+    /* OpenMP's wait policy is read once at start (libgomp), and PyTorch inherits it */
+    const char *wait = getenv("OMP_WAIT_POLICY");
+    printf("- OMP_WAIT_POLICY (this process and PyTorch's): %s\n", wait ? wait : "not set");
     print_load("start");
 }
 
@@ -132,29 +136,45 @@ static double sgemm_rate(int threads, double seconds)
 /* ---- the C passes --------------------------------------------------------------------- */
 
 /* Inputs for PyTorch: float32 bones [2,J,3,4], deformed [n,3], canonical [n,3], labels [n]. */
+static FILE *open_out(const char *path)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f) {
+        fprintf(stderr, "ins_bench: cannot write %s: %s\n", path, strerror(errno));
+        exit(1);
+    }
+    return f;
+}
+
+static void close_out(FILE *f, const char *path)
+{
+    if (ferror(f) | fclose(f)) {
+        fprintf(stderr, "ins_bench: cannot write %s\n", path);
+        exit(1);
+    }
+}
+
 static void save_inputs(const char *path, ins_real (*bones)[BONES][12], const ins_real *xd,
                         const ins_real *xc, const ins_real *labels, int n)
 {
-    FILE *f = fopen(path, "wb");
-    if (!f) abort();
+    FILE *f = open_out(path);
     fwrite(bones, sizeof(ins_real), 2 * BONES * 12, f);
     fwrite(xd, sizeof(ins_real), 3 * (size_t)n, f);
     fwrite(xc, sizeof(ins_real), 3 * (size_t)n, f);
     fwrite(labels, sizeof(ins_real), (size_t)n, f);
-    fclose(f);
+    close_out(f, path);
 }
 
 /* C's outputs for PyTorch to compare with: logits [n], reposed [n,3], loss, gradient norm. */
 static void save_outputs(const char *path, const ins_real *logit, const ins_real *xd_out, int n,
                          double loss, double gnorm)
 {
-    FILE *f = fopen(path, "wb");
-    if (!f) abort();
+    FILE *f = open_out(path);
     fwrite(logit, sizeof(ins_real), (size_t)n, f);
     fwrite(xd_out, sizeof(ins_real), 3 * (size_t)n, f);
     float tail[2] = {(float)loss, (float)gnorm};
     fwrite(tail, sizeof(float), 2, f);
-    fclose(f);
+    close_out(f, path);
 }
 
 /* Floating-point operations libins's GEMM counter saw in the calls since the last reset. */
@@ -240,7 +260,10 @@ static row measure(ins_preset p, int threads, const bench_opts *o, const char *s
     if (save_dir) {
         char path[512];
         snprintf(path, sizeof path, "%s/%s.safetensors", save_dir, ins_preset_name(p));
-        if (ins_checkpoint_save(m, path)) abort();
+        if (ins_checkpoint_save(m, path)) {
+            fprintf(stderr, "ins_bench: %s\n", ins_last_error());
+            exit(1);
+        }
         snprintf(path, sizeof path, "%s/%s.f32", save_dir, ins_preset_name(p));
         save_inputs(path, bones, xd, xc, labels, n);
         /* the first step's gradient norm before clipping, as ins_adam_step takes it */
