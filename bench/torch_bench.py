@@ -242,6 +242,9 @@ def main(argv):
     args, variant, variants, check_path = [], "fast", 0, None
     i = 1
     while i < len(argv):
+        if argv[i] in ("-h", "--help"):
+            print(__doc__.strip())
+            return
         if argv[i] == "--variant" and i + 1 < len(argv):
             variant, i = argv[i + 1], i + 2
         elif argv[i] == "--check" and i + 1 < len(argv):
