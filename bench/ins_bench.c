@@ -32,9 +32,8 @@ static double now(void)
 
 typedef struct {
     double query_pps, iters, valid_rate, repose_pps, train_pps;
-    /* floating-point operations per point of each pass (libins's GEMM counter); _all:
-       with every candidate evaluated (no merging of equal roots), the work PyTorch does */
-    double query_fpp, repose_fpp, train_fpp, query_fpp_all, train_fpp_all;
+    /* floating-point operations per point of each pass (libins's GEMM counter) */
+    double query_fpp, repose_fpp, train_fpp;
     /* PyTorch only: its outputs against C's (NAN when not compared) */
     double d_logit, d_repose, d_loss, d_gnorm, validity_differs;
     int n;
@@ -255,18 +254,6 @@ static row measure(ins_preset p, int threads, const bench_opts *o, const char *s
     ins_model_zero_grad(m);
     ins_loss_backward(m, 2, &bones[0][0][0], xd, labels, n / 2, &to, &loss, NULL);
     out.train_fpp = counted_flops() / (2 * (n / 2));
-    ins_query_opts q_all = {.merge_dist = -1}, t_all = to;
-    t_all.merge_dist = -1;
-    ins_prof_reset();
-    ins_query(m, &pose, xd, n, &q_all, &qo, NULL);
-    out.query_fpp_all = counted_flops() / n;
-    ins_prof_reset();
-    ins_model_zero_grad(m);
-    ins_loss_backward(m, 2, &bones[0][0][0], xd, labels, n / 2, &t_all, &loss, NULL);
-    out.train_fpp_all = counted_flops() / (2 * (n / 2));
-    ins_query(m, &pose, xd, n, NULL, &qo, NULL); /* back to the default's logits */
-    ins_model_zero_grad(m);
-    ins_loss_backward(m, 2, &bones[0][0][0], xd, labels, n / 2, &to, &loss, NULL);
     ins_prof_enable(0);
     out.iters = (double)st.iterations / st.candidates;
     out.valid_rate = (double)st.valid / st.candidates;
@@ -326,8 +313,6 @@ static int torch_row(row *out, const row *c, const bench_opts *o, const char *di
     FILE *f = popen(cmd, "r");
     if (!f) return 0;
     row r = *c;
-    /* PyTorch evaluates every candidate: its flops are those of libins without merging */
-    r.query_fpp = c->query_fpp_all, r.train_fpp = c->train_fpp_all;
     int ok = fscanf(f, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &r.query_pps, &r.valid_rate,
                     &r.repose_pps, &r.train_pps, &r.iters, &r.d_logit, &r.d_repose, &r.d_loss,
                     &r.d_gnorm, &r.validity_differs) == 10;
@@ -465,8 +450,8 @@ int main(int argc, char **argv)
                sgemm[i]);
     }
     printf("\n%d bones. Points per second; GFLOP/s from libins's GEMM flop count per point of each "
-           "pass (for the PyTorch rows, libins's count with every candidate evaluated, no merging "
-           "of equal roots: the work PyTorch does) and its share of "
+           "pass (the PyTorch rows' too: the same functions on the same inputs, equal roots merged "
+           "alike) and its share of "
            "the sgemm rate at the row's thread count. Query: all bones as inits, maximum over "
            "candidates. Training step: 2 frames, the preset's training inits, SNARF's blend, "
            "implicit backward, Adam.\n\n", BONES);

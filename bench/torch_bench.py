@@ -19,12 +19,14 @@ stderr.
 Variants (the passes are the same functions, SPEC 1 and 3, as tests/reference/ins_reference.py
 builds them; bench/torch_fast.py says what the fast ones rearrange):
   reference      ins_reference.py's own functions, batched over points and candidates
+  fast-nomerge   torch_fast, every candidate evaluated (no merging of equal roots)
   fast-unfused   torch_fast, the coupling layers' two maps as two networks
   fast-blockdiag torch_fast, the two maps' later layers as block-diagonal products
   fast-masked    torch_fast, Broyden on all candidates with a mask
   fast-chunkC    torch_fast, the query C points at a time (0: all at once)
   fast           torch_fast (the default: the two maps side by side through baddbmm, Broyden
-                 on the active candidates, the query 128 points at a time)
+                 on the active candidates, the query 128 points at a time, equal roots
+                 merged as libins merges them)
 """
 import json
 import math
@@ -105,7 +107,8 @@ class Reference:
         return tf.binary_cross_entropy_with_logits(logit, labels_f.double(), reduction="mean")
 
 
-VARIANTS = ("reference", "fast-unfused", "fast-blockdiag", "fast-masked", "fast-chunk0", "fast")
+VARIANTS = ("reference", "fast-nomerge", "fast-unfused", "fast-blockdiag", "fast-masked", "fast-chunk0",
+            "fast")
 
 
 def make(variant, ref):
@@ -115,6 +118,8 @@ def make(variant, ref):
         return torch_fast.Fast(ref)
     if variant == "fast-blockdiag":
         return torch_fast.Fast(ref, fused=True)
+    if variant == "fast-nomerge":
+        return torch_fast.Fast(ref, merge=0)
     if variant == "fast-unfused":
         return torch_fast.Fast(ref, fused=False)
     if variant == "fast-masked":

@@ -14,6 +14,9 @@ named parameter tensors, rearranged the way a careful PyTorch user would:
   the Broyden's initial Jacobian too);
 - Broyden on the active candidates only (compacted each iteration), or ("masked") on all of
   them with a mask;
+- libins's merging of equal roots (merge=1e-3, the default; 0: off): a point's candidates
+  whose roots agree go through H_c and the occupancy network once, the blend weighting the
+  root by its count (the same function);
 - the query 128 points (3072 candidates with 24 bones) at a time, which keeps a layer's
   activations in cache (the repose pass, with one row per point, is faster whole);
 - the training step's Jacobian at the roots by forward-mode tangents through the LBS network
@@ -27,6 +30,7 @@ import torch.nn.functional as tf
 import ins_reference as R
 
 LBS_BETA = 100.0  # the LBS network's Softplus (SPEC 1)
+MERGE_DIST = 1e-3  # libins's default merge distance (model units, largest coordinate)
 
 
 def inv3(A):
@@ -59,8 +63,9 @@ class Weights:
 
 
 class Fast:
-    def __init__(self, ref, fused="bmm", masked=False, chunk=128):
+    def __init__(self, ref, fused="bmm", masked=False, chunk=128, merge=MERGE_DIST):
         self.ref, self.cfg, self.J = ref, ref.cfg, ref.J
+        self.merge = merge  # equal roots within this are one (<= 0: every candidate its own)
         self.fused, self.masked = fused, masked
         self.chunk = chunk  # query: points per chunk (0: all at once)
         self.emb_omega = float(self.cfg["embed_omega"])
@@ -349,6 +354,27 @@ class Fast:
             alive[act] = alive[act] & ok
         return q, alive & (g.norm(dim=1) < tol), iters
 
+    def distinct(self, q, valid, K):
+        """libins's merging of equal roots: candidate k of a point joins the first earlier
+        distinct root within merge distance (largest coordinate difference), else is a new
+        one. (is_distinct [n*K], multiplicity [n*K]: how many candidates each stands for)."""
+        n = q.shape[0] // K
+        vk = valid.reshape(n, K)
+        if self.merge <= 0:
+            return valid, valid.to(q.dtype)
+        qk = q.reshape(n, K, 3)
+        close = (qk[:, :, None, :] - qk[:, None, :, :]).abs().amax(3) < self.merge  # [n, K, K]
+        isrep = torch.zeros(n, K, dtype=torch.bool)
+        owner = torch.zeros(n, K, dtype=torch.long)
+        for k in range(K):
+            earlier = close[:, k, :k] & isrep[:, :k]
+            has = earlier.any(1) if k else torch.zeros(n, dtype=torch.bool)
+            first = earlier.to(torch.uint8).argmax(1) if k else torch.zeros(n, dtype=torch.long)
+            isrep[:, k] = vk[:, k] & ~has
+            owner[:, k] = torch.where(has, first, torch.full_like(first, k))
+        mult = torch.zeros(n, K, dtype=q.dtype).scatter_add_(1, owner, vk.to(q.dtype))
+        return isrep.reshape(-1), mult.reshape(-1)
+
     def candidates(self, P, xp, init):
         """Roots of LBS(q) = x' from each init bone: (q [n*K, 3], valid [n*K], iterations)."""
         K = len(init)
@@ -374,10 +400,11 @@ class Fast:
         xm = self.ref.apply(P["to_model"], xd)
         xp = self.pin(P["pin_d"], xm) if self.cfg["pin_layers"] > 0 else xm
         q, valid, iters = self.candidates(P, xp, list(range(self.J)))
-        qv = q[valid]
+        rep, _ = self.distinct(q, valid, self.J)  # MAX: a merged candidate adds nothing
+        qv = q[rep]
         xc = self.pin(P["pin_c"], qv) if self.cfg["pin_layers"] > 0 else qv
         s = torch.full((q.shape[0],), -math.inf)
-        s[valid] = self.occupancy(P, xc)
+        s[rep] = self.occupancy(P, xc)
         s = s.reshape(xd.shape[0], -1).max(1).values
         has = valid.reshape(xd.shape[0], -1).any(1)
         return torch.where(has, s, torch.full_like(s, R.NO_ROOT_LOGIT)), valid, iters
@@ -410,7 +437,8 @@ class Fast:
                 Pd = {k: (v.detach() if torch.is_tensor(v) else v) for k, v in P.items()}
                 Pd["lbs"] = [(wt.detach(), b.detach()) for wt, b in P["lbs"]]
                 q, valid, _ = self.candidates(Pd, xp.detach(), init)
-                idx = torch.nonzero(valid).flatten()
+                rep, mult = self.distinct(q, valid, K)
+                idx = torch.nonzero(rep).flatten()
                 q0 = q[idx]
                 Jinv = inv3(self.lbs_jacobian(Pd, q0))[0]
             owner = idx // K
@@ -419,10 +447,12 @@ class Fast:
             xc = self.pin(P["pin_c"], qq) if self.cfg["pin_layers"] > 0 else qq
             s_valid = self.occupancy(P, xc)
             s = torch.zeros(n * K, dtype=s_valid.dtype).index_put((idx,), s_valid).reshape(n, K)
-            vm = valid.reshape(n, K)
+            vm = rep.reshape(n, K)
             has = vm.any(1)
             pk = torch.sigmoid(s.double())
-            a = torch.softmax(torch.where(vm, R.BLEND_WEIGHT * pk, torch.full_like(pk, -math.inf)), 1)
+            # SNARF's blend over the candidates: a distinct root weighted by its multiplicity
+            lw = torch.log(mult.reshape(n, K).double().clamp(min=1))
+            a = torch.softmax(torch.where(vm, R.BLEND_WEIGHT * pk + lw, torch.full_like(pk, -math.inf)), 1)
             a = torch.where(vm, a, torch.zeros_like(a))
             p = (a * torch.where(vm, pk, torch.zeros_like(pk))).sum(1)
             p = p.clamp(R.BLEND_EPS, 1 - R.BLEND_EPS)
