@@ -22,6 +22,8 @@
 
 #define BONES BENCH_BONES
 #define MAX_THREADS 64
+#define AGREE_ABS 1e-3 /* logits, reposed points: largest absolute difference */
+#define AGREE_REL 1e-3 /* loss, gradient norm: relative difference */
 
 static double now(void)
 {
@@ -459,7 +461,7 @@ int main(int argc, char **argv)
            "| GFLOP/s | %% sgemm | train pts/s | GFLOP/s | %% sgemm | Broyden iters | valid roots |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     char checks[INS_PRESET_COUNT * MAX_THREADS][256];
-    int n_checks = 0;
+    int n_checks = 0, disagree = 0;
     for (int pi = 0; pi < n_presets; pi++)
         for (int ti = 0; ti < n_threads; ti++) {
             ins_preset p = (ins_preset)presets[pi];
@@ -471,9 +473,15 @@ int main(int argc, char **argv)
             if (torch_row(&tr, &r, &o, dir, p, t)) {
                 print_row("PyTorch (torch_fast)", p, t, &tr, sgemm[ti]);
                 print_ratio(p, t, &r, &tr);
+                /* float32 on both sides: a few 1e-6 is rounding; 1e-3 would be another function */
+                int agree = tr.d_logit < AGREE_ABS && tr.d_repose < AGREE_ABS &&
+                            tr.d_loss < AGREE_REL && tr.d_gnorm < AGREE_REL &&
+                            tr.validity_differs <= 0.01 * r.n;
+                disagree += !agree;
                 snprintf(checks[n_checks++], sizeof checks[0],
-                         "| %s | %d | %.2g | %.0f | %.2g | %.2g | %.2g |", ins_preset_name(p), t,
-                         tr.d_logit, tr.validity_differs, tr.d_repose, tr.d_loss, tr.d_gnorm);
+                         "| %s | %d | %.2g | %.0f | %.2g | %.2g | %.2g | %s |", ins_preset_name(p), t,
+                         tr.d_logit, tr.validity_differs, tr.d_repose, tr.d_loss, tr.d_gnorm,
+                         agree ? "yes" : "NO");
             } else {
                 printf("| PyTorch | %s | %d | failed to run (%s with torch?) |\n",
                        ins_preset_name(p), t, o.python);
@@ -483,15 +491,18 @@ int main(int argc, char **argv)
         printf("\nPyTorch's outputs against C's (query logits, points whose has-a-root differs, "
                "reposed points; first training step's loss and gradient norm before clipping):\n\n"
                "| preset | threads | max abs logit diff | no-root differs | max abs repose diff "
-               "| loss rel diff | grad norm rel diff |\n|---|---|---|---|---|---|---|\n");
+               "| loss rel diff | grad norm rel diff | agree |\n|---|---|---|---|---|---|---|---|\n");
         for (int i = 0; i < n_checks; i++) printf("%s\n", checks[i]);
     }
     printf("\n");
     print_load("end");
+    if (disagree)
+        fprintf(stderr, "ins_bench: PyTorch's outputs differ from C's beyond %g (absolute) or %g "
+                        "(relative) in %d rows\n", AGREE_ABS, AGREE_REL, disagree);
     if (o.torch && !keep) {
         char cmd[600];
         snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
         if (system(cmd) != 0) fprintf(stderr, "ins_bench: could not remove %s\n", dir);
     }
-    return 0;
+    return disagree ? 1 : 0;
 }
