@@ -2,7 +2,7 @@
 # (double, for the finite-difference gradient tests).
 set(INS_SOURCES
   adam.c arena.c bootstrap.c broyden.c checkpoint.c comm.c config.c geometry.c layers.c lbs.c lbs_fit.c mlp.c
-  model.c occupancy.c pin.c pose.c profile.c query.c repose.c rng.c safetensors.c status.c
+  model.c narrow_linear.c occupancy.c pin.c pose.c profile.c query.c repose.c rng.c safetensors.c status.c
   tiles.c)
 
 foreach(lib IN ITEMS ins ins64)
@@ -14,4 +14,12 @@ foreach(lib IN ITEMS ins ins64)
   # elementwise loops (layers.c) cannot call vector math or select branch-free.
   target_compile_options(${lib} PRIVATE -fno-math-errno -fno-trapping-math)
 endforeach()
+# The kernels' loops: fused multiply-adds in the clones that have them (the default C11 mode
+# would not contract). Softplus clamps exp's argument so that libmvec's expf stays on its
+# vector path; GCC's PRE would move the call out of the clamp (a select between exp of the
+# constant and exp of the unclamped argument) and bring back glibc's scalar fallback.
+set_source_files_properties(narrow_linear.c PROPERTIES COMPILE_OPTIONS
+                            "$<$<C_COMPILER_ID:GNU>:-ffp-contract=fast>")
+set_source_files_properties(layers.c PROPERTIES COMPILE_OPTIONS
+                            "$<$<C_COMPILER_ID:GNU>:-ffp-contract=fast;-fno-tree-pre>")
 target_compile_definitions(ins64 PUBLIC INS_DOUBLE)

@@ -1,37 +1,19 @@
-/* Layer kernels: linear (BLAS), Softplus, sine, softmax. Each forward has a backward with
- * the same argument order; backward results overwrite or accumulate as their comments say. */
+/* Layer kernels: linear (BLAS; narrow shapes in narrow_linear.c), Softplus, sine, softmax.
+ * Each forward has a backward with the same argument order; backward results overwrite or
+ * accumulate as their comments say. */
 #include "ins_impl.h"
+#include "narrow_linear.h"
 #include "profile.h"
+#include "vector_kernel.h"
 
 #include <cblas.h>
 #include <string.h>
 
 #ifdef INS_DOUBLE
 #define GEMM cblas_dgemm
-#define VECTOR_KERNEL
-#elif defined(__GNUC__) && !defined(__clang__)
-#define GEMM cblas_sgemm
-/* Elementwise kernels are most of the time outside the products: let the compiler call
- * glibc's vector math (libmvec) in them, with an AVX2 clone picked at load time. */
-float expf(float) __attribute__((simd("notinbranch")));
-float logf(float) __attribute__((simd("notinbranch")));
-float sinf(float) __attribute__((simd("notinbranch")));
-float cosf(float) __attribute__((simd("notinbranch")));
-#define VECTOR_KERNEL __attribute__((target_clones("avx2", "default")))
 #else
-/* clang (the fuzzers' build): no libmvec declarations, and its target_clones resolvers do
- * not link into the command line's static libraries; plain scalar kernels. */
 #define GEMM cblas_sgemm
-#define VECTOR_KERNEL
 #endif
-
-/* log(1 + t) for t >= 0 to a few ulp, through log (much faster than log1p): the rounding
- * of 1 + t is divided back out. */
-static inline ins_real log1p_pos(ins_real t)
-{
-    ins_real u = 1 + t, d = u - 1, l = r_log(u); /* unconditional, so loops vectorise */
-    return d == 0 ? t : l * (t / d);
-}
 
 void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, int ldw,
                         const ins_real *bias, int n, int ix, int o)
@@ -43,7 +25,8 @@ void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, in
     }
     if (ix == 0) return;
     INS_PROF_LEAF_BEGIN(t0);
-    GEMM(CblasRowMajor, CblasNoTrans, CblasTrans, n, o, ix, 1, in, ix, w, ldw, 1, out, o);
+    if (ins_is_narrow(ix, o)) ins_narrow_forward(out, in, w, ldw, n, ix, o);
+    else GEMM(CblasRowMajor, CblasNoTrans, CblasTrans, n, o, ix, 1, in, ix, w, ldw, 1, out, o);
     INS_PROF_LEAF_END(t0, INS_PROF_GEMM, (double)n * ix * o);
 }
 
@@ -52,10 +35,13 @@ void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_re
 {
     if (n <= 0) return;
     INS_PROF_LEAF_BEGIN(t0);
-    if (din && ix > 0)
+    int narrow = ins_is_narrow(ix, o);
+    if (din && ix > 0 && narrow) ins_narrow_backward_in(din, dout, w, ldw, n, ix, o);
+    else if (din && ix > 0)
         GEMM(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, ix, o, 1, dout, o, w, ldw, 1, din,
              ix);
-    if (dw && ix > 0)
+    if (dw && ix > 0 && narrow) ins_narrow_backward_w(dw, dout, in, ldw, n, ix, o);
+    else if (dw && ix > 0)
         GEMM(CblasRowMajor, CblasTrans, CblasNoTrans, o, ix, n, 1, dout, o, in, ix, 1, dw, ldw);
     INS_PROF_LEAF_END(t0, INS_PROF_GEMM, (double)n * ix * o * ((din != NULL) + (dw != NULL)));
     if (db)
@@ -64,20 +50,63 @@ void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_re
 }
 
 /* PyTorch's Softplus: linear above beta*x > 20, so the reference agrees where it matters.
- * Below that, max(bx, 0) + log1p(exp(-|bx|)), which cannot overflow. */
+ * Below that, (max(bx, 0) + log1p(e)) / beta with e = exp(-|bx|) in [0, 1], which cannot
+ * overflow. */
 #define SOFTPLUS_THRESHOLD 20
+
+#ifdef INS_DOUBLE
+#define SOFTPLUS_EXP_FLOOR (-708)
+
+/* log(1 + e) to a few ulp, through log (much faster than log1p): the rounding of 1 + e is
+ * divided back out. */
+static inline ins_real softplus_log1p(ins_real e)
+{
+    ins_real u = 1 + e, d = u - 1, l = r_log(u); /* unconditional, so loops vectorise */
+    return d == 0 ? e : l * (e / d);
+}
+#else
+/* Below -87 libmvec's expf leaves its vector path (a scalar call for the lane), and its
+ * value would be subnormal: exp's argument is clamped there. */
+#define SOFTPLUS_EXP_FLOOR (-87)
+
+/* log(1 + e) for e in [0, 1] as e q(e - 1/2), q the degree-9 interpolant of log1p(e) / e at
+ * Chebyshev nodes: within 3 ulp of log1p (tests/libins/test_kernels), with no log or
+ * division; the factor e keeps the relative accuracy as e goes to 0. q is two Horner
+ * chains of 5 terms, run side by side: the loop is bound by this chain's latency. */
+static inline ins_real softplus_log1p(ins_real e)
+{
+    ins_real u = e - 0.5f, u2 = u * u;
+    ins_real lo = 8.109301925e-01f +
+                  u * (-2.885271013e-01f +
+                       u * (1.326090097e-01f + u * (-6.768818945e-02f + u * 3.663523495e-02f)));
+    ins_real hi = -2.056318335e-02f +
+                  u * (1.157768536e-02f +
+                       u * (-6.788016763e-03f + u * (5.250270478e-03f + u * -3.176057013e-03f)));
+    return e * (lo + u2 * u2 * u * hi);
+}
+#endif
+
+/* exp(-|bx|) in [exp(SOFTPLUS_EXP_FLOOR), 1]; a NaN stays NaN. */
+static inline ins_real softplus_exp(ins_real bx)
+{
+    ins_real t = -r_fabs(bx);
+    return r_exp(t < SOFTPLUS_EXP_FLOOR ? SOFTPLUS_EXP_FLOOR : t);
+}
 
 VECTOR_KERNEL
 void ins_softplus_forward(ins_real *out, const ins_real *pre, ins_real beta, size_t n)
 {
+    ins_real inv_beta = 1 / beta;
 #pragma omp simd
     for (size_t i = 0; i < n; i++) {
         ins_real bx = beta * pre[i];
-        ins_real soft = ((bx > 0 ? bx : 0) + log1p_pos(r_exp(-r_fabs(bx)))) / beta;
+        ins_real soft = ((bx > 0 ? bx : 0) + softplus_log1p(softplus_exp(bx))) * inv_beta;
         out[i] = bx > SOFTPLUS_THRESHOLD ? pre[i] : soft;
     }
 }
 
+/* sigmoid(bx) as it was: clamping exp's argument here (as the forward does) cost more on its
+ * latency chain than the few scalar fallbacks it saves (docs/PERFORMANCE.md). */
 VECTOR_KERNEL
 void ins_softplus_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre,
                            ins_real beta, size_t n)

@@ -1,0 +1,26 @@
+/* VECTOR_KERNEL: how libins builds its elementwise and narrow-product loops. Private to
+ * libins. */
+#ifndef INS_VECTOR_KERNEL_H
+#define INS_VECTOR_KERNEL_H
+
+#include <math.h>
+
+#if defined(INS_DOUBLE)
+#define VECTOR_KERNEL
+#elif defined(__GNUC__) && !defined(__clang__)
+/* These loops are most of the time outside the big products: let the compiler call
+ * glibc's vector math (libmvec) in them, with clones for AVX-512 (x86-64-v4) and AVX2 + FMA
+ * (x86-64-v3) picked at load time from what the CPU reports. */
+float expf(float) __attribute__((simd("notinbranch")));
+float logf(float) __attribute__((simd("notinbranch")));
+float sinf(float) __attribute__((simd("notinbranch")));
+float cosf(float) __attribute__((simd("notinbranch")));
+#define VECTOR_KERNEL \
+    __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+/* clang (the fuzzers' build): no libmvec declarations, and its target_clones resolvers do
+ * not link into the command line's static libraries; plain scalar kernels. */
+#define VECTOR_KERNEL
+#endif
+
+#endif
