@@ -1,0 +1,267 @@
+/* The float build's layer kernels against references computed in long double: the linear
+ * layer's three products at random narrow and near-narrow shapes (which narrow_linear.c
+ * takes instead of BLAS), and Softplus and its derivative over a wide range of inputs,
+ * across its thresholds, to a few ulp. */
+#include <check.h>
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ins_impl.h"
+#include "ins_test.h"
+
+static uint64_t rng_state = 12345;
+
+static double uniform(double lo, double hi)
+{
+    rng_state = rng_state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return lo + (hi - lo) * (double)(rng_state >> 11) / 9007199254740992.0;
+}
+
+static int uniform_int(int lo, int hi)
+{
+    int v = lo + (int)uniform(0, hi - lo + 1);
+    return v > hi ? hi : v;
+}
+
+static float *random_array(size_t len)
+{
+    float *a = malloc(sizeof(float) * (len ? len : 1));
+    ck_assert_ptr_nonnull(a);
+    for (size_t i = 0; i < len; i++) a[i] = (float)uniform(-1, 1);
+    return a;
+}
+
+/* The first mismatch of a case, reported once at its end: Check writes a message to its
+ * parent for every assertion, too slow for one an element. */
+static char first_failure[256];
+static long failures;
+
+static void fail_once(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static void fail_once(const char *fmt, ...)
+{
+    if (failures++ == 0) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(first_failure, sizeof first_failure, fmt, ap);
+        va_end(ap);
+    }
+}
+
+static void assert_no_failures(void)
+{
+    ck_assert_msg(failures == 0, "%ld mismatches, the first: %s", failures, first_failure);
+}
+
+/* |got - want| within what float sums of `terms` products can lose: (terms + 2) roundings
+ * of the sum of the products' magnitudes, plus the start value's rounding. */
+static void check_sum(float got, long double want, long double magnitude, int terms,
+                      const char *what, int i)
+{
+    long double tol = (terms + 2) * (long double)FLT_EPSILON * magnitude + 1e-30L;
+    if (!(fabsl((long double)got - want) <= tol))
+        fail_once("%s[%d]: %.9g, want %.9Lg (tol %.3Lg)", what, i, got, want, tol);
+}
+
+/* One shape: out = bias + in w^T, din += dout w, dw += dout^T in, db += column sums. */
+static void check_linear_shape(int n, int ix, int o, int ldw)
+{
+    float *in = random_array((size_t)n * ix), *w = random_array((size_t)o * ldw);
+    float *b = random_array(o), *out = random_array((size_t)n * o);
+    float *dout = random_array((size_t)n * o), *din = random_array((size_t)n * ix);
+    float *dw = random_array((size_t)o * ldw), *db = random_array(o);
+    float *din0 = malloc(sizeof(float) * ((size_t)n * ix + 1));
+    float *dw0 = malloc(sizeof(float) * ((size_t)o * ldw + 1));
+    float *db0 = malloc(sizeof(float) * (o + 1));
+    memcpy(din0, din, sizeof(float) * n * ix);
+    memcpy(dw0, dw, sizeof(float) * o * ldw);
+    memcpy(db0, db, sizeof(float) * o);
+
+    ins_linear_forward(out, in, w, ldw, b, n, ix, o);
+    ins_linear_backward(din, dw, db, dout, in, w, ldw, n, ix, o);
+
+    for (int r = 0; r < n; r++)
+        for (int j = 0; j < o; j++) {
+            long double s = b[j], m = fabsl((long double)b[j]);
+            for (int k = 0; k < ix; k++) {
+                long double p = (long double)in[r * ix + k] * w[j * ldw + k];
+                s += p, m += fabsl(p);
+            }
+            check_sum(out[r * o + j], s, m, ix, "out", r * o + j);
+        }
+    for (int r = 0; r < n; r++)
+        for (int k = 0; k < ix; k++) {
+            long double s = din0[r * ix + k], m = fabsl(s);
+            for (int j = 0; j < o; j++) {
+                long double p = (long double)dout[r * o + j] * w[j * ldw + k];
+                s += p, m += fabsl(p);
+            }
+            check_sum(din[r * ix + k], s, m, o, "din", r * ix + k);
+        }
+    for (int j = 0; j < o; j++) {
+        for (int k = 0; k < ldw; k++) {
+            long double s = dw0[j * ldw + k], m = fabsl(s);
+            for (int r = 0; k < ix && r < n; r++) {
+                long double p = (long double)dout[r * o + j] * in[r * ix + k];
+                s += p, m += fabsl(p);
+            }
+            if (k >= ix) { /* the columns past ix (a per-call vector's) are not the product's */
+                if (dw[j * ldw + k] != dw0[j * ldw + k])
+                    fail_once("dw[%d] past ix changed", j * ldw + k);
+            } else check_sum(dw[j * ldw + k], s, m, n, "dw", j * ldw + k);
+        }
+        long double s = db0[j], m = fabsl(s);
+        for (int r = 0; r < n; r++) s += dout[r * o + j], m += fabsl((long double)dout[r * o + j]);
+        check_sum(db[j], s, m, n, "db", j);
+    }
+    free(in), free(w), free(b), free(out), free(dout), free(din), free(dw), free(db);
+    free(din0), free(dw0), free(db0);
+}
+
+/* 1-3 inputs or outputs (3 is past the narrow kernels: BLAS), the other side 1-256 wide,
+ * 1-300 rows (more than a tile, and the blocks of 256), weights with spare columns. */
+START_TEST(linear_narrow_shapes)
+{
+    int cases = ins_test_repeats(300, 40);
+    for (int c = 0; c < cases; c++) {
+        int thin = uniform_int(1, 3), wide = uniform_int(1, 256);
+        int n = uniform_int(1, 300), ix = c % 2 ? thin : wide, o = c % 2 ? wide : thin;
+        int ldw = ix + (c % 3 == 0 ? uniform_int(1, 9) : 0);
+        check_linear_shape(n, ix, o, ldw);
+    }
+    /* the widths past one block of 256 on the wide side */
+    check_linear_shape(5, 1, 700, 1);
+    check_linear_shape(5, 2, 513, 4);
+    check_linear_shape(7, 600, 2, 605);
+    check_linear_shape(7, 300, 1, 300);
+    assert_no_failures();
+}
+END_TEST
+
+/* Whether PyTorch's float Softplus takes x itself: beta x, rounded to float, above 20. */
+static int above_threshold(float x, float beta)
+{
+    volatile float bx = beta * x;
+    return bx > 20;
+}
+
+/* softplus_beta(x) = log(1 + exp(beta x)) / beta, or x above the threshold. */
+static long double softplus_exact(float x, float beta)
+{
+    long double bx = (long double)beta * x;
+    if (above_threshold(x, beta)) return x;
+    return (bx > 0 ? bx + log1pl(expl(-bx)) : log1pl(expl(bx))) / beta;
+}
+
+static long double sigmoid_exact(float x, float beta)
+{
+    long double bx = (long double)beta * x;
+    if (above_threshold(x, beta)) return 1;
+    return 1 / (1 + expl(-bx));
+}
+
+static long double ulp_of(long double v)
+{
+    v = fabsl(v);
+    return v < FLT_MIN ? FLT_MIN * FLT_EPSILON : ldexpl(1, ilogbl(v) - 23);
+}
+
+/* Inputs across the range: beta x from -200 to 200 on a log scale both ways, 0, the
+ * subnormals, and a few ulp either side of beta x = 0, 20 and -87. */
+static size_t softplus_inputs(float *x, size_t cap, float beta)
+{
+    size_t n = 0;
+    for (int i = 0; i < 4000 && n < cap; i++) {
+        double mag = pow(10, -40 + 42.3 * i / 3999.0);
+        x[n++] = (float)(mag / beta);
+        x[n++] = (float)(-mag / beta);
+    }
+    for (int i = 0; i < 4000 && n < cap; i++) x[n++] = (float)(uniform(-30, 30) / beta);
+    x[n++] = 0, x[n++] = -0.0f, x[n++] = FLT_TRUE_MIN, x[n++] = -FLT_TRUE_MIN;
+    const float edges[] = {20, -20, 87, -87, 88, -88};
+    for (size_t e = 0; e < sizeof edges / sizeof *edges; e++) {
+        float at = edges[e] / beta;
+        for (int s = 0; s < 8; s++) x[n++] = at, at = nextafterf(at, 0);
+        at = edges[e] / beta;
+        for (int s = 0; s < 8; s++) at = nextafterf(at, 2 * at), x[n++] = at;
+    }
+    ck_assert(n <= cap);
+    return n;
+}
+
+#define SOFTPLUS_ULPS 4
+#define SOFTPLUS_CAP 20000
+
+/* Within SOFTPLUS_ULPS ulp of the exact function of the float input, plus what rounding
+ * beta x to float moves it (|beta x| FLT_EPSILON / 2 times the slope); 0 or within
+ * exp(-87) / beta of 0 where exp(beta x) is below exp(-87) (libins flushes e there). */
+static void check_softplus(float beta)
+{
+    float *x = malloc(sizeof(float) * SOFTPLUS_CAP), *y = malloc(sizeof(float) * SOFTPLUS_CAP);
+    float *g = malloc(sizeof(float) * SOFTPLUS_CAP), *d = malloc(sizeof(float) * SOFTPLUS_CAP);
+    size_t n = softplus_inputs(x, SOFTPLUS_CAP, beta);
+    for (size_t i = 0; i < n; i++) g[i] = (float)uniform(0.5, 2);
+    ins_softplus_forward(y, x, beta, n);
+    ins_softplus_backward(d, g, x, beta, n);
+    long double flush = expl(-87) / beta;
+    for (size_t i = 0; i < n; i++) {
+        long double bx = (long double)beta * x[i], s = sigmoid_exact(x[i], beta);
+        long double want = softplus_exact(x[i], beta);
+        long double tol = SOFTPLUS_ULPS * ulp_of(want) + fabsl(bx) * FLT_EPSILON / 2 * s / beta;
+        if (bx < -86.9L) tol += flush;
+        if (!(fabsl(y[i] - want) <= tol))
+            fail_once("softplus(%a), beta %g: %a, want %La", x[i], beta, y[i], want);
+        if (above_threshold(x[i], beta) && y[i] != x[i])
+            fail_once("softplus(%a), beta %g, above the threshold: %a", x[i], beta, y[i]);
+
+        long double dwant = g[i] * s;
+        long double dtol = SOFTPLUS_ULPS * ulp_of(dwant) +
+                           g[i] * fabsl(bx) * FLT_EPSILON / 2 * s * (1 - s);
+        if (bx < -86.9L) dtol += g[i] * expl(-86.9L);
+        if (!(fabsl(d[i] - dwant) <= dtol))
+            fail_once("softplus'(%a), beta %g: %a, want %La", x[i], beta, d[i] / g[i], s);
+    }
+    float nan = NAN, one = 1, ynan, dnan;
+    ins_softplus_forward(&ynan, &nan, beta, 1);
+    ins_softplus_backward(&dnan, &one, &nan, beta, 1);
+    if (!isnan(ynan) || !isnan(dnan)) fail_once("softplus(NaN) %g, derivative %g", ynan, dnan);
+    free(x), free(y), free(g), free(d);
+    assert_no_failures();
+}
+
+START_TEST(softplus_beta_1) { check_softplus(1); }
+END_TEST
+
+START_TEST(softplus_beta_100) { check_softplus(100); }
+END_TEST
+
+/* Vector body and scalar tail agree: each element's value is the same whatever its place. */
+START_TEST(softplus_position_free)
+{
+    float x[37], y[37], one;
+    for (int i = 0; i < 37; i++) x[i] = (float)uniform(-0.3, 0.3);
+    ins_softplus_forward(y, x, 100, 37);
+    for (int i = 0; i < 37; i++) {
+        ins_softplus_forward(&one, &x[i], 100, 1);
+        ck_assert_msg(fabsf(one - y[i]) <= 2 * FLT_EPSILON * fabsf(y[i]) + FLT_MIN,
+                      "softplus element %d: %a alone, %a in an array", i, one, y[i]);
+    }
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("kernels");
+    TCase *tc = tcase_create("float");
+    tcase_set_timeout(tc, 120);
+    tcase_add_test(tc, linear_narrow_shapes);
+    tcase_add_test(tc, softplus_beta_1);
+    tcase_add_test(tc, softplus_beta_100);
+    tcase_add_test(tc, softplus_position_free);
+    suite_add_tcase(s, tc);
+    return ins_test_run_suite(s);
+}
