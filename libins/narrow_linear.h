@@ -9,7 +9,7 @@
 
 static inline int ins_is_narrow(int ix, int o)
 {
-    return ix <= INS_NARROW || o <= INS_NARROW;
+    return ix > 0 && o > 0 && (ix <= INS_NARROW || o <= INS_NARROW);
 }
 
 /* The shapes are ins_linear_forward/backward's: in [n, ix], w [o, ldw] (its first ix

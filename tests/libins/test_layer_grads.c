@@ -36,10 +36,11 @@ static double kernel_loss(void *p)
     return s;
 }
 
-static void check_kernel(int kind, ins_real beta)
+/* Linear layers are ix -> o (at most 6 -> 10, weights 6 wide); the others 7 -> 7. */
+static void check_kernel_shape(int kind, ins_real beta, int ix, int o)
 {
     ins_rng rng = {42 + kind};
-    kernel_ctx c = {.kind = kind, .n = 5, .ix = kind == 0 ? 4 : 7, .ldw = 6, .o = kind == 0 ? 3 : 7, .beta = beta};
+    kernel_ctx c = {.kind = kind, .n = 5, .ix = kind == 0 ? ix : 7, .ldw = 6, .o = kind == 0 ? o : 7, .beta = beta};
     if (kind != 0) c.ix = c.o;
     ins_real in[64], w[64], b[8], r[64], out[64], din[64] = {0}, dw[64] = {0}, db[8] = {0}, dpre[64];
     c.in = in, c.w = w, c.b = b, c.r = r, c.out = out;
@@ -67,11 +68,26 @@ static void check_kernel(int kind, ins_real beta)
         ck_assert_msg(e < TOL, "linear weight gradient error %g", e);
         e = gradcheck(b, c.o, NULL, db, kernel_loss, &c, H);
         ck_assert_msg(e < TOL, "linear bias gradient error %g", e);
-        for (int o = 0; o < c.o; o++) ck_assert(dw[o * c.ldw + 4] == 0 && dw[o * c.ldw + 5] == 0);
+        for (int o = 0; o < c.o; o++)
+            for (int i = c.ix; i < c.ldw; i++) ck_assert(dw[o * c.ldw + i] == 0);
     }
 }
 
+static void check_kernel(int kind, ins_real beta)
+{
+    check_kernel_shape(kind, beta, 4, 3);
+}
+
 START_TEST(linear_grad) { check_kernel(0, 0); }
+END_TEST
+/* the shapes libins computes without BLAS (narrow_linear.c) */
+START_TEST(linear_narrow_grad)
+{
+    check_kernel_shape(0, 0, 1, 5);
+    check_kernel_shape(0, 0, 2, 7);
+    check_kernel_shape(0, 0, 5, 1);
+    check_kernel_shape(0, 0, 6, 2);
+}
 END_TEST
 START_TEST(softplus_grad) { check_kernel(1, 1); check_kernel(1, 100); }
 END_TEST
@@ -394,6 +410,7 @@ int main(void)
     TCase *tc = tcase_create("finite differences");
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, linear_grad);
+    tcase_add_test(tc, linear_narrow_grad);
     tcase_add_test(tc, softplus_grad);
     tcase_add_test(tc, sine_grad);
     tcase_add_test(tc, softmax_grad);
