@@ -70,9 +70,9 @@ static inline ins_real softplus_log1p(ins_real e)
 #define SOFTPLUS_EXP_FLOOR (-87)
 
 /* log(1 + e) for e in [0, 1] as e q(e - 1/2), q the degree-9 interpolant of log1p(e) / e at
- * Chebyshev nodes: within 3 ulp of log1p (tests/libins/test_kernels), with no log or
- * division; the factor e keeps the relative accuracy as e goes to 0. q is two Horner
- * chains of 5 terms, run side by side: the loop is bound by this chain's latency. */
+ * Chebyshev nodes: within 2.5 ulp of log1p over [0, 1] (test_kernels checks the Softplus),
+ * with no log or division; the factor e keeps the relative accuracy as e goes to 0. q is
+ * two Horner chains of 5 terms side by side: the loop is bound by this chain's latency. */
 static inline ins_real softplus_log1p(ins_real e)
 {
     ins_real u = e - 0.5f, u2 = u * u;

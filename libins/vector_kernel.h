@@ -12,7 +12,6 @@
  * glibc's vector math (libmvec) in them, with clones for AVX-512 (x86-64-v4) and AVX2 + FMA
  * (x86-64-v3) picked at load time from what the CPU reports. */
 float expf(float) __attribute__((simd("notinbranch")));
-float logf(float) __attribute__((simd("notinbranch")));
 float sinf(float) __attribute__((simd("notinbranch")));
 float cosf(float) __attribute__((simd("notinbranch")));
 #define VECTOR_KERNEL \
