@@ -233,8 +233,8 @@ typedef struct {
     long valid;             /* candidates whose root converged */
     long distinct;          /* distinct roots among the valid candidates (merge_dist) */
     long iterations;        /* Broyden iterations summed over all candidates */
-    long capped;            /* training: candidates whose implicit gradient was capped (a
-                               nearly singular skinning Jacobian) */
+    long capped;            /* training: distinct roots whose implicit gradient was capped
+                               (a nearly singular skinning Jacobian) */
 } ins_query_stats;
 
 /* The logit given to points with no valid root: clearly outside. */

@@ -387,7 +387,7 @@ ins_status ins_train_run(ins_model *m, const ins_dataset *d, ins_samples_fn samp
         double trained = TRAIN_SECONDS();
         log_row row = {step, loss, gn, (double)B * per / dt, no_root, trained,
                        INS_BOOTSTRAP_OCC_WEIGHT * boot_occ + INS_BOOTSTRAP_SKIN_WEIGHT * boot_w,
-                       st.valid ? (double)st.capped / st.valid : 0};
+                       st.distinct ? (double)st.capped / st.distinct : 0};
         if (!log_push(&log, row)) s = ins_fail(INS_ERR_NOMEM, "out of memory");
         test_kill_point(comm->rank, step);
         if (o->progress && root) progress(step, o->steps, first, loss, row.points_per_s, t0);
