@@ -280,6 +280,24 @@ static void block_emit(const extractor *x, int64_t pos, float *d, const uint64_t
     INS_MC_ASSERT(tri == mesh->triangles + 3 * (tbase[pos] + bc->n_triangles));
 }
 
+/* The output arrays for nv vertices and ntri triangles (and each vertex's edge record when
+ * edges is not NULL); both paths emit into them after their prefix sums. */
+ins_mc_status mc_alloc_mesh(ins_mc_mesh *mesh, mc_vertex_edge **edges, uint64_t nv, uint64_t ntri)
+{
+    if (nv > UINT32_MAX || ntri > UINT32_MAX)
+        return mc_fail(INS_MC_ERR_TOO_LARGE, "%llu vertices, %llu triangles: more than 2^32 - 1",
+                       (unsigned long long)nv, (unsigned long long)ntri);
+    mesh->n_vertices = (size_t)nv;
+    mesh->n_triangles = (size_t)ntri;
+    mesh->vertices = malloc(sizeof(float) * 3 * (nv ? nv : 1));
+    mesh->triangles = malloc(sizeof(uint32_t) * 3 * (ntri ? ntri : 1));
+    if (edges) *edges = malloc(sizeof(mc_vertex_edge) * (nv ? nv : 1));
+    if (!mesh->vertices || !mesh->triangles || (edges && !*edges))
+        return mc_fail(INS_MC_ERR_NOMEM, "out of memory for %llu vertices, %llu triangles",
+                       (unsigned long long)nv, (unsigned long long)ntri);
+    return INS_MC_OK;
+}
+
 ins_mc_status mc_extract(ins_mc_mesh *mesh, mc_vertex_edge **edges_out, const mc_extract_in *in,
                          int64_t *n_cells)
 {
@@ -347,23 +365,8 @@ ins_mc_status mc_extract(ins_mc_mesh *mesh, mc_vertex_edge **edges_out, const mc
         tbase[i + 1] = tbase[i] + x.cache[i].n_triangles;
     }
     uint64_t nv = vbase[x.n_list], ntri = tbase[x.n_list];
-    if (nv > UINT32_MAX || ntri > UINT32_MAX) {
-        st = mc_fail(INS_MC_ERR_TOO_LARGE, "%llu vertices, %llu triangles: more than 2^32 - 1",
-                     (unsigned long long)nv, (unsigned long long)ntri);
-        goto done;
-    }
-    mesh->n_vertices = (size_t)nv;
-    mesh->n_triangles = (size_t)ntri;
-    mesh->vertices = malloc(sizeof(float) * 3 * (nv ? nv : 1));
-    mesh->triangles = malloc(sizeof(uint32_t) * 3 * (ntri ? ntri : 1));
-    mc_vertex_edge *edges = NULL;
-    if (edges_out)
-        edges = *edges_out = malloc(sizeof(mc_vertex_edge) * (nv ? nv : 1));
-    if (!mesh->vertices || !mesh->triangles || (edges_out && !edges)) {
-        st = mc_fail(INS_MC_ERR_NOMEM, "out of memory for %llu vertices, %llu triangles",
-                     (unsigned long long)nv, (unsigned long long)ntri);
-        goto done;
-    }
+    if ((st = mc_alloc_mesh(mesh, edges_out, nv, ntri))) goto done;
+    mc_vertex_edge *edges = edges_out ? *edges_out : NULL;
 
     /* Pass 2: emit. */
 #pragma omp parallel num_threads(nt)

@@ -518,23 +518,8 @@ ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges_out,
         tbase[i + 1] = tbase[i] + x.blk[i].n_triangles;
     }
     uint64_t nv = vbase[x.nb_total], ntri = tbase[x.nb_total];
-    if (nv > UINT32_MAX || ntri > UINT32_MAX) {
-        st = mc_fail(INS_MC_ERR_TOO_LARGE, "%llu vertices, %llu triangles: more than 2^32 - 1",
-                     (unsigned long long)nv, (unsigned long long)ntri);
-        goto done;
-    }
-    mesh->n_vertices = (size_t)nv;
-    mesh->n_triangles = (size_t)ntri;
-    mesh->vertices = malloc(sizeof(float) * 3 * (nv ? nv : 1));
-    mesh->triangles = malloc(sizeof(uint32_t) * 3 * (ntri ? ntri : 1));
-    mc_vertex_edge *edges = NULL;
-    if (edges_out)
-        edges = *edges_out = malloc(sizeof(mc_vertex_edge) * (nv ? nv : 1));
-    if (!mesh->vertices || !mesh->triangles || (edges_out && !edges)) {
-        st = mc_fail(INS_MC_ERR_NOMEM, "out of memory for %llu vertices, %llu triangles",
-                     (unsigned long long)nv, (unsigned long long)ntri);
-        goto done;
-    }
+    if ((st = mc_alloc_mesh(mesh, edges_out, nv, ntri))) goto done;
+    mc_vertex_edge *edges = edges_out ? *edges_out : NULL;
 
     /* Pass 2: emit. */
 #pragma omp parallel num_threads(nt) reduction(| : nomem)

@@ -111,6 +111,8 @@ ins_mc_status mc_extract(ins_mc_mesh *mesh, mc_vertex_edge **edges, const mc_ext
 /* mc_extract's path for a dense grid with every cell listed (mc_extract_dense.c): the
  * same mesh, bit for bit. Sets *not_finite (and returns INS_MC_OK, mesh empty) when a
  * sample is not finite, so that the block path can name the first one. */
+/* Checks the counts fit 32-bit indices and allocates the mesh's arrays (and edge records). */
+ins_mc_status mc_alloc_mesh(ins_mc_mesh *mesh, mc_vertex_edge **edges, uint64_t nv, uint64_t ntri);
 ins_mc_status mc_extract_dense(ins_mc_mesh *mesh, mc_vertex_edge **edges,
                                const mc_extract_in *in, int64_t *n_cells, int *not_finite);
 
