@@ -33,6 +33,19 @@ LBS_BETA = 100.0  # the LBS network's Softplus (SPEC 1)
 MERGE_DIST = 1e-3  # libins's default merge distance (model units, largest coordinate)
 
 
+def snarf_blend(s, vm, log_mult=None):
+    """SNARF's training blend of candidate logits s [n, K] (valid where vm): p_k = sigmoid(s_k),
+    a = softmax(5 p + log_mult) over the valid ones, p = sum a_k p_k clamped, back to a logit;
+    points without a valid candidate get the no-root logit."""
+    pk = torch.sigmoid(s.double())
+    w = R.BLEND_WEIGHT * pk if log_mult is None else R.BLEND_WEIGHT * pk + log_mult
+    a = torch.softmax(torch.where(vm, w, torch.full_like(pk, -math.inf)), 1)
+    a = torch.where(vm, a, torch.zeros_like(a))
+    p = (a * torch.where(vm, pk, torch.zeros_like(pk))).sum(1).clamp(R.BLEND_EPS, 1 - R.BLEND_EPS)
+    blend = torch.log(p / (1 - p))
+    return torch.where(vm.any(1), blend, torch.full_like(blend, R.NO_ROOT_LOGIT))
+
+
 def inv3(A):
     """(inverse, determinant) of a batch of 3x3 matrices [m, 3, 3] by cofactors: one pass of
     elementwise work where torch.linalg.inv runs an LU per matrix."""
@@ -447,16 +460,7 @@ class Fast:
             xc = self.pin(P["pin_c"], qq) if self.cfg["pin_layers"] > 0 else qq
             s_valid = self.occupancy(P, xc)
             s = torch.zeros(n * K, dtype=s_valid.dtype).index_put((idx,), s_valid).reshape(n, K)
-            vm = rep.reshape(n, K)
-            has = vm.any(1)
-            pk = torch.sigmoid(s.double())
-            # SNARF's blend over the candidates: a distinct root weighted by its multiplicity
-            lw = torch.log(mult.reshape(n, K).double().clamp(min=1))
-            a = torch.softmax(torch.where(vm, R.BLEND_WEIGHT * pk + lw, torch.full_like(pk, -math.inf)), 1)
-            a = torch.where(vm, a, torch.zeros_like(a))
-            p = (a * torch.where(vm, pk, torch.zeros_like(pk))).sum(1)
-            p = p.clamp(R.BLEND_EPS, 1 - R.BLEND_EPS)
-            blend = torch.log(p / (1 - p))
-            logits.append(torch.where(has, blend, torch.full_like(blend, R.NO_ROOT_LOGIT)))
+            # a distinct root weighted by its multiplicity
+            logits.append(snarf_blend(s, rep.reshape(n, K), torch.log(mult.reshape(n, K).double().clamp(min=1))))
         logit = torch.stack(logits)
         return tf.binary_cross_entropy_with_logits(logit, labels_f.double(), reduction="mean")
