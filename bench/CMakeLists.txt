@@ -1,8 +1,8 @@
 # Benchmarks: programs that print tables (never run as tests).
-add_executable(ins_bench ins_bench.c bench_model.c)
+add_executable(ins_bench ins_bench.c bench_model.c bench_machine.c)
 target_link_libraries(ins_bench PRIVATE ins)
 target_compile_definitions(ins_bench PRIVATE INS_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-add_executable(ins_profile ins_profile.c bench_model.c)
+add_executable(ins_profile ins_profile.c bench_model.c bench_machine.c)
 target_link_libraries(ins_profile PRIVATE ins ins_train)
 add_executable(mc_bench mc_bench.c)
 target_link_libraries(mc_bench PRIVATE ins_mesher)

@@ -17,6 +17,7 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "bench_machine.h"
 #include "bench_model.h"
 #include "profile.h"
 
@@ -114,27 +115,6 @@ static void print_header(void)
 }
 
 /* OpenBLAS sgemm on 1024^3 at the given thread count: GFLOP/s, best of a few. */
-static double sgemm_rate(int threads, double seconds)
-{
-    const int N = 1024;
-    omp_set_num_threads(threads);
-    openblas_set_num_threads(threads);
-    float *a = malloc(sizeof(float) * N * N), *b = malloc(sizeof(float) * N * N);
-    float *c = malloc(sizeof(float) * N * N);
-    if (!a || !b || !c) abort();
-    for (int i = 0; i < N * N; i++) a[i] = (float)(i % 7) * 0.1f, b[i] = (float)(i % 5) * 0.1f;
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, N, N, N, 1, a, N, b, N, 0, c, N);
-    double best = 0, t_end = now() + seconds;
-    do {
-        double t0 = now();
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, N, N, N, 1, a, N, b, N, 0, c, N);
-        double g = 2e-9 * N * N * (double)N / (now() - t0);
-        if (g > best) best = g;
-    } while (now() < t_end);
-    free(a), free(b), free(c);
-    return best;
-}
-
 /* ---- the C passes --------------------------------------------------------------------- */
 
 /* Inputs for PyTorch: float32 bones [2,J,3,4], deformed [n,3], canonical [n,3], labels [n]. */
@@ -447,7 +427,8 @@ int main(int argc, char **argv)
     print_header();
     double sgemm[MAX_THREADS];
     for (int i = 0; i < n_threads; i++) {
-        sgemm[i] = sgemm_rate(threads[i], o.quick ? 0.3 : 1.0);
+        omp_set_num_threads(threads[i]);
+        sgemm[i] = bench_sgemm_rate(threads[i], 1, o.quick ? 0.3 : 1.0);
         printf("- sgemm 1024^3, %d thread%s: %.1f GFLOP/s\n", threads[i], threads[i] > 1 ? "s" : "",
                sgemm[i]);
     }

@@ -12,6 +12,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_machine.h"
 #include "bench_model.h"
 #include "ins_train.h"
 #include "profile.h"
@@ -71,23 +72,12 @@ static void print_machine(void)
     printf("- OPENBLAS_CORETYPE: %s; OpenBLAS: %s\n", ct && *ct ? ct : "unset", openblas_get_config());
 }
 
-/* sgemm 1024^3 with OpenBLAS on `threads` threads: best of 3, GFLOP/s. */
+/* sgemm 1024^3 on `threads` threads: best of 3, GFLOP/s; OpenBLAS back on one thread. */
 static double sgemm_rate(int threads)
 {
-    int n = 1024;
-    float *a = malloc(sizeof(float) * n * n), *b = malloc(sizeof(float) * n * n), *c = malloc(sizeof(float) * n * n);
-    for (int i = 0; i < n * n; i++) a[i] = (float)(i % 7) * 0.1f, b[i] = (float)(i % 5) * 0.1f;
-    openblas_set_num_threads(threads);
-    double best = 1e30;
-    for (int r = 0; r < 4; r++) { /* the first warms up */
-        double t0 = now();
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1, a, n, b, n, 0, c, n);
-        double t = now() - t0;
-        if (r > 0 && t < best) best = t;
-    }
+    double g = bench_sgemm_rate(threads, 3, 0);
     openblas_set_num_threads(1);
-    free(a), free(b), free(c);
-    return 2.0 * n * n * n / best * 1e-9;
+    return g;
 }
 
 /* Best of 30 calls of one kernel over 768 x 64 elements (a tile of 6 candidates a point at
