@@ -5,6 +5,7 @@
 #include "narrow_linear.h"
 #include "profile.h"
 #include "vector_kernel.h"
+#include "vector_math.h"
 
 #include <cblas.h>
 #include <string.h>
@@ -55,8 +56,6 @@ void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_re
 #define SOFTPLUS_THRESHOLD 20
 
 #ifdef INS_DOUBLE
-#define SOFTPLUS_EXP_FLOOR (-708)
-
 /* log(1 + e) to a few ulp, through log (much faster than log1p): the rounding of 1 + e is
  * divided back out. */
 static inline ins_real softplus_log1p(ins_real e)
@@ -65,10 +64,6 @@ static inline ins_real softplus_log1p(ins_real e)
     return d == 0 ? e : l * (e / d);
 }
 #else
-/* Below -87 libmvec's expf leaves its vector path (a scalar call for the lane), and its
- * value would be subnormal: exp's argument is clamped there. */
-#define SOFTPLUS_EXP_FLOOR (-87)
-
 /* log(1 + e) for e in [0, 1] as e q(e - 1/2), q the degree-9 interpolant of log1p(e) / e at
  * Chebyshev nodes: within 2.5 ulp of log1p over [0, 1] (test_kernels checks the Softplus),
  * with no log or division; the factor e keeps the relative accuracy as e goes to 0. q is
@@ -86,11 +81,12 @@ static inline ins_real softplus_log1p(ins_real e)
 }
 #endif
 
-/* exp(-|bx|) in [exp(SOFTPLUS_EXP_FLOOR), 1]; a NaN stays NaN. */
+/* exp(-|bx|) in [exp(VM_EXP_MIN), 1]; a NaN stays NaN. The clamp keeps vm_exp in its
+ * range (and its value a normal float). */
 static inline ins_real softplus_exp(ins_real bx)
 {
     ins_real t = -r_fabs(bx);
-    return r_exp(t < SOFTPLUS_EXP_FLOOR ? SOFTPLUS_EXP_FLOOR : t);
+    return vm_exp(t < VM_EXP_MIN ? VM_EXP_MIN : t);
 }
 
 VECTOR_KERNEL
@@ -105,45 +101,69 @@ void ins_softplus_forward(ins_real *out, const ins_real *pre, ins_real beta, siz
     }
 }
 
-/* sigmoid(bx) as it was: clamping exp's argument here (as the forward does) cost more on its
- * latency chain than the few scalar fallbacks it saves (docs/PERFORMANCE.md). */
+/* sigmoid(bx) from the same e = exp(-|bx|) as the forward: 1 / (1 + e) or e / (1 + e). */
 VECTOR_KERNEL
 void ins_softplus_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre,
                            ins_real beta, size_t n)
 {
 #pragma omp simd
     for (size_t i = 0; i < n; i++) {
-        ins_real bx = beta * pre[i];
-        ins_real s = bx > SOFTPLUS_THRESHOLD ? 1 : 1 / (1 + r_exp(-bx));
+        ins_real bx = beta * pre[i], e = softplus_exp(bx);
+        ins_real s = bx > SOFTPLUS_THRESHOLD ? 1 : (bx >= 0 ? 1 : e) / (1 + e);
         dpre[i] = dout[i] * s;
     }
 }
 
+/* Arguments past VM_TRIG_MAX (and NaN, infinities) are redone with libm after the vector
+ * pass; none of the networks here produce them, so the second pass is a rarity. */
 VECTOR_KERNEL
 void ins_sine_forward(ins_real *out, const ins_real *pre, ins_real omega, size_t n)
 {
-#pragma omp simd
-    for (size_t i = 0; i < n; i++) out[i] = r_sin(omega * pre[i]);
+    int wide = 0;
+#pragma omp simd reduction(| : wide)
+    for (size_t i = 0; i < n; i++) {
+        ins_real x = omega * pre[i];
+        out[i] = vm_sin(x);
+        wide |= !(r_fabs(x) <= VM_TRIG_MAX);
+    }
+    if (wide)
+        for (size_t i = 0; i < n; i++)
+            if (!(r_fabs(omega * pre[i]) <= VM_TRIG_MAX)) out[i] = r_sin(omega * pre[i]);
 }
 
 VECTOR_KERNEL
 void ins_sine_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre,
                        ins_real omega, size_t n)
 {
-#pragma omp simd
-    for (size_t i = 0; i < n; i++) dpre[i] = dout[i] * omega * r_cos(omega * pre[i]);
+    int wide = 0;
+#pragma omp simd reduction(| : wide)
+    for (size_t i = 0; i < n; i++) {
+        ins_real x = omega * pre[i];
+        dpre[i] = dout[i] * omega * vm_cos(x);
+        wide |= !(r_fabs(x) <= VM_TRIG_MAX);
+    }
+    if (wide)
+        for (size_t i = 0; i < n; i++)
+            if (!(r_fabs(omega * pre[i]) <= VM_TRIG_MAX))
+                dpre[i] = dout[i] * omega * r_cos(omega * pre[i]);
 }
 
+/* exp's argument is clamped at VM_EXP_MIN: a weight below exp(-87) of the largest is 1e-38
+ * where it would be smaller still. */
+VECTOR_KERNEL
 void ins_softmax_forward(ins_real *out, const ins_real *logits, ins_real scale, int n, int k)
 {
     for (int r = 0; r < n; r++) {
         const ins_real *l = logits + (size_t)r * k;
         ins_real *o = out + (size_t)r * k;
-        ins_real mx = l[0];
+        ins_real mx = l[0], sum = 0;
+#pragma omp simd reduction(max : mx)
         for (int j = 1; j < k; j++) mx = l[j] > mx ? l[j] : mx;
-        ins_real sum = 0;
+        /* the sum in the vector lanes' order: a fixed order, whatever the threads */
+#pragma omp simd reduction(+ : sum)
         for (int j = 0; j < k; j++) {
-            o[j] = r_exp(scale * (l[j] - mx));
+            ins_real a = scale * (l[j] - mx);
+            o[j] = vm_exp(a < VM_EXP_MIN ? VM_EXP_MIN : a);
             sum += o[j];
         }
         for (int j = 0; j < k; j++) o[j] /= sum;

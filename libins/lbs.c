@@ -3,6 +3,7 @@
  * each moving with its skeleton joint's transform. The rigid variant (no LBS network) gives
  * each point wholly to the nearest bone of the rest skinning skeleton. */
 #include "ins_impl.h"
+#include "vector_kernel.h"
 
 #include <string.h>
 
@@ -76,6 +77,7 @@ const ins_real *ins_lbs_weights(ins_lbs_acts *acts, ins_arena *ar, const ins_rea
     return w;
 }
 
+VECTOR_KERNEL
 void ins_lbs_blend(ins_real *xp, ins_real *A, const ins_real *w, const ins_real *q,
                    const ins_real (*bones)[12], const int *joint, int n, int K)
 {
@@ -84,7 +86,9 @@ void ins_lbs_blend(ins_real *xp, ins_real *A, const ins_real *w, const ins_real 
         const ins_real *wr = w + (size_t)r * K;
         for (int b = 0; b < K; b++) {
             if (wr[b] == 0) continue;
-            for (int i = 0; i < 12; i++) M[i] += wr[b] * bones[joint[b]][i];
+            const ins_real wb = wr[b], *B = bones[joint[b]];
+#pragma omp simd
+            for (int i = 0; i < 12; i++) M[i] += wb * B[i];
         }
         ins_rigid_apply(xp + 3 * r, M, q + 3 * r);
         if (A)

@@ -1,7 +1,8 @@
 /* The float build's layer kernels against references computed in long double: the linear
  * layer's three products at random narrow and near-narrow shapes (which narrow_linear.c
- * takes instead of BLAS), and Softplus and its derivative over a wide range of inputs,
- * across its thresholds, to a few ulp. */
+ * takes instead of BLAS), Softplus and its derivative over a wide range of inputs, across
+ * its thresholds, to a few ulp, and the sine, its derivative and the softmax, whose exp, sin
+ * and cos are libins's own inline ones (vector_math.h). */
 #include <check.h>
 #include <float.h>
 #include <math.h>
@@ -253,6 +254,81 @@ START_TEST(softplus_position_free)
 }
 END_TEST
 
+
+#define TRIG_CAP 40000
+#define TRIG_ULPS 3
+#define TRIG_ABS 2e-7L
+
+/* sin(omega x) and omega cos(omega x) g within TRIG_ULPS ulp or TRIG_ABS of the exact
+ * function of the float omega x (the layer rounds the product first), up to the vector
+ * path's limit and past it (where libm takes over), NaN and infinities included. */
+START_TEST(sine_and_derivative)
+{
+    float *x = malloc(sizeof(float) * TRIG_CAP), *y = malloc(sizeof(float) * TRIG_CAP);
+    float *g = malloc(sizeof(float) * TRIG_CAP), *d = malloc(sizeof(float) * TRIG_CAP);
+    const float omegas[] = {1, 5, 30};
+    for (int w = 0; w < 3; w++) {
+        float omega = omegas[w];
+        size_t n = 0;
+        for (int i = 0; i < 12000; i++) x[n++] = (float)(uniform(-8192, 8192) / omega);
+        for (int i = 0; i < 12000; i++) x[n++] = (float)(uniform(-4, 4) / omega);
+        for (int i = 0; i < 4000; i++) x[n++] = (float)(pow(10, -30 + 35.0 * i / 3999) / omega);
+        const float wide[] = {8192.5f, -9000, 1e5f, -3e7f, 1e30f, INFINITY, -INFINITY, NAN};
+        for (size_t i = 0; i < sizeof wide / sizeof *wide; i++) x[n++] = wide[i] / omega;
+        x[n++] = 0, x[n++] = -0.0f;
+        for (size_t i = 0; i < n; i++) g[i] = (float)uniform(0.5, 2);
+        ins_sine_forward(y, x, omega, n);
+        ins_sine_backward(d, g, x, omega, n);
+        for (size_t i = 0; i < n; i++) {
+            float a = omega * x[i];
+            if (!isfinite(a)) {
+                if (!isnan(y[i]) || !isnan(d[i])) fail_once("sin(%a): %a, derivative %a", a, y[i], d[i]);
+                continue;
+            }
+            long double s = sinl(a), c = cosl(a), dwant = (long double)g[i] * omega * c;
+            if (!(fabsl(y[i] - s) <= TRIG_ULPS * ulp_of(s) || fabsl(y[i] - s) <= TRIG_ABS))
+                fail_once("sin(%a): %a, want %La", a, y[i], s);
+            long double dtol = g[i] * omega * TRIG_ABS + 2 * ulp_of(dwant);
+            if (!(fabsl(d[i] - dwant) <= TRIG_ULPS * ulp_of(dwant) || fabsl(d[i] - dwant) <= dtol))
+                fail_once("%g cos(%a) %g: %a, want %La", omega, a, g[i], d[i], dwant);
+        }
+    }
+    free(x), free(y), free(g), free(d);
+    assert_no_failures();
+}
+END_TEST
+
+/* Rows of 1-24 logits spread up to 200 / scale apart: each weight within 4 + k ulp (the
+ * float sum of k terms) of the exact softmax of the float arguments scale (l - max) the
+ * kernel forms, or below 1e-37 where the exact one is below exp(-87). */
+START_TEST(softmax_rows)
+{
+    enum { ROWS = 2000, K = 24 };
+    float *l = malloc(sizeof(float) * ROWS * K), *o = malloc(sizeof(float) * ROWS * K);
+    const float scale = 20;
+    for (int k = 1; k <= K; k++) {
+        for (int i = 0; i < ROWS * k; i++) l[i] = (float)uniform(-1, 1) * (float)uniform(0, 10);
+        ins_softmax_forward(o, l, scale, ROWS, k);
+        for (int r = 0; r < ROWS; r++) {
+            const float *lr = l + r * k;
+            float mx = lr[0];
+            for (int j = 1; j < k; j++) mx = lr[j] > mx ? lr[j] : mx;
+            long double sum = 0;
+            for (int j = 0; j < k; j++) sum += expl(scale * (lr[j] - mx));
+            for (int j = 0; j < k; j++) {
+                long double want = expl(scale * (lr[j] - mx)) / sum;
+                float got = o[r * k + j];
+                int tiny = want < expl(-87) && got >= 0 && got < 1e-37f;
+                if (!(fabsl(got - want) <= (4 + k) * ulp_of(want)) && !tiny)
+                    fail_once("softmax row of %d, weight %d: %a, want %La", k, j, got, want);
+            }
+        }
+    }
+    free(l), free(o);
+    assert_no_failures();
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("kernels");
@@ -262,6 +338,8 @@ int main(void)
     tcase_add_test(tc, softplus_beta_1);
     tcase_add_test(tc, softplus_beta_100);
     tcase_add_test(tc, softplus_position_free);
+    tcase_add_test(tc, sine_and_derivative);
+    tcase_add_test(tc, softmax_rows);
     suite_add_tcase(s, tc);
     return ins_test_run_suite(s);
 }
