@@ -40,9 +40,11 @@
 /* Points per tile: the unit of parallel work. Fixed, so results do not depend on the
  * number of threads. */
 #define INS_TILE 128
-/* Gradient accumulation slots: tile t adds into slot t % INS_GRAD_SLOTS, each slot summed
- * in tile order by one thread, slots summed in slot order. */
-#define INS_GRAD_SLOTS 8
+/* Gradient accumulation slots: tile t adds into slot t % S, S = min(INS_GRAD_SLOTS, tiles),
+ * each slot summed in tile order by one thread, slots summed in slot order. A slot is the
+ * unit of parallel work in training: 16 of them keep two threads' ends of a step within a
+ * tile or two of each other (8 left one thread idle for a tenth of a step). */
+#define INS_GRAD_SLOTS 16
 
 /* ---- scratch arena: chunked, so pointers stay valid while it grows ---------------------- */
 typedef struct ins_chunk ins_chunk;
@@ -235,7 +237,8 @@ struct ins_model {
     ins_pin pin_c, pin_d;
     ins_lbs lbs;
     ins_mlp occ;
-    ins_real *slot_grads; /* [INS_GRAD_SLOTS, n_params], allocated on first backward */
+    ins_real *slot_grads; /* [slot_cap, n_params], grown on a backward that needs more */
+    int slot_cap;
     float rest_joints[INS_MAX_BONES * 3];
     int parents[INS_MAX_BONES];
     /* model coordinates (canonical): x_model = norm[3] * (x - norm[0..2]) */

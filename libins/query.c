@@ -404,11 +404,11 @@ static void slot_unpack(const unsigned char *src, const slot_block *b, ins_real 
 /* Every rank's slots to every rank. Rank r owns the slots s with s % size == r; they lie
  * together in the buffer (rank after rank, each rank's in slot order), as an allgather
  * wants them. Returns 0, or -1 when out of memory. */
-static int exchange_slots(const ins_comm *c, size_t np, int F, int Pd, ins_real *slot_g, ins_real *slot_dz,
+static int exchange_slots(const ins_comm *c, int S, size_t np, int F, int Pd, ins_real *slot_g, ins_real *slot_dz,
                           double *slot_loss, ins_query_stats *slot_stats)
 {
     slot_block b = slot_block_for(np, (size_t)F * Pd);
-    unsigned char *buf = malloc(b.bytes * INS_GRAD_SLOTS);
+    unsigned char *buf = malloc(b.bytes * (size_t)S);
     size_t *counts = calloc((size_t)c->size, sizeof *counts), *offsets = calloc((size_t)c->size, sizeof *offsets);
     int at[INS_GRAD_SLOTS], k = 0;
     if (!buf || !counts || !offsets) {
@@ -417,14 +417,14 @@ static int exchange_slots(const ins_comm *c, size_t np, int F, int Pd, ins_real 
     }
     for (int r = 0; r < c->size; r++) {
         offsets[r] = b.bytes * (size_t)k;
-        for (int sl = r; sl < INS_GRAD_SLOTS; sl += c->size) at[sl] = k++;
+        for (int sl = r; sl < S; sl += c->size) at[sl] = k++;
         counts[r] = b.bytes * (size_t)k - offsets[r];
     }
-    for (int sl = c->rank; sl < INS_GRAD_SLOTS; sl += c->size)
+    for (int sl = c->rank; sl < S; sl += c->size)
         slot_pack(buf + b.bytes * at[sl], &b, slot_g + (size_t)sl * np, slot_dz + (size_t)sl * b.nz, slot_loss[sl],
                   &slot_stats[sl]);
     c->allgather(c->ctx, buf, counts, offsets);
-    for (int sl = 0; sl < INS_GRAD_SLOTS; sl++)
+    for (int sl = 0; sl < S; sl++)
         if (sl % c->size != c->rank)
             slot_unpack(buf + b.bytes * at[sl], &b, slot_g + (size_t)sl * np, slot_dz + (size_t)sl * b.nz,
                         &slot_loss[sl], &slot_stats[sl]);
@@ -458,10 +458,14 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
     INS_PROF_END(INS_PROF_POSE);
     openblas_set_num_threads(1);
     int tiles_per_frame = (n + INS_TILE - 1) / INS_TILE, n_tiles = F * tiles_per_frame;
+    int S = n_tiles < INS_GRAD_SLOTS ? n_tiles : INS_GRAD_SLOTS; /* slots in use */
     size_t np = m->n_params;
-    if (!m->slot_grads) m->slot_grads = malloc(sizeof(ins_real) * ((size_t)INS_GRAD_SLOTS * np + 1));
-    ins_real *slot_g = m->slot_grads;
-    ins_real *slot_dz = calloc((size_t)INS_GRAD_SLOTS * F * Pd + 1, sizeof(ins_real));
+    if (m->slot_cap < S) {
+        ins_real *grown = realloc(m->slot_grads, sizeof(ins_real) * ((size_t)S * np + 1));
+        if (grown) m->slot_grads = grown, m->slot_cap = S;
+    }
+    ins_real *slot_g = m->slot_cap >= S ? m->slot_grads : NULL;
+    ins_real *slot_dz = calloc((size_t)S * F * Pd + 1, sizeof(ins_real));
     double slot_loss[INS_GRAD_SLOTS] = {0};
     ins_query_stats slot_stats[INS_GRAD_SLOTS] = {{0}};
     if (!slot_g || !slot_dz) {
@@ -474,11 +478,11 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
     const ins_comm *comm = ins_get_comm();
     INS_PROF_BEGIN(INS_PROF_PARALLEL, (long)F * n);
 #pragma omp parallel for schedule(dynamic, 1)
-    for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) {
+    for (int sl = 0; sl < S; sl++) {
         if (sl % comm->size != comm->rank) continue; /* another rank's slot */
         ins_arena *ar = ins_thread_arena();
         memset(slot_g + (size_t)sl * np, 0, sizeof(ins_real) * np);
-        for (int t = sl; t < n_tiles; t += INS_GRAD_SLOTS) {
+        for (int t = sl; t < n_tiles; t += S) {
             int f = t / tiles_per_frame;
             long start = (long)(t % tiles_per_frame) * INS_TILE;
             int len = n - start < INS_TILE ? (int)(n - start) : INS_TILE;
@@ -496,7 +500,7 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
         }
     }
     INS_PROF_END(INS_PROF_PARALLEL);
-    if (comm->size > 1 && exchange_slots(comm, np, F, Pd, slot_g, slot_dz, slot_loss, slot_stats)) {
+    if (comm->size > 1 && exchange_slots(comm, S, np, F, Pd, slot_g, slot_dz, slot_loss, slot_stats)) {
         free(slot_dz);
         for (int f = 0; f < F; f++) ins_pose_free(&poses[f]);
         free(poses);
@@ -507,7 +511,7 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < np; i++) {
         ins_real acc = 0;
-        for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) acc += slot_g[(size_t)sl * np + i];
+        for (int sl = 0; sl < S; sl++) acc += slot_g[(size_t)sl * np + i];
         m->grads[i] += acc;
     }
     double total = 0;
@@ -515,13 +519,13 @@ ins_status ins_loss_backward(ins_model *m, int F, const ins_real *bones, const i
     for (int f = 0; f < F; f++) {
         for (int k = 0; k < Pd; k++) {
             ins_real acc = 0;
-            for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) acc += slot_dz[((size_t)sl * F + f) * Pd + k];
+            for (int sl = 0; sl < S; sl++) acc += slot_dz[((size_t)sl * F + f) * Pd + k];
             dz[k] = acc;
         }
         ins_bone_encoder_backward(m->grads, dz, &poses[f], m);
     }
     INS_PROF_END(INS_PROF_REDUCE);
-    for (int sl = 0; sl < INS_GRAD_SLOTS; sl++) {
+    for (int sl = 0; sl < S; sl++) {
         total += slot_loss[sl];
         if (stats) add_stats(stats, &slot_stats[sl]);
     }
