@@ -7,6 +7,7 @@
  *   the parameters (PyTorch's weight_norm, dim 0). W is formed once per call. */
 #include "ins_impl.h"
 #include "profile.h"
+#include "vector_kernel.h"
 
 #include <string.h>
 
@@ -47,14 +48,42 @@ static ins_real input_scale(const ins_mlp *m, int i)
     return m->skip_layer > 0 && i == m->skip_layer ? (ins_real)0.70710678118654752440 : 1;
 }
 
+/* The sums below run once per call, not per row, but in a serial chain they cost as much
+ * as a narrow layer's product: in vector lanes (a fixed order, whatever the threads). */
+VECTOR_KERNEL
+static double sum_squares(const ins_real *v, int n)
+{
+    double s = 0;
+#pragma omp simd reduction(+ : s)
+    for (int j = 0; j < n; j++) s += (double)v[j] * v[j];
+    return s;
+}
+
+VECTOR_KERNEL
+static double dot_double(const ins_real *a, const ins_real *b, int n)
+{
+    double s = 0;
+#pragma omp simd reduction(+ : s)
+    for (int j = 0; j < n; j++) s += (double)a[j] * b[j];
+    return s;
+}
+
+VECTOR_KERNEL
+static ins_real dot(const ins_real *a, const ins_real *b, int n)
+{
+    ins_real s = 0;
+#pragma omp simd reduction(+ : s)
+    for (int j = 0; j < n; j++) s += a[j] * b[j];
+    return s;
+}
+
 static const ins_real *layer_weights(ins_arena *ar, const ins_real *P, const ins_linear *L)
 {
     if (!L->wn) return P + L->w;
     ins_real *w = ins_arena_alloc(ar, (size_t)L->out * L->in);
     for (int o = 0; o < L->out; o++) {
         const ins_real *v = P + L->w + (size_t)o * L->in;
-        double s = 0;
-        for (int j = 0; j < L->in; j++) s += (double)v[j] * v[j];
+        double s = sum_squares(v, L->in);
         ins_real k = s > 0 ? (ins_real)(P[L->g + o] / sqrt(s)) : 0;
         for (int j = 0; j < L->in; j++) w[(size_t)o * L->in + j] = k * v[j];
     }
@@ -70,12 +99,8 @@ static const ins_real *layer_bias(ins_arena *ar, const ins_real *P, const ins_ml
     int ix = row_inputs(m, i);
     ins_real sc = input_scale(m, i);
     ins_real *b = ins_arena_alloc(ar, L->out);
-    for (int o = 0; o < L->out; o++) {
-        const ins_real *w = W + (size_t)o * L->in + ix;
-        ins_real s = 0;
-        for (int j = 0; j < m->cond_dim; j++) s += w[j] * cond[j];
-        b[o] = P[L->b + o] + sc * s;
-    }
+    for (int o = 0; o < L->out; o++)
+        b[o] = P[L->b + o] + sc * dot(W + (size_t)o * L->in + ix, cond, m->cond_dim);
     return b;
 }
 
@@ -121,10 +146,9 @@ static void weight_norm_backward(ins_real *G, const ins_real *P, const ins_linea
 {
     for (int o = 0; o < L->out; o++) {
         const ins_real *v = P + L->w + (size_t)o * L->in, *d = dW + (size_t)o * L->in;
-        double s = 0, dot = 0;
-        for (int j = 0; j < L->in; j++) s += (double)v[j] * v[j], dot += (double)d[j] * v[j];
+        double s = sum_squares(v, L->in), dv = dot_double(d, v, L->in);
         if (s <= 0) continue;
-        double nv = sqrt(s), g = P[L->g + o], u = dot / nv; /* dL/dg = dW . v/|v| */
+        double nv = sqrt(s), g = P[L->g + o], u = dv / nv; /* dL/dg = dW . v/|v| */
         G[L->g + o] += (ins_real)u;
         for (int j = 0; j < L->in; j++)
             G[L->w + (size_t)o * L->in + j] += (ins_real)(g / nv * (d[j] - u * v[j] / nv));
