@@ -86,6 +86,8 @@ void ins_softplus_backward(ins_real *dpre, const ins_real *dout, const ins_real 
 void ins_sine_forward(ins_real *out, const ins_real *pre, ins_real omega, size_t n);
 void ins_sine_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre,
                        ins_real omega, size_t n);
+/* c[i] = cos(a[i]), s[i] = sin(a[i]): the coupling layers' rotations. */
+void ins_sincos(ins_real *c, ins_real *s, const ins_real *a, size_t n);
 /* Row-wise softmax of scale * logits. */
 void ins_softmax_forward(ins_real *out, const ins_real *logits, ins_real scale, int n, int k);
 void ins_softmax_backward(ins_real *dlogits, const ins_real *dout, const ins_real *out,

@@ -148,6 +148,21 @@ void ins_sine_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre
                 dpre[i] = dout[i] * omega * r_cos(omega * pre[i]);
 }
 
+VECTOR_KERNEL
+void ins_sincos(ins_real *c, ins_real *s, const ins_real *a, size_t n)
+{
+    int wide = 0;
+#pragma omp simd reduction(| : wide)
+    for (size_t i = 0; i < n; i++) {
+        c[i] = vm_cos(a[i]);
+        s[i] = vm_sin(a[i]);
+        wide |= !(r_fabs(a[i]) <= VM_TRIG_MAX);
+    }
+    if (wide)
+        for (size_t i = 0; i < n; i++)
+            if (!(r_fabs(a[i]) <= VM_TRIG_MAX)) c[i] = r_cos(a[i]), s[i] = r_sin(a[i]);
+}
+
 /* exp's argument is clamped at VM_EXP_MIN: a weight below exp(-87) of the largest is 1e-38
  * where it would be smaller still. */
 VECTOR_KERNEL

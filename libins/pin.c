@@ -39,16 +39,22 @@ static void layer_params(const ins_real **gamma, const ins_real **t, ins_mlp_act
     *t = ins_mlp_forward(ta, ar, P, &c->map_t, e, z, n);
 }
 
-static void coupling_apply(ins_real *y, const ins_coupling *c, const ins_real *gamma,
+static void coupling_apply(ins_real *y, ins_arena *ar, const ins_coupling *c, const ins_real *gamma,
                            const ins_real *t, const ins_real *x, int n, int inverse)
 {
     int a, b;
     axes(c, &a, &b);
+    ins_real *cosg = NULL, *sing = NULL;
+    if (c->kind == INS_COUPLING_2D) {
+        cosg = ins_arena_alloc(ar, (size_t)n);
+        sing = ins_arena_alloc(ar, (size_t)n);
+        ins_sincos(cosg, sing, gamma, (size_t)n);
+    }
     for (int r = 0; r < n; r++) {
         const ins_real *xr = x + r * 3;
         ins_real *yr = y + r * 3;
         if (c->kind == INS_COUPLING_2D) {
-            ins_real cs = r_cos(gamma[r]), sn = r_sin(gamma[r]);
+            ins_real cs = cosg[r], sn = sing[r];
             ins_real xa = xr[a], xb = xr[b];
             if (!inverse) {
                 yr[a] = cs * xa - sn * xb + t[r * 2];
@@ -86,7 +92,7 @@ void ins_pin_forward(ins_real *y, ins_pin_acts *acts, ins_arena *ar, const ins_r
         layer_params(&gamma, &t, acts ? &acts->embed[l] : &ea, acts ? &acts->map_r[l] : &ra,
                      acts ? &acts->map_t[l] : &ta, ar, P, c, z, cond, n);
         if (acts) acts->cond[l] = cond;
-        coupling_apply(y, c, gamma, t, y, n, 0);
+        coupling_apply(y, ar, c, gamma, t, y, n, 0);
     }
 }
 
@@ -103,7 +109,7 @@ void ins_pin_inverse(ins_real *x, ins_arena *ar, const ins_real *P, const ins_pi
         ins_real *cond = gather_cond(ar, c, x, n);
         const ins_real *gamma, *t;
         layer_params(&gamma, &t, &ea, &ra, &ta, ar, P, c, z, cond, n);
-        coupling_apply(x, c, gamma, t, x, n, 1);
+        coupling_apply(x, ar, c, gamma, t, x, n, 1);
     }
 }
 
@@ -128,8 +134,10 @@ void ins_pin_backward(ins_real *dx, ins_real *G, ins_real *dz, const ins_real *d
             const ins_real *gamma = ra->post[c->map_r.n_layers - 1];
             ins_real *dg = ins_arena_alloc(ar, (size_t)n);
             ins_real *dt = ins_arena_alloc(ar, (size_t)n * 2);
+            ins_real *cosg = ins_arena_alloc(ar, (size_t)n), *sing = ins_arena_alloc(ar, (size_t)n);
+            ins_sincos(cosg, sing, gamma, (size_t)n);
             for (int r = 0; r < n; r++) {
-                ins_real cs = r_cos(gamma[r]), sn = r_sin(gamma[r]);
+                ins_real cs = cosg[r], sn = sing[r];
                 ins_real xa = x[r * 3 + a], xb = x[r * 3 + b];
                 ins_real ga = dx[r * 3 + a], gb = dx[r * 3 + b];
                 dg[r] = ga * (-sn * xa - cs * xb) + gb * (cs * xa - sn * xb);

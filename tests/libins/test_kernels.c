@@ -298,6 +298,31 @@ START_TEST(sine_and_derivative)
 }
 END_TEST
 
+/* The coupling layers' cos and sin of an angle: TRIG_ULPS ulp or TRIG_ABS, past the vector
+ * limit too. */
+START_TEST(sincos_angles)
+{
+    enum { N = 20000 };
+    float *a = malloc(sizeof(float) * N), *c = malloc(sizeof(float) * N), *s = malloc(sizeof(float) * N);
+    for (int i = 0; i < N; i++) a[i] = (float)(i % 2 ? uniform(-10, 10) : uniform(-8192, 8192));
+    a[0] = 1e6f, a[1] = -8193, a[2] = 0, a[3] = NAN;
+    ins_sincos(c, s, a, N);
+    for (int i = 0; i < N; i++) {
+        if (isnan(a[i])) {
+            if (!isnan(c[i]) || !isnan(s[i])) fail_once("sincos(NaN): %a %a", c[i], s[i]);
+            continue;
+        }
+        long double wc = cosl(a[i]), ws = sinl(a[i]);
+        if (!(fabsl(c[i] - wc) <= TRIG_ULPS * ulp_of(wc) || fabsl(c[i] - wc) <= TRIG_ABS))
+            fail_once("cos(%a): %a, want %La", a[i], c[i], wc);
+        if (!(fabsl(s[i] - ws) <= TRIG_ULPS * ulp_of(ws) || fabsl(s[i] - ws) <= TRIG_ABS))
+            fail_once("sin(%a): %a, want %La", a[i], s[i], ws);
+    }
+    free(a), free(c), free(s);
+    assert_no_failures();
+}
+END_TEST
+
 /* Rows of 1-24 logits spread up to 200 / scale apart: each weight within 4 + k ulp (the
  * float sum of k terms) of the exact softmax of the float arguments scale (l - max) the
  * kernel forms, or below 1e-37 where the exact one is below exp(-87). */
@@ -339,6 +364,7 @@ int main(void)
     tcase_add_test(tc, softplus_beta_100);
     tcase_add_test(tc, softplus_position_free);
     tcase_add_test(tc, sine_and_derivative);
+    tcase_add_test(tc, sincos_angles);
     tcase_add_test(tc, softmax_rows);
     suite_add_tcase(s, tc);
     return ins_test_run_suite(s);
