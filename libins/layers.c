@@ -95,9 +95,9 @@ void ins_softplus_forward(ins_real *out, const ins_real *pre, ins_real beta, siz
     ins_real inv_beta = 1 / beta;
 #pragma omp simd
     for (size_t i = 0; i < n; i++) {
-        ins_real bx = beta * pre[i];
-        ins_real soft = ((bx > 0 ? bx : 0) + softplus_log1p(softplus_exp(bx))) * inv_beta;
-        out[i] = bx > SOFTPLUS_THRESHOLD ? pre[i] : soft;
+        ins_real x = pre[i], bx = beta * x;
+        ins_real soft = (x > 0 ? x : 0) + softplus_log1p(softplus_exp(bx)) * inv_beta;
+        out[i] = bx > SOFTPLUS_THRESHOLD ? x : soft;
     }
 }
 
