@@ -20,6 +20,13 @@ endforeach()
 # constant and exp of the unclamped argument) and bring back glibc's scalar fallback.
 set_source_files_properties(narrow_linear.c PROPERTIES COMPILE_OPTIONS
                             "$<$<C_COMPILER_ID:GNU>:-ffp-contract=fast>")
+# small_gemm.c: the same, and its copies of a few floats at a block's edge kept as loops
+# (GCC would make them block copies, whose start-up costs more than the copy).
+set_source_files_properties(small_gemm.c PROPERTIES COMPILE_OPTIONS
+                            "$<$<C_COMPILER_ID:GNU>:-ffp-contract=fast;-fno-tree-loop-distribute-patterns>")
 set_source_files_properties(layers.c PROPERTIES COMPILE_OPTIONS
                             "$<$<C_COMPILER_ID:GNU>:-ffp-contract=fast;-fno-tree-pre>")
 target_compile_definitions(ins64 PUBLIC INS_DOUBLE)
+# The float build's small products (the double build keeps cblas_dgemm), with fused
+# multiply-adds in the clones that have them.
+target_sources(ins PRIVATE small_gemm.c)

@@ -1,6 +1,6 @@
-/* Layer kernels: linear (BLAS; narrow shapes in narrow_linear.c), Softplus, sine, softmax.
- * Each forward has a backward with the same argument order; backward results overwrite or
- * accumulate as their comments say. */
+/* Layer kernels: linear (BLAS; narrow shapes in narrow_linear.c, the float build's small
+ * ones in small_gemm.c), Softplus, sine, softmax. Each forward has a backward with the same
+ * argument order; backward results overwrite or accumulate as their comments say. */
 #include "ins_impl.h"
 #include "narrow_linear.h"
 #include "profile.h"
@@ -12,13 +12,43 @@
 #ifdef INS_DOUBLE
 #define GEMM cblas_dgemm
 #else
+#include "small_gemm.h"
 #define GEMM cblas_sgemm
+
+/* Which products small_gemm.c takes from OpenBLAS (the float build; the double build keeps
+ * BLAS). bench/gemm_bench, one thread, operands in cache, AMD EPYC with AVX2 (the table in
+ * docs/PERFORMANCE.md): small_gemm ties or beats OpenBLAS (1.0-1.8x) at the presets' layers,
+ * a tile's 128 rows and Broyden's 645-3000, widths 3-256, except where this sends a product
+ * to BLAS: the forward with fewer than 32 rows (its weights are packed for every call: 0.88x
+ * at 5 rows, 0.90x at 24), the input gradient at 256 x 256 (0.88x) and the weight gradient
+ * summed over more than 512 rows (0.93x at 1024 and 3000); and anything wider than 256
+ * (0.83-0.98x at 512^3). */
+enum { SMALL_FORWARD, SMALL_BACKWARD_IN, SMALL_BACKWARD_W };
+#define SMALL_MAX_WIDTH 256
+
+static inline int use_small_gemm(int product, int n, int ix, int o)
+{
+    if (ix > SMALL_MAX_WIDTH || o > SMALL_MAX_WIDTH) return 0;
+    switch (product) {
+    case SMALL_FORWARD: return n >= 32;
+    case SMALL_BACKWARD_IN: return ix < SMALL_MAX_WIDTH || o < SMALL_MAX_WIDTH;
+    default: return n <= 512;
+    }
+}
 #endif
 
 void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, int ldw,
                         const ins_real *bias, int n, int ix, int o)
 {
     if (n <= 0) return;
+#ifndef INS_DOUBLE
+    if (ix > 0 && !ins_is_narrow(ix, o) && use_small_gemm(SMALL_FORWARD, n, ix, o)) {
+        INS_PROF_LEAF_BEGIN(t0); /* the bias is the sums' start, not a pass of its own */
+        ins_small_gemm_forward(out, in, w, bias, ldw, n, ix, o);
+        INS_PROF_LEAF_END(t0, INS_PROF_GEMM, (double)n * ix * o);
+        return;
+    }
+#endif
     for (int r = 0; r < n; r++) {
         if (bias) memcpy(out + (size_t)r * o, bias, sizeof(ins_real) * o);
         else memset(out + (size_t)r * o, 0, sizeof(ins_real) * o);
@@ -37,10 +67,18 @@ void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_re
     INS_PROF_LEAF_BEGIN(t0);
     int narrow = ins_is_narrow(ix, o);
     if (din && ix > 0 && narrow) ins_narrow_backward_in(din, dout, w, ldw, n, ix, o);
+#ifndef INS_DOUBLE
+    else if (din && ix > 0 && use_small_gemm(SMALL_BACKWARD_IN, n, ix, o))
+        ins_small_gemm_backward_in(din, dout, w, ldw, n, ix, o);
+#endif
     else if (din && ix > 0)
         GEMM(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, ix, o, 1, dout, o, w, ldw, 1, din,
              ix);
     if (dw && ix > 0 && narrow) ins_narrow_backward_w(dw, dout, in, ldw, n, ix, o);
+#ifndef INS_DOUBLE
+    else if (dw && ix > 0 && use_small_gemm(SMALL_BACKWARD_W, n, ix, o))
+        ins_small_gemm_backward_w(dw, dout, in, ldw, n, ix, o);
+#endif
     else if (dw && ix > 0)
         GEMM(CblasRowMajor, CblasTrans, CblasNoTrans, o, ix, n, 1, dout, o, in, ix, 1, dw, ldw);
     INS_PROF_LEAF_END(t0, INS_PROF_GEMM, (double)n * ix * o * ((din != NULL) + (dw != NULL)));

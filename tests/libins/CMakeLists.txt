@@ -14,3 +14,4 @@ add_test(NAME cli_model_info
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_model_info.sh $<TARGET_FILE:ins_cli>)
 ins_add_check_test(test_frame SOURCES test_frame.c LIBS ins)
 ins_add_check_test(test_kernels SOURCES test_kernels.c LIBS ins)
+ins_add_check_test(test_small_gemm SOURCES test_small_gemm.c LIBS ins)
