@@ -16,13 +16,13 @@
 #define GEMM cblas_sgemm
 
 /* Which products small_gemm.c takes from OpenBLAS (the float build; the double build keeps
- * BLAS). bench/gemm_bench, one thread, operands in cache, AMD EPYC with AVX2 (the table in
- * docs/PERFORMANCE.md): small_gemm ties or beats OpenBLAS (1.0-1.8x) at the presets' layers,
- * a tile's 128 rows and Broyden's 645-3000, widths 3-256, except where this sends a product
- * to BLAS: the forward with fewer than 32 rows (its weights are packed for every call: 0.88x
- * at 5 rows, 0.90x at 24), the input gradient at 256 x 256 (0.88x) and the weight gradient
- * summed over more than 512 rows (0.93x at 1024 and 3000); and anything wider than 256
- * (0.83-0.98x at 512^3). */
+ * BLAS). bench/gemm_bench, one thread, operands in cache, AMD EPYC with AVX2 (the table is
+ * in docs/DESIGN.md, "The networks"): small_gemm ties or beats OpenBLAS (1.0-1.8x) at the
+ * presets' layers, a tile's 128 rows and Broyden's 645-3000, widths 3-256, except where
+ * this sends a product to BLAS: the forward with fewer than 32 rows (its weights are packed
+ * for every call: 0.88x at 5 rows, 0.90x at 24), the input gradient at 256 x 256 (0.88x),
+ * the weight gradient summed over more than 512 rows (0.93x at 1024 and 3000), and
+ * anything wider than 256 (0.83-0.98x at 512^3). */
 enum { SMALL_FORWARD, SMALL_BACKWARD_IN, SMALL_BACKWARD_W };
 #define SMALL_MAX_WIDTH 256
 

@@ -57,28 +57,24 @@ static inline __attribute__((always_inline)) void store_part(float *p, const v8 
         if (j < w) p[j] = v[j];
 }
 
-typedef int v8i __attribute__((vector_size(32)));
-
-/* r[i] = row i of an 8 x 8 block in, r[k] = its column k out. */
+/* r[i] = row i of an 8 x 8 block in, r[k] = its column k out (shuffles GCC 12 and clang
+ * both have). */
 static inline __attribute__((always_inline)) void transpose8(v8 r[8])
 {
-    const v8i lo = {0, 8, 1, 9, 4, 12, 5, 13}, hi = {2, 10, 3, 11, 6, 14, 7, 15};
-    const v8i even = {0, 1, 8, 9, 4, 5, 12, 13}, odd = {2, 3, 10, 11, 6, 7, 14, 15};
-    const v8i front = {0, 1, 2, 3, 8, 9, 10, 11}, back = {4, 5, 6, 7, 12, 13, 14, 15};
     v8 t[8], u[8];
     for (int i = 0; i < 8; i += 2) {
-        t[i] = __builtin_shuffle(r[i], r[i + 1], lo);
-        t[i + 1] = __builtin_shuffle(r[i], r[i + 1], hi);
+        t[i] = __builtin_shufflevector(r[i], r[i + 1], 0, 8, 1, 9, 4, 12, 5, 13);
+        t[i + 1] = __builtin_shufflevector(r[i], r[i + 1], 2, 10, 3, 11, 6, 14, 7, 15);
     }
     for (int i = 0; i < 8; i += 4) { /* u[i + c]: columns c and c + 4 of rows i .. i + 3 */
-        u[i] = __builtin_shuffle(t[i], t[i + 2], even);
-        u[i + 1] = __builtin_shuffle(t[i], t[i + 2], odd);
-        u[i + 2] = __builtin_shuffle(t[i + 1], t[i + 3], even);
-        u[i + 3] = __builtin_shuffle(t[i + 1], t[i + 3], odd);
+        u[i] = __builtin_shufflevector(t[i], t[i + 2], 0, 1, 8, 9, 4, 5, 12, 13);
+        u[i + 1] = __builtin_shufflevector(t[i], t[i + 2], 2, 3, 10, 11, 6, 7, 14, 15);
+        u[i + 2] = __builtin_shufflevector(t[i + 1], t[i + 3], 0, 1, 8, 9, 4, 5, 12, 13);
+        u[i + 3] = __builtin_shufflevector(t[i + 1], t[i + 3], 2, 3, 10, 11, 6, 7, 14, 15);
     }
     for (int c = 0; c < 4; c++) {
-        r[c] = __builtin_shuffle(u[c], u[c + 4], front);
-        r[c + 4] = __builtin_shuffle(u[c], u[c + 4], back);
+        r[c] = __builtin_shufflevector(u[c], u[c + 4], 0, 1, 2, 3, 8, 9, 10, 11);
+        r[c + 4] = __builtin_shufflevector(u[c], u[c + 4], 4, 5, 6, 7, 12, 13, 14, 15);
     }
 }
 
