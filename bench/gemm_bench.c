@@ -1,9 +1,11 @@
 /* gemm_bench: libins's small products (libins/small_gemm.c) against OpenBLAS's sgemm at the
  * shapes of the presets' layers, on one thread: the forward product out = bias + in w^T
- * (for OpenBLAS the bias rows copied, then sgemm adds the product, as ins_linear_forward did)
- * and both backward products (din += dout w, dw += dout^T in). Prints the machine and a Markdown table: shape, product, ns a call for each (the
- * best of R batches, each batch at least 20 us of calls), their ratio, and the largest
- * difference between the two results (relative to the largest magnitude). Usage: --help. */
+ * (for OpenBLAS the bias rows copied, then sgemm adds the product, as ins_linear_forward
+ * does) and both backward products (din += dout w, dw += dout^T in). Prints the machine and
+ * a Markdown table: shape, product, ns a call for each (the best of R batches, each batch
+ * at least 20 us of calls, the two alternating), their ratio, and the largest difference
+ * between the two results (relative to the largest magnitude). Which of the two a layer
+ * uses is use_small_gemm's rule in libins/layers.c. Usage: --help. */
 #include <cblas.h>
 #include <getopt.h>
 #include <math.h>
@@ -17,7 +19,7 @@
 static const char *usage =
     "usage: gemm_bench [--repeats R] [--rows N] [--shape N,IX,O[,LDW]]\n"
     "Times libins's small products against OpenBLAS sgemm on one thread at the presets'\n"
-    "layer shapes (docs/PERFORMANCE.md) and prints a Markdown table.\n"
+    "layer shapes (docs/DESIGN.md, \"The networks\") and prints a Markdown table.\n"
     "  --repeats R  timed batches a product, the best kept (default 200)\n"
     "  --rows N     only the shapes with N rows (default: all)\n"
     "  --shape ...  this shape instead of the presets' (N rows, IX inputs, O outputs, weight\n"
@@ -86,7 +88,8 @@ static void run_blas(const operands *p, int product)
 {
     const shape *s = p->s;
     if (product == FORWARD) { /* as ins_linear_forward did: the bias rows, then the product */
-        for (int r = 0; r < s->n; r++) memcpy(p->c + (size_t)r * s->o, p->bias, sizeof(float) * s->o);
+        for (int r = 0; r < s->n; r++)
+            memcpy(p->c + (size_t)r * s->o, p->bias, sizeof(float) * s->o);
         cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, s->n, s->o, s->ix, 1, p->in, s->ix,
                     p->w, s->ldw, 1, p->c, s->o);
     } else if (product == BACKWARD_IN)
@@ -100,7 +103,8 @@ static void run_blas(const operands *p, int product)
 static void run_small(const operands *p, int product)
 {
     const shape *s = p->s;
-    if (product == FORWARD) ins_small_gemm_forward(p->c, p->in, p->w, p->bias, s->ldw, s->n, s->ix, s->o);
+    if (product == FORWARD)
+        ins_small_gemm_forward(p->c, p->in, p->w, p->bias, s->ldw, s->n, s->ix, s->o);
     else if (product == BACKWARD_IN)
         ins_small_gemm_backward_in(p->c, p->dout, p->w, s->ldw, s->n, s->ix, s->o);
     else ins_small_gemm_backward_w(p->c, p->dout, p->in, s->ldw, s->n, s->ix, s->o);

@@ -18,21 +18,27 @@
 /* Which products small_gemm.c takes from OpenBLAS (the float build; the double build keeps
  * BLAS). bench/gemm_bench, one thread, operands in cache, AMD EPYC with AVX2 (the table is
  * in docs/DESIGN.md, "The networks"): small_gemm ties or beats OpenBLAS (1.0-1.8x) at the
- * presets' layers, a tile's 128 rows and Broyden's 645-3000, widths 3-256, except where
- * this sends a product to BLAS: the forward with fewer than 32 rows (its weights are packed
- * for every call: 0.88x at 5 rows, 0.90x at 24), the input gradient at 256 x 256 (0.88x),
- * the weight gradient summed over more than 512 rows (0.93x at 1024 and 3000), and
- * anything wider than 256 (0.83-0.98x at 512^3). */
+ * presets' layers, a tile's 128 rows and Broyden's 645-3000, widths 3-256, except: the
+ * forward with fewer than 32 rows (its weights are packed for every call: 0.88x at 5 rows,
+ * 0.90x at 24), the weight gradient summed over more than 512 rows (0.93x at 1024 and
+ * 3000), anything wider than 256 (0.83-0.98x at 512^3) and the 256 x 256 layers (0.88-1.02x).
+ * In real passes (ins_profile, paper, one thread, alternating with the build before) the
+ * backward products lost where the bench had them even: the paper training step 4-5%
+ * slower (H_c backward 3.46-3.54 -> 3.83-4.09 ms a call, the occupancy backward 3.27-3.31
+ * -> 3.68-3.71 with the 256 x 256 weight gradient), so both backward products stay with
+ * BLAS past 64 wide, where the small preset's step gained (ins_bench: 7-8%). */
 enum { SMALL_FORWARD, SMALL_BACKWARD_IN, SMALL_BACKWARD_W };
 #define SMALL_MAX_WIDTH 256
+#define SMALL_BACKWARD_WIDTH 64
 
 static inline int use_small_gemm(int product, int n, int ix, int o)
 {
     if (ix > SMALL_MAX_WIDTH || o > SMALL_MAX_WIDTH) return 0;
+    if (ix * o >= SMALL_MAX_WIDTH * SMALL_MAX_WIDTH) return 0;
     switch (product) {
     case SMALL_FORWARD: return n >= 32;
-    case SMALL_BACKWARD_IN: return ix < SMALL_MAX_WIDTH || o < SMALL_MAX_WIDTH;
-    default: return n <= 512;
+    case SMALL_BACKWARD_IN: return ix <= SMALL_BACKWARD_WIDTH && o <= SMALL_BACKWARD_WIDTH;
+    default: return n <= 512 && ix <= SMALL_BACKWARD_WIDTH && o <= SMALL_BACKWARD_WIDTH;
     }
 }
 #endif
