@@ -138,6 +138,23 @@ static double time_batch(void (*run)(const operands *, int), const operands *p, 
     return 1e9 * (now() - t) / calls;
 }
 
+/* A quarter of a second of products first, so that the first row is not timed while the
+ * core's clock is still rising. */
+static void warm_up(void)
+{
+    shape s = {"warm-up", 128, 128, 128, 128};
+    float *a = calloc(128 * 128, sizeof(float)), *b = calloc(128 * 128, sizeof(float));
+    float *c = calloc(128 * 128, sizeof(float));
+    if (!a || !b || !c) {
+        fputs("gemm_bench: out of memory\n", stderr);
+        exit(1);
+    }
+    operands p = {&s, a, b, a, b, c};
+    for (double t0 = now(); now() - t0 < 0.25;)
+        run_blas(&p, BACKWARD_IN), run_small(&p, BACKWARD_IN);
+    free(a), free(b), free(c);
+}
+
 int main(int argc, char **argv)
 {
     int repeats = 200, only_rows = 0;
@@ -189,6 +206,7 @@ int main(int argc, char **argv)
            "small_gemm | GFLOP/s small_gemm | max rel. difference |\n");
     printf("|---|---|---|---:|---:|---:|---:|---:|\n");
     unsigned seed = 1;
+    warm_up();
     size_t count = custom.n ? 1 : sizeof shapes / sizeof *shapes;
     for (size_t i = 0; i < count; i++) {
         const shape *s = custom.n ? &custom : &shapes[i];

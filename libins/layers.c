@@ -21,7 +21,7 @@
  * presets' layers, a tile's 128 rows and Broyden's 645-3000, widths 3-256, except: the
  * forward with fewer than 32 rows (its weights are packed for every call: 0.88x at 5 rows,
  * 0.90x at 24), the weight gradient summed over more than 512 rows (0.93x at 1024 and
- * 3000), anything wider than 256 (0.83-0.98x at 512^3) and the 256 x 256 layers (0.88-1.02x).
+ * 3000), anything wider than 256 (0.83-0.98x at 512^3) and the 256 x 256 layers (0.98-1.02x).
  * In real passes (ins_profile, paper, one thread, alternating with the build before) the
  * backward products lost where the bench had them even: the paper training step 4-5%
  * slower (H_c backward 3.46-3.54 -> 3.83-4.09 ms a call, the occupancy backward 3.27-3.31

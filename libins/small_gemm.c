@@ -20,7 +20,7 @@
 /* B's panel read in place (its rows contiguous) for at most DIRECT_ROWS rows of C and rows
  * under DIRECT_STRIDE floats apart; past either the panel is read often enough, or its rows
  * fall into few enough cache sets, that packing it pays (gemm_bench: din at 128 x 256 ->
- * 256 0.75x OpenBLAS in place, 0.88x packed). */
+ * 256 0.75x OpenBLAS in place, 0.88-1.01x packed). */
 #define DIRECT_ROWS 128
 #define DIRECT_STRIDE 256
 
