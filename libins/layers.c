@@ -17,24 +17,22 @@
 
 /* Which products small_gemm.c takes from OpenBLAS (the float build; the double build keeps
  * BLAS). bench/gemm_bench, one thread, operands in cache, AMD EPYC with AVX2 (the table is
- * in docs/DESIGN.md, "The networks"): small_gemm ties or beats OpenBLAS (1.0-1.8x) at the
- * presets' layers, a tile's 128 rows and Broyden's 645-3000, widths 3-256, except: the
- * forward with fewer than 32 rows (its weights are packed for every call: 0.88x at 5 rows,
- * 0.90x at 24), the weight gradient summed over more than 512 rows (0.93x at 1024 and
- * 3000), anything wider than 256 (0.83-0.98x at 512^3) and the 256 x 256 layers (0.98-1.02x).
- * In real passes (ins_profile, paper, one thread, alternating with the build before) the
- * backward products lost where the bench had them even: the paper training step 4-5%
- * slower (H_c backward 3.46-3.54 -> 3.83-4.09 ms a call, the occupancy backward 3.27-3.31
- * -> 3.68-3.71 with the 256 x 256 weight gradient), so both backward products stay with
- * BLAS past 64 wide, where the small preset's step gained (ins_bench: 7-8%). */
+ * in docs/DESIGN.md, "The networks"), has small_gemm at 1.0-1.8x OpenBLAS at most of the
+ * presets' layers; BLAS keeps the forward with fewer than 32 rows (small_gemm packs the
+ * weights for every call: 0.89-0.91x at 5 and 24 rows), the 256-wide layers (0.90-1.02x)
+ * and anything wider (0.84-0.96x at 512^3), and the weight gradient summed over more than
+ * 512 rows (0.94-0.95x at 1024 and 3000). The backward products stay with BLAS past 64
+ * wide: in real passes (ins_profile, paper preset, one thread, alternating with the build
+ * before) they gained nothing there (the training step 4568-4622 points/s against
+ * 4587-4640, the LBS backward 5% slower), while the small preset's step, 32-64 wide,
+ * gained 5-6% (ins_bench). */
 enum { SMALL_FORWARD, SMALL_BACKWARD_IN, SMALL_BACKWARD_W };
-#define SMALL_MAX_WIDTH 256
+#define SMALL_WIDTH_LIMIT 256 /* this wide or wider: BLAS */
 #define SMALL_BACKWARD_WIDTH 64
 
 static inline int use_small_gemm(int product, int n, int ix, int o)
 {
-    if (ix > SMALL_MAX_WIDTH || o > SMALL_MAX_WIDTH) return 0;
-    if (ix * o >= SMALL_MAX_WIDTH * SMALL_MAX_WIDTH) return 0;
+    if (ix >= SMALL_WIDTH_LIMIT || o >= SMALL_WIDTH_LIMIT) return 0;
     switch (product) {
     case SMALL_FORWARD: return n >= 32;
     case SMALL_BACKWARD_IN: return ix <= SMALL_BACKWARD_WIDTH && o <= SMALL_BACKWARD_WIDTH;

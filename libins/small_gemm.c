@@ -5,10 +5,11 @@
  * only where its elements are a row apart (dw's dout^T); the micro-kernel broadcasts MR
  * elements of A against a row of the panel while MR x NR sums stay in registers.
  *
- * Every element of C is its start value plus the products one at a time, in the order of
- * the summed index (fused multiply-adds where the CPU has them): the same operations for
- * any row or column of C, any edge, any number of rows, so the bits depend on the
- * element's own operands alone, never on threads or tiles. */
+ * Every element of C is its products summed one at a time in the order of the summed index
+ * (fused multiply-adds where the CPU has them), from the bias in the forward, from zero and
+ * then added to C in the backward, KC at a time: the same operations for any row or column
+ * of C, any edge, any number of rows, so the bits depend on the element's own operands
+ * alone, never on threads or tiles. */
 #include "small_gemm.h"
 
 #include <stddef.h>
@@ -135,7 +136,13 @@ static inline __attribute__((always_inline)) void pack_rows(float *restrict ap, 
 /* C[mr x w] = S + A[mr x kc] B[kc x w], w = 8 nv or (edge) less, the columns past w neither
  * read nor written: S's row i at s + i * lds (lds 0: one row for all, a bias), B's row k at
  * b + k * ldb (8 nv columns, zero past w); mr, nv and edge are constants where it is
- * inlined. */
+ * inlined. Where S is C itself (lds not 0), often cold (a gradient slot), the products are
+ * summed from zero and S added last, as BLAS adds C, so that its loads overlap the sums
+ * instead of holding up the first of them (the paper step's H_c backward, ins_profile, one
+ * thread: 3.83-4.09 ms a call with the sums started from S, 3.26-3.29 with S last,
+ * 3.27-3.32 with OpenBLAS); a bias (in cache) starts the sums, which saves the adds where
+ * they are short (gemm_bench, 128 x 3 -> 128: 0.87-0.89x OpenBLAS with the bias added
+ * last). */
 static inline __attribute__((always_inline)) void micro_kernel(int mr, int nv, int edge, int w,
                                                                float *c, ptrdiff_t ldc,
                                                                const float *s, ptrdiff_t lds,
@@ -143,12 +150,18 @@ static inline __attribute__((always_inline)) void micro_kernel(int mr, int nv, i
                                                                ptrdiff_t ldb, int kc)
 {
     v8 acc[MR1][2];
-    int wl = edge ? w - 8 * (nv - 1) : 8; /* columns in the last vector */
+    int wl = edge ? w - 8 * (nv - 1) : 8, late = lds != 0; /* wl: columns in the last vector */
 #pragma GCC unroll 12
     for (int i = 0; i < mr; i++) {
-        if (nv == 2) acc[i][0] = *(const v8u *)(s + i * lds);
-        if (edge) load_part(&acc[i][nv - 1], s + i * lds + 8 * (nv - 1), wl);
-        else acc[i][nv - 1] = *(const v8u *)(s + i * lds + 8 * (nv - 1));
+        if (late) {
+            __builtin_prefetch(s + i * lds);
+            __builtin_prefetch(s + i * lds + 8 * nv - 1);
+            acc[i][0] = acc[i][1] = (v8){0, 0, 0, 0, 0, 0, 0, 0};
+            continue;
+        }
+        if (nv == 2) acc[i][0] = *(const v8u *)s;
+        if (edge) load_part(&acc[i][nv - 1], s + 8 * (nv - 1), wl);
+        else acc[i][nv - 1] = *(const v8u *)(s + 8 * (nv - 1));
     }
     const float *ak = a.p;
     for (int k = 0; k < kc; k++, ak += a.cs, b += ldb) {
@@ -162,9 +175,17 @@ static inline __attribute__((always_inline)) void micro_kernel(int mr, int nv, i
     }
 #pragma GCC unroll 12
     for (int i = 0; i < mr; i++) {
+        v8 last = acc[i][nv - 1];
+        if (late) {
+            v8 start;
+            if (edge) load_part(&start, s + i * lds + 8 * (nv - 1), wl);
+            else start = *(const v8u *)(s + i * lds + 8 * (nv - 1));
+            if (nv == 2) acc[i][0] += *(const v8u *)(s + i * lds);
+            last += start;
+        }
         if (nv == 2) *(v8u *)(c + i * ldc) = acc[i][0];
-        if (edge) store_part(c + i * ldc + 8 * (nv - 1), &acc[i][nv - 1], wl);
-        else *(v8u *)(c + i * ldc + 8 * (nv - 1)) = acc[i][nv - 1];
+        if (edge) store_part(c + i * ldc + 8 * (nv - 1), &last, wl);
+        else *(v8u *)(c + i * ldc + 8 * (nv - 1)) = last;
     }
 }
 
