@@ -19,13 +19,13 @@
  * BLAS). bench/gemm_bench, one thread, operands in cache, AMD EPYC with AVX2 (the table is
  * in docs/DESIGN.md, "The networks"), has small_gemm at 1.0-1.8x OpenBLAS at most of the
  * presets' layers; BLAS keeps the forward with fewer than 32 rows (small_gemm packs the
- * weights for every call: 0.89-0.91x at 5 and 24 rows), the 256-wide layers (0.90-1.02x)
+ * weights for every call: 0.87-0.91x at 5 and 24 rows), the 256-wide layers (0.90-1.15x)
  * and anything wider (0.84-0.96x at 512^3), and the weight gradient summed over more than
  * 512 rows (0.94-0.95x at 1024 and 3000). The backward products stay with BLAS past 64
  * wide: in real passes (ins_profile, paper preset, one thread, alternating with the build
  * before) they gained nothing there (the training step 4568-4622 points/s against
  * 4587-4640, the LBS backward 5% slower), while the small preset's step, 32-64 wide,
- * gained 5-6% (ins_bench). */
+ * gained 5-8% (ins_bench). */
 enum { SMALL_FORWARD, SMALL_BACKWARD_IN, SMALL_BACKWARD_W };
 #define SMALL_WIDTH_LIMIT 256 /* this wide or wider: BLAS */
 #define SMALL_BACKWARD_WIDTH 64
