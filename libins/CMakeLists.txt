@@ -1,7 +1,7 @@
 # libins, built twice from the same sources: `ins` (float, the product) and `ins64`
 # (double, for the finite-difference gradient tests).
 set(INS_SOURCES
-  adam.c arena.c bootstrap.c broyden.c checkpoint.c comm.c config.c geometry.c layers.c lbs.c lbs_fit.c mlp.c
+  adam.c arena.c bf16_emulation.c bootstrap.c broyden.c checkpoint.c comm.c config.c geometry.c layers.c lbs.c lbs_fit.c mlp.c
   model.c narrow_linear.c occupancy.c pin.c pose.c profile.c query.c repose.c rng.c safetensors.c status.c
   tiles.c)
 

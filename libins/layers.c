@@ -6,8 +6,10 @@
 #include "profile.h"
 #include "vector_kernel.h"
 #include "vector_math.h"
+#include "bf16_emulation.h"
 
 #include <cblas.h>
+#include <stdlib.h>
 #include <string.h>
 
 #ifdef INS_DOUBLE
@@ -42,8 +44,8 @@ static inline int use_small_gemm(int product, int n, int ix, int o)
 }
 #endif
 
-void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, int ldw,
-                        const ins_real *bias, int n, int ix, int o)
+static void linear_forward(ins_real *out, const ins_real *in, const ins_real *w, int ldw,
+                           const ins_real *bias, int n, int ix, int o)
 {
     if (n <= 0) return;
 #ifndef INS_DOUBLE
@@ -65,8 +67,8 @@ void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, in
     INS_PROF_LEAF_END(t0, INS_PROF_GEMM, (double)n * ix * o);
 }
 
-void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_real *dout,
-                         const ins_real *in, const ins_real *w, int ldw, int n, int ix, int o)
+static void linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_real *dout,
+                            const ins_real *in, const ins_real *w, int ldw, int n, int ix, int o)
 {
     if (n <= 0) return;
     INS_PROF_LEAF_BEGIN(t0);
@@ -90,6 +92,38 @@ void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_re
     if (db)
         for (int r = 0; r < n; r++)
             for (int j = 0; j < o; j++) db[j] += dout[(size_t)r * o + j];
+}
+
+/* The public products: the above, with the operands rounded to bf16 first when
+ * INS_EMULATE_BF16 asks (bf16_emulation.h); the bias gradient is a sum and stays float. */
+void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, int ldw,
+                        const ins_real *bias, int n, int ix, int o)
+{
+    if (n > 0 && ix > 0 && ins_bf16_emulated()) {
+        ins_real *a, *b;
+        const ins_real *in16 = ins_bf16_rounded(in, n, ix, ix, &a);
+        const ins_real *w16 = ins_bf16_rounded(w, o, ix, ldw, &b);
+        linear_forward(out, in16, w16, ldw, bias, n, ix, o);
+        free(a), free(b);
+        return;
+    }
+    linear_forward(out, in, w, ldw, bias, n, ix, o);
+}
+
+void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_real *dout,
+                         const ins_real *in, const ins_real *w, int ldw, int n, int ix, int o)
+{
+    if (n > 0 && ix > 0 && ins_bf16_emulated()) {
+        ins_real *a, *b, *c;
+        const ins_real *d16 = ins_bf16_rounded(dout, n, o, o, &a);
+        const ins_real *in16 = ins_bf16_rounded(in, n, ix, ix, &b);
+        const ins_real *w16 = ins_bf16_rounded(w, o, ix, ldw, &c);
+        linear_backward(din, dw, NULL, d16, in16, w16, ldw, n, ix, o);
+        free(a), free(b), free(c);
+        linear_backward(NULL, NULL, db, dout, in, w, ldw, n, ix, o);
+        return;
+    }
+    linear_backward(din, dw, db, dout, in, w, ldw, n, ix, o);
 }
 
 /* PyTorch's Softplus: linear above beta*x > 20, so the reference agrees where it matters.

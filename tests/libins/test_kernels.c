@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bf16_emulation.h"
 #include "ins_impl.h"
 #include "ins_test.h"
 
@@ -354,6 +355,68 @@ START_TEST(softmax_rows)
 }
 END_TEST
 
+/* bf16 with 8 significant bits, nearest, ties to even, by frexp (the library rounds by
+ * bits): what INS_EMULATE_BF16 multiplies. */
+static float bf16(float x)
+{
+    if (x == 0 || !isfinite(x)) return x;
+    int e;
+    float m = frexpf(x, &e);
+    return ldexpf(nearbyintf(m * 256) / 256, e);
+}
+
+/* With the emulation on, the products are those of the bf16-rounded operands (within float
+ * summation), and differ from the float ones; the bias gradient stays the float sum. */
+START_TEST(bf16_emulated_products)
+{
+    enum { N = 37, IX = 50, O = 20, LDW = 53 };
+    float *in = random_array(N * IX), *w = random_array(O * LDW), *b = random_array(O);
+    float *dout = random_array(N * O), out[N * O], ref_out[N * O], din[N * IX], dw[O * LDW], db[O];
+    ins_linear_forward(ref_out, in, w, LDW, b, N, IX, O);
+    ins_bf16_emulation_force(1);
+    ins_linear_forward(out, in, w, LDW, b, N, IX, O);
+    memset(din, 0, sizeof din), memset(dw, 0, sizeof dw), memset(db, 0, sizeof db);
+    ins_linear_backward(din, dw, db, dout, in, w, LDW, N, IX, O);
+    ins_bf16_emulation_force(0);
+    int differs = 0;
+    for (int r = 0; r < N; r++)
+        for (int j = 0; j < O; j++) {
+            long double s = b[j], m = fabsl((long double)b[j]);
+            for (int k = 0; k < IX; k++) {
+                long double p = (long double)bf16(in[r * IX + k]) * bf16(w[j * LDW + k]);
+                s += p, m += fabsl(p);
+            }
+            check_sum(out[r * O + j], s, m, IX, "bf16 out", r * O + j);
+            differs += fabsf(out[r * O + j] - ref_out[r * O + j]) > 1e-4f;
+        }
+    for (int r = 0; r < N; r++)
+        for (int k = 0; k < IX; k++) {
+            long double s = 0, m = 0;
+            for (int j = 0; j < O; j++) {
+                long double p = (long double)bf16(dout[r * O + j]) * bf16(w[j * LDW + k]);
+                s += p, m += fabsl(p);
+            }
+            check_sum(din[r * IX + k], s, m, O, "bf16 din", r * IX + k);
+        }
+    for (int j = 0; j < O; j++) {
+        for (int k = 0; k < IX; k++) {
+            long double s = 0, m = 0;
+            for (int r = 0; r < N; r++) {
+                long double p = (long double)bf16(dout[r * O + j]) * bf16(in[r * IX + k]);
+                s += p, m += fabsl(p);
+            }
+            check_sum(dw[j * LDW + k], s, m, N, "bf16 dw", j * LDW + k);
+        }
+        long double s = 0, m = 0;
+        for (int r = 0; r < N; r++) s += dout[r * O + j], m += fabsl((long double)dout[r * O + j]);
+        check_sum(db[j], s, m, N, "bf16 db", j);
+    }
+    ck_assert_msg(differs > N * O / 2, "only %d of %d outputs moved with bf16 operands", differs, N * O);
+    free(in), free(w), free(b), free(dout);
+    assert_no_failures();
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("kernels");
@@ -366,6 +429,7 @@ int main(void)
     tcase_add_test(tc, sine_and_derivative);
     tcase_add_test(tc, sincos_angles);
     tcase_add_test(tc, softmax_rows);
+    tcase_add_test(tc, bf16_emulated_products);
     suite_add_tcase(s, tc);
     return ins_test_run_suite(s);
 }
