@@ -1,6 +1,7 @@
 /* Adam with the two learning-rate groups of Table 1 (PINs / rest), a linear warm-up from
  * warmup_factor * lr to lr, and clipping of the whole gradient's L2 norm. */
 #include "ins_impl.h"
+#include "vector_kernel.h"
 
 #include <stdlib.h>
 
@@ -35,6 +36,28 @@ static double squared_norm(const ins_real *g, size_t n)
     return ss;
 }
 
+#define ADAM_CHUNK 4096
+
+/* One chunk's update, in the build's precision (float in the product, as PyTorch's Adam on
+ * float tensors): vector square roots and divisions, where double's took 8 ms a step for
+ * the paper preset's 1.8M parameters on one thread. */
+VECTOR_KERNEL
+static void adam_update(ins_real *restrict p, ins_real *restrict mo, ins_real *restrict vo,
+                        const ins_real *restrict g, size_t n, ins_real clip, ins_real lr,
+                        ins_real bc1, ins_real bc2)
+{
+    const ins_real b1 = (ins_real)ADAM_BETA1, b2 = (ins_real)ADAM_BETA2, eps = (ins_real)ADAM_EPS;
+#pragma omp simd
+    for (size_t i = 0; i < n; i++) {
+        ins_real gi = g[i] * clip;
+        ins_real mm = b1 * mo[i] + (1 - b1) * gi;
+        ins_real vv = b2 * vo[i] + (1 - b2) * gi * gi;
+        mo[i] = mm;
+        vo[i] = vv;
+        p[i] -= lr * (mm / bc1) / (r_sqrt(vv / bc2) + eps);
+    }
+}
+
 void ins_model_set_progress(ins_model *m, double progress) { m->progress = progress; }
 
 ins_status ins_adam_step(ins_model *m, double *grad_norm)
@@ -54,22 +77,19 @@ ins_status ins_adam_step(ins_model *m, double *grad_norm)
         warm *= c->lr_final + (1 - c->lr_final) * 0.5 * (1 + cos(M_PI * p));
     }
     double bc1 = 1 - pow(ADAM_BETA1, (double)t), bc2 = 1 - pow(ADAM_BETA2, (double)t);
-    /* elementwise, so any split over threads gives the same bits */
+    /* elementwise in fixed chunks of each tensor: the same bits for any thread count */
+    ins_real ck = (ins_real)clip, b1 = (ins_real)bc1, b2 = (ins_real)bc2;
 #pragma omp parallel
     for (int k = 0; k < m->n_tensors; k++) {
         const ins_tensor_info *ti = &m->tensors[k];
         int pin = ti->part == INS_PART_PIN_C || ti->part == INS_PART_PIN_D;
-        double lr = (pin ? c->lr_pin : c->lr_rest) * warm;
-        ins_real *p = m->params, *mo = m->adam_m, *vo = m->adam_v;
-        const ins_real *gr = m->grads;
-#pragma omp for simd schedule(static) nowait
-        for (size_t i = ti->offset; i < ti->offset + ti->size; i++) {
-            double g = gr[i] * clip;
-            double mm = ADAM_BETA1 * mo[i] + (1 - ADAM_BETA1) * g;
-            double vv = ADAM_BETA2 * vo[i] + (1 - ADAM_BETA2) * g * g;
-            mo[i] = (ins_real)mm;
-            vo[i] = (ins_real)vv;
-            p[i] -= (ins_real)(lr * (mm / bc1) / (sqrt(vv / bc2) + ADAM_EPS));
+        ins_real lr = (ins_real)((pin ? c->lr_pin : c->lr_rest) * warm);
+        long chunks = (long)((ti->size + ADAM_CHUNK - 1) / ADAM_CHUNK);
+#pragma omp for schedule(static) nowait
+        for (long j = 0; j < chunks; j++) {
+            size_t i = ti->offset + (size_t)j * ADAM_CHUNK, left = ti->offset + ti->size - i;
+            adam_update(m->params + i, m->adam_m + i, m->adam_v + i, m->grads + i,
+                        left < ADAM_CHUNK ? left : ADAM_CHUNK, ck, lr, b1, b2);
         }
     }
     m->step = t;
