@@ -14,29 +14,8 @@
 #include <string.h>
 
 #include "ins_test.h"
+#include "kernel_check.h"
 #include "small_gemm.h"
-
-static uint64_t rng_state = 2718;
-
-static double uniform(double lo, double hi)
-{
-    rng_state = rng_state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return lo + (hi - lo) * (double)(rng_state >> 11) / 9007199254740992.0;
-}
-
-static int uniform_int(int lo, int hi)
-{
-    int v = lo + (int)uniform(0, hi - lo + 1);
-    return v > hi ? hi : v;
-}
-
-static float *random_array(size_t len)
-{
-    float *a = malloc(sizeof(float) * (len ? len : 1));
-    ck_assert_ptr_nonnull(a);
-    for (size_t i = 0; i < len; i++) a[i] = (float)uniform(-1, 1);
-    return a;
-}
 
 static float *copy_array(const float *a, size_t len)
 {
@@ -46,32 +25,11 @@ static float *copy_array(const float *a, size_t len)
     return c;
 }
 
-/* The first mismatch of a case, reported once at its end (an assertion an element would
- * be too slow under Check). */
-static char first_failure[256];
-static long failures;
-
-static void fail_once(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static void fail_once(const char *fmt, ...)
-{
-    if (failures++ == 0) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(first_failure, sizeof first_failure, fmt, ap);
-        va_end(ap);
-    }
-}
-
-static void assert_no_failures(void)
-{
-    ck_assert_msg(failures == 0, "%ld mismatches, the first: %s", failures, first_failure);
-}
-
 /* As test_kernels: within (terms + 2) roundings of the sum of the magnitudes. */
 static void check_sum(float got, long double want, long double magnitude, int terms,
                       const char *what, int n, int ix, int o, int i, int j)
 {
-    long double tol = (terms + 2) * (long double)FLT_EPSILON * magnitude + 1e-30L;
+    long double tol = sum_tolerance(magnitude, terms);
     if (!(fabsl((long double)got - want) <= tol))
         fail_once("%s[%d][%d] at n %d ix %d o %d: %.9g, want %.9Lg (tol %.3Lg)", what, i, j, n,
                   ix, o, got, want, tol);
@@ -234,6 +192,7 @@ END_TEST
 
 int main(void)
 {
+    rng_state = 2718;
     Suite *s = suite_create("small_gemm");
     TCase *tc = tcase_create("float");
     tcase_set_timeout(tc, 300);
