@@ -3,36 +3,27 @@
 #include "ins_impl.h"
 #include "vector_kernel.h"
 
-#include <stdlib.h>
-
 #define ADAM_BETA1 0.9
 #define ADAM_BETA2 0.999
 #define ADAM_EPS 1e-8
 
-/* Blocks of a fixed size, their sums added in block order: the same bits for any thread
- * count. */
-#define NORM_BLOCK 16384
+/* The sum of squares in at most NORM_BLOCKS blocks, whose size depends only on n, their
+ * sums added in block order: the same bits for any thread count. */
+#define NORM_BLOCKS 1024
 
 static double squared_norm(const ins_real *g, size_t n)
 {
-    long nb = (long)((n + NORM_BLOCK - 1) / NORM_BLOCK);
-    double part[64], *parts = nb <= 64 ? part : malloc(sizeof(double) * (size_t)nb), ss = 0;
-    if (!parts) { /* out of memory: the same sums, one thread */
-        for (long b = 0; b < nb; b++) {
-            double s = 0;
-            for (size_t i = (size_t)b * NORM_BLOCK; i < n && i < (size_t)(b + 1) * NORM_BLOCK; i++) s += (double)g[i] * g[i];
-            ss += s;
-        }
-        return ss;
-    }
+    size_t len = (n + NORM_BLOCKS - 1) / NORM_BLOCKS;
+    len = len < 16384 ? 16384 : len;
+    long nb = (long)((n + len - 1) / len);
+    double part[NORM_BLOCKS], ss = 0;
 #pragma omp parallel for schedule(static)
     for (long b = 0; b < nb; b++) {
         double s = 0;
-        for (size_t i = (size_t)b * NORM_BLOCK; i < n && i < (size_t)(b + 1) * NORM_BLOCK; i++) s += (double)g[i] * g[i];
-        parts[b] = s;
+        for (size_t i = (size_t)b * len; i < n && i < (size_t)(b + 1) * len; i++) s += (double)g[i] * g[i];
+        part[b] = s;
     }
-    for (long b = 0; b < nb; b++) ss += parts[b];
-    if (parts != part) free(parts);
+    for (long b = 0; b < nb; b++) ss += part[b];
     return ss;
 }
 

@@ -1,3 +1,4 @@
+/* bf16 operands for the products, emulated (bf16_emulation.h). */
 #include "bf16_emulation.h"
 
 #include <stdatomic.h>
