@@ -263,11 +263,11 @@ START_TEST(sincos_angles)
     enum { N = 20000 };
     float *a = malloc(sizeof(float) * N), *c = malloc(sizeof(float) * N), *s = malloc(sizeof(float) * N);
     for (int i = 0; i < N; i++) a[i] = (float)(i % 2 ? uniform(-10, 10) : uniform(-8192, 8192));
-    a[0] = 1e6f, a[1] = -8193, a[2] = 0, a[3] = NAN;
+    a[0] = 1e6f, a[1] = -8193, a[2] = 0, a[3] = NAN, a[4] = -3e7f, a[5] = 1e30f, a[6] = INFINITY;
     ins_sincos(c, s, a, N);
     for (int i = 0; i < N; i++) {
-        if (isnan(a[i])) {
-            if (!isnan(c[i]) || !isnan(s[i])) fail_once("sincos(NaN): %a %a", c[i], s[i]);
+        if (!isfinite(a[i])) {
+            if (!isnan(c[i]) || !isnan(s[i])) fail_once("sincos(%a): %a %a", a[i], c[i], s[i]);
             continue;
         }
         long double wc = cosl(a[i]), ws = sinl(a[i]);
