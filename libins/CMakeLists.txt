@@ -15,9 +15,9 @@ foreach(lib IN ITEMS ins ins64)
   target_compile_options(${lib} PRIVATE -fno-math-errno -fno-trapping-math)
 endforeach()
 # The kernels' loops: fused multiply-adds in the clones that have them (the default C11 mode
-# would not contract). Softplus clamps exp's argument so that libmvec's expf stays on its
-# vector path; GCC's PRE would move the call out of the clamp (a select between exp of the
-# constant and exp of the unclamped argument) and bring back glibc's scalar fallback.
+# would not contract). -fno-tree-pre dates from when Softplus called libmvec's expf (PRE
+# moved the call out of exp's clamp, onto glibc's scalar fallback); its exp is inline now,
+# and the flag stays so that the loops compile as they were measured.
 set_source_files_properties(narrow_linear.c PROPERTIES COMPILE_OPTIONS
                             "$<$<C_COMPILER_ID:GNU>:-ffp-contract=fast>")
 # small_gemm.c: the same, and its copies of a few floats at a block's edge kept as loops

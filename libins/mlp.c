@@ -51,15 +51,6 @@ static ins_real input_scale(const ins_mlp *m, int i)
 /* The sums below run once per call, not per row, but in a serial chain they cost as much
  * as a narrow layer's product: in vector lanes (a fixed order, whatever the threads). */
 VECTOR_KERNEL
-static double sum_squares(const ins_real *v, int n)
-{
-    double s = 0;
-#pragma omp simd reduction(+ : s)
-    for (int j = 0; j < n; j++) s += (double)v[j] * v[j];
-    return s;
-}
-
-VECTOR_KERNEL
 static double dot_double(const ins_real *a, const ins_real *b, int n)
 {
     double s = 0;
@@ -83,7 +74,7 @@ static const ins_real *layer_weights(ins_arena *ar, const ins_real *P, const ins
     ins_real *w = ins_arena_alloc(ar, (size_t)L->out * L->in);
     for (int o = 0; o < L->out; o++) {
         const ins_real *v = P + L->w + (size_t)o * L->in;
-        double s = sum_squares(v, L->in);
+        double s = dot_double(v, v, L->in);
         ins_real k = s > 0 ? (ins_real)(P[L->g + o] / sqrt(s)) : 0;
         for (int j = 0; j < L->in; j++) w[(size_t)o * L->in + j] = k * v[j];
     }
@@ -146,7 +137,7 @@ static void weight_norm_backward(ins_real *G, const ins_real *P, const ins_linea
 {
     for (int o = 0; o < L->out; o++) {
         const ins_real *v = P + L->w + (size_t)o * L->in, *d = dW + (size_t)o * L->in;
-        double s = sum_squares(v, L->in), dv = dot_double(d, v, L->in);
+        double s = dot_double(v, v, L->in), dv = dot_double(d, v, L->in);
         if (s <= 0) continue;
         double nv = sqrt(s), g = P[L->g + o], u = dv / nv; /* dL/dg = dW . v/|v| */
         G[L->g + o] += (ins_real)u;

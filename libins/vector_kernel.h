@@ -8,12 +8,9 @@
 #if defined(INS_DOUBLE)
 #define VECTOR_KERNEL
 #elif defined(__GNUC__) && !defined(__clang__)
-/* These loops are most of the time outside the big products: let the compiler call
- * glibc's vector math (libmvec) in them, with clones for AVX-512 (x86-64-v4) and AVX2 + FMA
- * (x86-64-v3) picked at load time from what the CPU reports. */
-float expf(float) __attribute__((simd("notinbranch")));
-float sinf(float) __attribute__((simd("notinbranch")));
-float cosf(float) __attribute__((simd("notinbranch")));
+/* These loops are most of the time outside the big products: clones for AVX-512
+ * (x86-64-v4) and AVX2 + FMA (x86-64-v3) picked at load time from what the CPU reports.
+ * Their exp, sin and cos are vector_math.h's inline ones, not libmvec calls. */
 #define VECTOR_KERNEL \
     __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else

@@ -3,6 +3,7 @@
 #include <check.h>
 #include <string.h>
 
+#include "ins_test.h"
 #include "testmodel.h"
 
 #define F 2
@@ -140,9 +141,5 @@ int main(void)
     tcase_add_test(tc, repeated_inits_max);
     tcase_add_test(tc, all_inits_close_to_apart);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ins_test_run_suite(s);
 }
