@@ -194,6 +194,15 @@ class Fast:
     def softplus(x, beta):
         return tf.softplus(x, beta=beta, threshold=R.SOFTPLUS_THRESHOLD)
 
+    def softplus_chain(self, layers, h):
+        """h through (wt, b) layers, Softplus with beta 1 after every one but the last (the
+        maps' beta is 1; the LBS network's is folded into its weights)."""
+        for i, (wt, b) in enumerate(layers):
+            h = torch.addmm(b, h, wt)
+            if i < len(layers) - 1:
+                h = self.softplus(h, 1.0)
+        return h
+
     def maps(self, L, e):
         """(gamma or None, t [m, 1 or 2]) of a coupling layer at its embedding e."""
         if L.get("first") is not None:
@@ -206,21 +215,9 @@ class Fast:
                     h = self.softplus(h, 1.0)
             return h[0, :, 0], h[1]
         if L["maps"] is not None:
-            h = e
-            layers = L["maps"]
-            for i, (wt, b) in enumerate(layers):
-                h = torch.addmm(b, h, wt)
-                if i < len(layers) - 1:
-                    h = self.softplus(h, 1.0)
+            h = self.softplus_chain(L["maps"], e)
             return h[:, 0], h[:, 1:]
-        res = []
-        for layers in L["per"]:
-            h = e
-            for i, (wt, b) in enumerate(layers):
-                h = torch.addmm(b, h, wt)
-                if i < len(layers) - 1:
-                    h = self.softplus(h, 1.0)
-            res.append(h)
+        res = [self.softplus_chain(layers, e) for layers in L["per"]]
         if len(res) == 2:
             return res[0][:, 0], res[1]
         return None, res[0]
@@ -264,13 +261,7 @@ class Fast:
         return y
 
     def lbs_weights(self, P, q):
-        h = q
-        layers = P["lbs"]
-        for i, (wt, b) in enumerate(layers):
-            h = torch.addmm(b, h, wt)
-            if i < len(layers) - 1:
-                h = self.softplus(h, 1.0)
-        return torch.softmax(h, dim=1)
+        return torch.softmax(self.softplus_chain(P["lbs"], q), dim=1)
 
     def lbs(self, P, q):
         """(LBS(q) [m, 3], blended rotation A [m, 3, 3], weights [m, J])."""
