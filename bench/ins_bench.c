@@ -43,7 +43,7 @@ typedef struct {
 } row;
 
 typedef struct {
-    int quick, torch, variants, repeats;
+    int quick, torch, variants, repeats, points;
     double seconds;
     const char *python;
 } bench_opts;
@@ -204,7 +204,10 @@ static row measure(ins_preset p, int threads, const bench_opts *o, const char *s
     bench_random_pose(bones[1], &r);
     ins_pose pose;
     if (ins_pose_prepare(&pose, m, &bones[0][0][0])) abort();
-    int n = p == INS_PRESET_PAPER ? 512 : 2048;
+    /* enough points that PyTorch's per-operator costs are spread thin (its training step
+       gains 1.2-1.5x from 512 -> 4096 paper and 2048 -> 8192 small, libins nothing): 8192 is
+       the small recipe's batch; the paper recipe's 60000 would take a minute a PyTorch step */
+    int n = o->points ? o->points : p == INS_PRESET_PAPER ? 4096 : 8192;
     if (o->quick) n /= 4;
     ins_real *xc = malloc(sizeof(ins_real) * 3 * n), *xd = malloc(sizeof(ins_real) * 3 * n);
     ins_real *xd_out = malloc(sizeof(ins_real) * 3 * n);
@@ -283,14 +286,15 @@ static row measure(ins_preset p, int threads, const bench_opts *o, const char *s
 /* The PyTorch reference on the inputs saved for preset p (torch_bench.py's CSV line); 0 on
  * failure. Its flop counts are C's: the same functions on the same inputs. */
 static int torch_row(row *out, const row *c, const bench_opts *o, const char *dir, ins_preset p,
-                     int threads)
+                     int threads, int processes)
 {
     char cmd[2048];
     const char *name = ins_preset_name(p);
     snprintf(cmd, sizeof cmd,
-             "%s %s/torch_bench.py %s/%s.safetensors %s/%s.f32 %d %d %g --repeats %d --check %s/%s.c.f32%s",
-             o->python, INS_BENCH_DIR, dir, name, dir, name, c->n, threads, o->seconds, o->repeats, dir, name,
-             o->variants ? " --variants 5" : "");
+             "%s %s/torch_bench.py %s/%s.safetensors %s/%s.f32 %d %d %g --repeats %d --processes %d "
+             "--check %s/%s.c.f32%s",
+             o->python, INS_BENCH_DIR, dir, name, dir, name, c->n, threads, o->seconds, o->repeats,
+             processes, dir, name, o->variants && processes == 1 ? " --variants 5" : "");
     fflush(stdout);
     FILE *f = popen(cmd, "r");
     if (!f) return 0;
@@ -322,11 +326,21 @@ static void print_row(const char *impl, ins_preset p, int t, const row *r, doubl
     fflush(stdout);
 }
 
-static void print_ratio(ins_preset p, int t, const row *c, const row *py)
+static void print_ratio(const char *what, ins_preset p, int t, const row *c, const row *py)
 {
-    printf("| C / PyTorch | %s | %d | | %.2fx | | | %.2fx | | | %.2fx | | | |\n", ins_preset_name(p), t,
+    printf("| %s | %s | %d | | %.2fx | | | %.2fx | | | %.2fx | | | |\n", what, ins_preset_name(p), t,
            c->query_pps / py->query_pps, c->repose_pps / py->repose_pps,
            c->train_pps / py->train_pps);
+}
+
+/* Per pass, the faster of two PyTorch rows. */
+static row fastest(const row *a, const row *b)
+{
+    row r = *a;
+    if (b->query_pps > r.query_pps) r.query_pps = b->query_pps;
+    if (b->repose_pps > r.repose_pps) r.repose_pps = b->repose_pps;
+    if (b->train_pps > r.train_pps) r.train_pps = b->train_pps;
+    return r;
 }
 
 static void usage(FILE *f)
@@ -334,8 +348,9 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: ins_bench [--quick] [--no-torch] [--python PATH] [--preset small|paper]...\n"
             "                 [--threads N]... [--seconds S] [--repeats R] [--torch-variants]\n"
-            "                 [--keep DIR]\n"
+            "                 [--points N] [--keep DIR]\n"
             "  --quick           a quarter of the points, 0.3 s per measurement\n"
+            "  --points N        points a pass (default 8192 small, 4096 paper; a multiple of 4)\n"
             "  --no-torch        C only\n"
             "  --python PATH     the Python with torch (default /usr/bin/python3)\n"
             "  --preset P        small or paper (repeatable; default both)\n"
@@ -356,7 +371,8 @@ int main(int argc, char **argv)
         {"python", required_argument, 0, 'p'}, {"preset", required_argument, 0, 'P'},
         {"threads", required_argument, 0, 't'}, {"seconds", required_argument, 0, 's'},
         {"repeats", required_argument, 0, 'r'}, {"torch-variants", no_argument, 0, 'v'},
-        {"keep", required_argument, 0, 'k'},   {"help", no_argument, 0, 'h'},
+        {"keep", required_argument, 0, 'k'},   {"points", required_argument, 0, 'N'},
+        {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     const char *keep = NULL;
     int ch;
@@ -393,6 +409,15 @@ int main(int argc, char **argv)
                 return 1;
             }
             break;
+        case 'N': {
+            long n = strtol(optarg, &end, 10);
+            if (*end || n < 4 || n > 1000000 || n % 4) {
+                fprintf(stderr, "ins_bench: --points '%s': a multiple of 4 from 4 to 1000000\n", optarg);
+                return 1;
+            }
+            o.points = (int)n;
+            break;
+        }
         case 'r': {
             long r = strtol(optarg, &end, 10);
             if (*end || r < 1 || r > 100) {
@@ -441,7 +466,7 @@ int main(int argc, char **argv)
     printf("| impl | preset | threads | sgemm GFLOP/s | query pts/s | GFLOP/s | %% sgemm | repose pts/s "
            "| GFLOP/s | %% sgemm | train pts/s | GFLOP/s | %% sgemm | Broyden iters | valid roots |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-    char checks[INS_PRESET_COUNT * MAX_THREADS][256];
+    char checks[2 * INS_PRESET_COUNT * MAX_THREADS][256];
     int n_checks = 0, disagree = 0;
     for (int pi = 0; pi < n_presets; pi++)
         for (int ti = 0; ti < n_threads; ti++) {
@@ -450,28 +475,42 @@ int main(int argc, char **argv)
             row r = measure(p, t, &o, (o.torch || keep) && ti == 0 ? dir : NULL);
             print_row("C (libins)", p, t, &r, sgemm[ti]);
             if (!o.torch) continue;
-            row tr;
-            if (torch_row(&tr, &r, &o, dir, p, t)) {
-                print_row("PyTorch (torch_fast)", p, t, &tr, sgemm[ti]);
-                print_ratio(p, t, &r, &tr);
+            /* PyTorch as one process of t threads and, where its threads do not scale, as t
+               processes of one thread each on parts of the points (torch_bench.py --processes) */
+            row best = {0};
+            int layouts = t > 1 && r.n % (2 * t) == 0 ? 2 : 1, got = 0;
+            for (int li = 0; li < layouts; li++) {
+                int procs = li ? t : 1, per = li ? 1 : t;
+                char impl[96], label[64];
+                snprintf(label, sizeof label, li ? "%d processes" : "%d thread%s", t, t > 1 ? "s" : "");
+                snprintf(impl, sizeof impl, "PyTorch (torch_fast, %s)", label);
+                row tr;
+                if (!torch_row(&tr, &r, &o, dir, p, per, procs)) {
+                    printf("| PyTorch | %s | %d | failed to run (%s with torch?) |\n",
+                           ins_preset_name(p), t, o.python);
+                    continue;
+                }
+                print_row(impl, p, t, &tr, sgemm[ti]);
+                char what[96];
+                snprintf(what, sizeof what, "C / PyTorch (%s)", label);
+                print_ratio(what, p, t, &r, &tr);
+                best = got++ ? fastest(&best, &tr) : tr;
                 /* float32 on both sides: a few 1e-6 is rounding; 1e-3 would be another function */
                 int agree = tr.d_logit < AGREE_ABS && tr.d_repose < AGREE_ABS &&
                             tr.d_loss < AGREE_REL && tr.d_gnorm < AGREE_REL &&
                             tr.validity_differs <= 0.01 * r.n;
                 disagree += !agree;
                 snprintf(checks[n_checks++], sizeof checks[0],
-                         "| %s | %d | %.2g | %.0f | %.2g | %.2g | %.2g | %s |", ins_preset_name(p), t,
+                         "| %s | %s | %.2g | %.0f | %.2g | %.2g | %.2g | %s |", ins_preset_name(p), label,
                          tr.d_logit, tr.validity_differs, tr.d_repose, tr.d_loss, tr.d_gnorm,
                          agree ? "yes" : "NO");
-            } else {
-                printf("| PyTorch | %s | %d | failed to run (%s with torch?) |\n",
-                       ins_preset_name(p), t, o.python);
             }
+            if (got == 2) print_ratio("**C / fastest PyTorch**", p, t, &r, &best);
         }
     if (n_checks) {
         printf("\nPyTorch's outputs against C's (query logits, points whose has-a-root differs, "
                "reposed points; first training step's loss and gradient norm before clipping):\n\n"
-               "| preset | threads | max abs logit diff | no-root differs | max abs repose diff "
+               "| preset | PyTorch | max abs logit diff | no-root differs | max abs repose diff "
                "| loss rel diff | grad norm rel diff | agree |\n|---|---|---|---|---|---|---|---|\n");
         for (int i = 0; i < n_checks; i++) printf("%s\n", checks[i]);
     }

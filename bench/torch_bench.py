@@ -2,7 +2,7 @@
 """The PyTorch reference's throughput on the same model and inputs as ins_bench.
 
 Usage: torch_bench.py MODEL.safetensors INPUTS.f32 N THREADS SECONDS [--check C.f32]
-                      [--variant NAME] [--variants ROUNDS] [--repeats R]
+                      [--variant NAME] [--variants ROUNDS] [--repeats R] [--processes P]
 
 INPUTS.f32 (written by ins_bench): little-endian float32 bones [2,J,3,4], deformed points
 [N,3] (all N for the query pass; two frames of N/2 for a training step), canonical points
@@ -12,6 +12,12 @@ reposed points [N,3], the first training step's loss and gradient norm (before A
 Prints one CSV line: query_pts_s,valid_rate,repose_pts_s,train_pts_s,mean_iters,
 max_abs_logit_diff,max_abs_repose_diff,loss_rel_diff,grad_norm_rel_diff,points_validity_differs
 (the last five nan without --check). Rates come from the fastest call (ins_bench's rule).
+--processes P (P > 1) runs the passes data-parallel, as a PyTorch user puts more cores to work
+when one process's threads do not scale: P processes of THREADS threads each, every pass's
+points split into P equal parts (each frame's for the training step), the training step's
+gradients summed across the processes (torch.distributed, gloo, through a file on this
+machine) before the clipping and Adam, as DistributedDataParallel does. A call's time is from
+a barrier before it to a barrier after it; the checks read the gathered outputs.
 --variants ROUNDS first times every variant below, their calls interleaved for ROUNDS rounds
 per pass, and prints one line per variant ("# variant: query Q repose R train T pts/s") to
 stderr.
@@ -28,14 +34,18 @@ builds them; bench/torch_fast.py says what the fast ones rearrange):
                  on the active candidates, the query 128 points at a time, equal roots
                  merged as libins merges them)
 """
+import ctypes
 import json
 import math
 import os
 import sys
+import tempfile
 import time
 
 import numpy as np
 import torch
+import torch.distributed as dist
+import torch.multiprocessing as mp
 import torch.nn.functional as tf
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -125,8 +135,8 @@ class Trainer:
     """A training step as ins_bench's: zero the gradients, the loss of two frames and its
     backward, the whole gradient's L2 norm clipped, Adam with the two learning-rate groups."""
 
-    def __init__(self, impl, ref, cfg):
-        self.impl, self.ref, self.cfg = impl, ref, cfg
+    def __init__(self, impl, ref, cfg, world=1):
+        self.impl, self.ref, self.cfg, self.world = impl, ref, cfg, world
         pin = [p for name, p in ref.p.items() if name.startswith("pin_")]
         rest = [p for name, p in ref.p.items() if not name.startswith("pin_")]
         self.params = pin + rest
@@ -138,6 +148,14 @@ class Trainer:
             p.grad = None
         loss = self.impl.loss(bones2, pts2, labels2, init)
         loss.backward()
+        if self.world > 1:  # each process had 1/world of the points: the mean of the means
+            loss = average(loss.detach().reshape(1), self.world)
+            for p in self.params:
+                if p.grad is None:
+                    p.grad = torch.zeros_like(p)
+            flat = average(torch.cat([p.grad.reshape(-1) for p in self.params]), self.world)
+            for p, g in zip(self.params, torch.split(flat, [p.numel() for p in self.params])):
+                p.grad.copy_(g.reshape(p.shape))
         norm = torch.nn.utils.clip_grad_norm_(self.params, self.cfg["clip_norm"])
         self.opt.step()
         return float(loss), float(norm)
@@ -146,20 +164,47 @@ class Trainer:
 REPEATS = 1
 
 
+def set_threads(threads):
+    """torch.set_num_threads sizes PyTorch's OpenMP pool, but Debian's PyTorch multiplies
+    through OpenBLAS's pthreads build (BLAS_INFO=generic), whose own pool is one thread a
+    core whatever that says: size both, so that a row's thread count is the threads it
+    runs (and P processes do not put P x cores threads on the cores)."""
+    torch.set_num_threads(threads)
+    os.environ["OPENBLAS_NUM_THREADS"] = str(threads)  # for the processes started from here
+    try:
+        ctypes.CDLL("libopenblas.so.0").openblas_set_num_threads(threads)
+    except (OSError, AttributeError):
+        pass  # another BLAS: PyTorch's own setting is all there is
+
+
+def average(x, world):
+    """x summed over the processes, over their number (every process gets the same)."""
+    dist.all_reduce(x)
+    return x / world
+
+
 def rate(fn, n, seconds):
     """Points per second of fn (n points a call) from its fastest call, calls repeated for
     >= seconds, REPEATS times (as ins_bench times the C passes): (per wall-clock second, per
     CPU-second of this process)."""
+    parallel = dist.is_initialized()
     fn()  # warm-up: allocator, OpenMP pool
     best, best_cpu = math.inf, math.inf
     for _ in range(REPEATS):
         t0 = time.perf_counter()
         while True:
+            if parallel:
+                dist.barrier()
             c0, p0 = time.perf_counter(), time.process_time()
             fn()
+            if parallel:
+                dist.barrier()
             t, p = time.perf_counter(), time.process_time()
             best, best_cpu = min(best, t - c0), min(best_cpu, max(p - p0, 1e-9))
-            if t - t0 >= seconds:
+            done = torch.tensor([int(t - t0 >= seconds)])
+            if parallel:  # the first process's clock decides, so that all stop together
+                dist.broadcast(done, 0)
+            if done.item():
                 break
     return n / best, n / best_cpu
 
@@ -209,18 +254,40 @@ def load(model, inputs, n):
     return arrays, cfg, bones2, xd, xc, labels
 
 
-def run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check=None):
-    """(query, valid rate, repose, train points/s, mean iterations, the checks' 5 numbers)"""
+def gather(x, world):
+    """The processes' parts of x, in process order."""
+    parts = [torch.empty_like(x) for _ in range(world)]
+    dist.all_gather(parts, x.contiguous())
+    return torch.cat(parts)
+
+
+def run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check=None, rank=0, world=1):
+    """(query, valid rate, repose, train points/s, mean iterations, the checks' 5 numbers);
+    with world > 1 this process's part of every pass, the rates those of all the parts."""
     n, J = xd.shape[0], cfg["n_bones"]
+
+    def part(x, axis=0):
+        m = x.shape[axis] // world
+        return x.narrow(axis, rank * m, m)
+
     ref = R.Reference(cfg, arrays, torch.float32)  # fresh parameters: training changes them
     impl = make(variant, ref)
-    logit, valid, iters = impl.query(bones2[0], xd)
+    xd_p, xc_p = part(xd), part(xc)
+    logit, valid, iters = impl.query(bones2[0], xd_p)
+    rep = impl.repose(bones2[0], xc_p)
+    if world > 1:
+        logit, rep = gather(logit, world), gather(rep, world)
+        valid = gather(valid.to(torch.uint8), world).bool()
+        if isinstance(iters, int):
+            total = torch.tensor([iters], dtype=torch.float64)
+            dist.all_reduce(total)
+            iters = int(total.item())
     mean_iters = iters / valid.numel() if isinstance(iters, int) else float("nan")
-    rep = impl.repose(bones2[0], xc)
     K = cfg["train_init_bones"]
     init = [k * J // K for k in range(K)]
     pts2, lab2 = xd[: 2 * (n // 2)].reshape(2, n // 2, 3), labels[: 2 * (n // 2)].reshape(2, n // 2)
-    trainer = Trainer(impl, ref, cfg)
+    pts2, lab2 = part(pts2, 1), part(lab2, 1)
+    trainer = Trainer(impl, ref, cfg, world)
     loss, gnorm = trainer.step(bones2, pts2, lab2, init)
     checks = [float("nan")] * 5
     if check is not None:
@@ -228,15 +295,40 @@ def run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check=None):
         checks = [float((logit - c_logit).abs().max()), float((rep - c_rep).abs().max()),
                   abs(loss - c_loss) / abs(c_loss), abs(gnorm - c_gnorm) / abs(c_gnorm),
                   int(((logit == R.NO_ROOT_LOGIT) != (c_logit == R.NO_ROOT_LOGIT)).sum())]
-    q_pps = rate(lambda: impl.query(bones2[0], xd), n, seconds)
-    r_pps = rate(lambda: impl.repose(bones2[0], xc), n, seconds)
+    q_pps = rate(lambda: impl.query(bones2[0], xd_p), n, seconds)
+    r_pps = rate(lambda: impl.repose(bones2[0], xc_p), n, seconds)
     t_pps = rate(lambda: trainer.step(bones2, pts2, lab2, init), 2 * (n // 2), seconds)
     return q_pps, float(valid.float().mean()), r_pps, t_pps, mean_iters, checks
 
 
+def worker(rank, world, threads, rendezvous, job, results):
+    """One of --processes P: its part of run(), the first process's result into results."""
+    set_threads(threads)
+    dist.init_process_group("gloo", init_method="file://" + rendezvous, rank=rank,
+                            world_size=world)
+    global REPEATS
+    REPEATS = job["repeats"]
+    result = run(*job["args"], rank=rank, world=world)
+    if rank == 0:
+        results.put(result)
+    dist.barrier()
+    dist.destroy_process_group()
+
+
+def run_processes(world, threads, args):
+    """run() on world processes of threads threads each."""
+    with tempfile.TemporaryDirectory() as tmp:
+        ctx = mp.get_context("spawn")
+        results = ctx.SimpleQueue()
+        job = {"args": args, "repeats": REPEATS}
+        mp.spawn(worker, args=(world, threads, os.path.join(tmp, "rendezvous"), job, results),
+                 nprocs=world)
+        return results.get()
+
+
 def main(argv):
     global REPEATS
-    args, variant, variants, check_path = [], "fast", 0, None
+    args, variant, variants, check_path, processes = [], "fast", 0, None, 1
     i = 1
     while i < len(argv):
         if argv[i] in ("-h", "--help"):
@@ -248,6 +340,8 @@ def main(argv):
             check_path, i = argv[i + 1], i + 2
         elif argv[i] == "--repeats" and i + 1 < len(argv):
             REPEATS, i = int(argv[i + 1]), i + 2
+        elif argv[i] == "--processes" and i + 1 < len(argv):
+            processes, i = int(argv[i + 1]), i + 2
         elif argv[i] == "--variants" and i + 1 < len(argv):
             variants, i = int(argv[i + 1]), i + 2
         else:
@@ -256,7 +350,7 @@ def main(argv):
     if len(args) != 5:
         sys.exit(__doc__)
     model, inputs, n, threads, seconds = args[0], args[1], int(args[2]), int(args[3]), float(args[4])
-    torch.set_num_threads(threads)
+    set_threads(threads)
     arrays, cfg, bones2, xd, xc, labels = load(model, inputs, n)
     check = None
     if check_path:
@@ -265,9 +359,15 @@ def main(argv):
             sys.exit(f"torch_bench.py: {check_path} holds {raw.size} floats, expected {4 * n + 2}")
         check = (torch.tensor(raw[:n]), torch.tensor(raw[n:4 * n].reshape(n, 3)),
                  float(raw[4 * n]), float(raw[4 * n + 1]))
+    if processes < 1 or n % (2 * processes):
+        sys.exit(f"torch_bench.py: --processes {processes}: a count that divides N/2 ({n // 2})")
     if variants:
         compare(VARIANTS, arrays, cfg, bones2, xd, xc, labels, variants)
-    result = run(variant, arrays, cfg, bones2, xd, xc, labels, seconds, check)
+    job = (variant, arrays, cfg, bones2, xd, xc, labels, seconds, check)
+    if processes > 1:
+        result = run_processes(processes, threads, job)
+    else:
+        result = run(*job)
     q, valid, rp, t, it, checks = result
     print(",".join([f"{q[0]:.1f}", f"{valid:.4f}", f"{rp[0]:.1f}", f"{t[0]:.1f}", f"{it:.3f}"]
                    + [f"{c:.3g}" for c in checks]))
