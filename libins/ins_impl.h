@@ -38,8 +38,10 @@
 
 
 /* Points per tile: the unit of parallel work. Fixed, so results do not depend on the
- * number of threads. */
-#define INS_TILE 128
+ * number of threads. 256 rather than 128: the small products pack a layer's weights once a
+ * call, which 256 rows spread over twice the work (docs/PERFORMANCE.md, "The third day":
+ * repose 4-7% and training 3-5% more points/s, the query unchanged). */
+#define INS_TILE 256
 /* Gradient accumulation slots: tile t adds into slot t % S, S = min(INS_GRAD_SLOTS, tiles),
  * each slot summed in tile order by one thread, slots summed in slot order. A slot is the
  * unit of parallel work in training: 16 of them keep two threads' ends of a step within a

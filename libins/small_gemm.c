@@ -1,5 +1,5 @@
 /* Small products C = S + A B for the float build's layers (small_gemm.h), written for the
- * shapes libins has: a tile of 128 rows (Broyden's calls up to a few thousand), widths
+ * shapes libins has: a tile of 256 rows (Broyden's calls up to a few thousand), widths
  * 3-256. OpenBLAS packs both operands on every call; here a panel of B (KC rows x NR
  * columns, 16 KB on the stack) is packed only where it is read often or strided, and A
  * only where its elements are a row apart (dw's dout^T); the micro-kernel broadcasts MR

@@ -9,7 +9,7 @@
 #include "testmodel.h"
 
 #define F 2
-#define N 300 /* three tiles a frame, the last partial */
+#define N (2 * INS_TILE + INS_TILE / 3) /* three tiles a frame, the last partial */
 #define TILES_PER_FRAME 3
 
 typedef struct {
