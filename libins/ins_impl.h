@@ -80,6 +80,8 @@ void ins_linear_forward(ins_real *out, const ins_real *in, const ins_real *w, in
 /* din[n,ix] += dout * w (if din); dw[o, :ix] += dout^T in (if dw); db += sum dout (if db). */
 void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_real *dout,
                          const ins_real *in, const ins_real *w, int ldw, int n, int ix, int o);
+/* sum[j] += m[r, j] over the n rows of m [n, cols], row by row. */
+void ins_add_column_sums(ins_real *sum, const ins_real *m, int n, int cols);
 
 void ins_softplus_forward(ins_real *out, const ins_real *pre, ins_real beta, size_t n);
 /* dpre = dout * softplus'(pre) (overwrites) */

@@ -89,9 +89,20 @@ static void linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins
     else if (dw && ix > 0)
         GEMM(CblasRowMajor, CblasTrans, CblasNoTrans, o, ix, n, 1, dout, o, in, ix, 1, dw, ldw);
     INS_PROF_LEAF_END(t0, INS_PROF_GEMM, (double)n * ix * o * ((din != NULL) + (dw != NULL)));
-    if (db)
-        for (int r = 0; r < n; r++)
-            for (int j = 0; j < o; j++) db[j] += dout[(size_t)r * o + j];
+    if (db) ins_add_column_sums(db, dout, n, o);
+}
+
+/* Row by row, in lanes across the columns: each column's sum keeps its order (the bits of
+ * the plain loop), which -O2 alone would leave scalar (its cost model vectorises no loop
+ * that needs a remainder). */
+VECTOR_KERNEL
+void ins_add_column_sums(ins_real *restrict sum, const ins_real *restrict m, int n, int cols)
+{
+    for (int r = 0; r < n; r++) {
+        const ins_real *row = m + (size_t)r * cols;
+#pragma omp simd
+        for (int j = 0; j < cols; j++) sum[j] += row[j];
+    }
 }
 
 /* The public products: the above, with the operands rounded to bf16 first when
@@ -165,15 +176,33 @@ static inline ins_real softplus_exp(ins_real bx)
     return vm_exp(t < VM_EXP_MIN ? VM_EXP_MIN : t);
 }
 
+/* Both Softplus loops run in two passes over blocks of SOFTPLUS_BLOCK elements, exp first,
+ * then the rest: one pass's dependency chain (exp, then log1p, then the blend: about 90
+ * cycles an 8-lane vector) is longer than the out-of-order window can overlap across
+ * iterations, so the loop ran at its latency; each half's chain overlaps well (Softplus
+ * forward 1.02 -> 0.76 ns an element, one thread, the same bits). */
+#define SOFTPLUS_BLOCK 256
+
+static inline size_t block_len(size_t n, size_t s)
+{
+    return n - s < SOFTPLUS_BLOCK ? n - s : SOFTPLUS_BLOCK;
+}
+
 VECTOR_KERNEL
 void ins_softplus_forward(ins_real *out, const ins_real *pre, ins_real beta, size_t n)
 {
-    ins_real inv_beta = 1 / beta;
+    ins_real inv_beta = 1 / beta, e[SOFTPLUS_BLOCK];
+    for (size_t s = 0; s < n; s += SOFTPLUS_BLOCK) {
+        size_t m = block_len(n, s);
+        const ins_real *p = pre + s;
 #pragma omp simd
-    for (size_t i = 0; i < n; i++) {
-        ins_real x = pre[i], bx = beta * x;
-        ins_real soft = (x > 0 ? x : 0) + softplus_log1p(softplus_exp(bx)) * inv_beta;
-        out[i] = bx > SOFTPLUS_THRESHOLD ? x : soft;
+        for (size_t i = 0; i < m; i++) e[i] = softplus_exp(beta * p[i]);
+#pragma omp simd
+        for (size_t i = 0; i < m; i++) {
+            ins_real x = p[i], bx = beta * x;
+            ins_real soft = (x > 0 ? x : 0) + softplus_log1p(e[i]) * inv_beta;
+            out[s + i] = bx > SOFTPLUS_THRESHOLD ? x : soft;
+        }
     }
 }
 
@@ -182,11 +211,18 @@ VECTOR_KERNEL
 void ins_softplus_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre,
                            ins_real beta, size_t n)
 {
+    ins_real e[SOFTPLUS_BLOCK];
+    for (size_t s = 0; s < n; s += SOFTPLUS_BLOCK) {
+        size_t m = block_len(n, s);
+        const ins_real *p = pre + s;
 #pragma omp simd
-    for (size_t i = 0; i < n; i++) {
-        ins_real bx = beta * pre[i], e = softplus_exp(bx);
-        ins_real s = bx > SOFTPLUS_THRESHOLD ? 1 : (bx >= 0 ? 1 : e) / (1 + e);
-        dpre[i] = dout[i] * s;
+        for (size_t i = 0; i < m; i++) e[i] = softplus_exp(beta * p[i]);
+#pragma omp simd
+        for (size_t i = 0; i < m; i++) {
+            ins_real bx = beta * p[i];
+            ins_real sg = bx > SOFTPLUS_THRESHOLD ? 1 : (bx >= 0 ? 1 : e[i]) / (1 + e[i]);
+            dpre[s + i] = dout[s + i] * sg;
+        }
     }
 }
 

@@ -131,6 +131,28 @@ const ins_real *ins_mlp_forward(ins_mlp_acts *acts, ins_arena *ar, const ins_rea
     return x;
 }
 
+/* The per-call vector's columns of a layer (its weights wc, rows ld apart): their weight
+ * gradient dwc (or NULL) and the vector's gradient dcond (or NULL) from dpre's column sums.
+ * In lanes across the vector, each element's operations those of the plain loop. */
+VECTOR_KERNEL
+static void cond_columns_backward(ins_real *dwc, ins_real *dcond, const ins_real *wc,
+                                  const ins_real *colsum, const ins_real *cond, ins_real sc,
+                                  int out, int ld, int cond_dim)
+{
+    for (int o = 0; o < out; o++) {
+        const ins_real *w = wc + (size_t)o * ld;
+        ins_real *dw = dwc ? dwc + (size_t)o * ld : NULL;
+        if (dw) {
+#pragma omp simd
+            for (int j = 0; j < cond_dim; j++) dw[j] += sc * colsum[o] * cond[j];
+        }
+        if (dcond) {
+#pragma omp simd
+            for (int j = 0; j < cond_dim; j++) dcond[j] += sc * w[j] * colsum[o];
+        }
+    }
+}
+
 /* dW (the effective weight's gradient) into the gradients of v and g. */
 static void weight_norm_backward(ins_real *G, const ins_real *P, const ins_linear *L,
                                  const ins_real *dW)
@@ -174,16 +196,10 @@ void ins_mlp_backward(ins_real *din, ins_real *G, ins_real *dcond, const ins_rea
         ins_linear_backward(dx, dW, G ? G + L->b : NULL, dpre, acts->in[i], W, L->in, n, ix, L->out);
         if (i == m->cond_layer && m->cond_dim > 0 && (G || dcond)) {
             /* the per-call vector's columns see the column sums of dpre */
-            ins_real *colsum = ins_arena_zalloc(ar, L->out), sc = input_scale(m, i);
-            for (int r = 0; r < n; r++)
-                for (int o = 0; o < L->out; o++) colsum[o] += dpre[(size_t)r * L->out + o];
-            for (int o = 0; o < L->out; o++) {
-                const ins_real *w = W + (size_t)o * L->in + ix;
-                for (int j = 0; j < m->cond_dim; j++) {
-                    if (dW) dW[(size_t)o * L->in + ix + j] += sc * colsum[o] * cond[j];
-                    if (dcond) dcond[j] += sc * w[j] * colsum[o];
-                }
-            }
+            ins_real *colsum = ins_arena_zalloc(ar, L->out);
+            ins_add_column_sums(colsum, dpre, n, L->out);
+            cond_columns_backward(dW ? dW + ix : NULL, dcond, W + ix, colsum, cond,
+                                  input_scale(m, i), L->out, L->in, m->cond_dim);
         }
         if (G && L->wn) weight_norm_backward(G, P, L, dW);
         if (skip) { /* split the concatenated input's gradient */
