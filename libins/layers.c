@@ -168,20 +168,30 @@ static inline ins_real softplus_log1p(ins_real e)
 }
 #endif
 
-/* exp(-|bx|) in [exp(VM_EXP_MIN), 1]; a NaN stays NaN. The clamp keeps vm_exp in its
- * range (and its value a normal float). */
-static inline ins_real softplus_exp(ins_real bx)
-{
-    ins_real t = -r_fabs(bx);
-    return vm_exp(t < VM_EXP_MIN ? VM_EXP_MIN : t);
-}
-
-/* Both Softplus loops run in two passes over blocks of SOFTPLUS_BLOCK elements, exp first,
- * then the rest: one pass's dependency chain (exp, then log1p, then the blend: about 90
- * cycles an 8-lane vector) is longer than the out-of-order window can overlap across
- * iterations, so the loop ran at its latency; each half's chain overlaps well (Softplus
- * forward 1.02 -> 0.76 ns an element, one thread, the same bits). */
+/* Both Softplus loops run in three passes over blocks of SOFTPLUS_BLOCK elements: exp's
+ * reduction, exp's polynomial, then the rest. One pass's dependency chain (exp, log1p, the
+ * blend: about 90 cycles an 8-lane vector) is longer than the out-of-order window can
+ * overlap across iterations, so the loop ran at its latency; each third's chain overlaps
+ * well. The same operations, so the same bits; Softplus forward 1.02 -> 0.66 ns an element
+ * on one thread (two passes: 0.76; four: no better). */
 #define SOFTPLUS_BLOCK 256
+
+/* e[i] = exp(-|beta p[i]|) in [exp(VM_EXP_MIN), 1]; a NaN stays NaN. The clamp keeps
+ * vm_exp in its range (and its value a normal float). */
+static inline __attribute__((always_inline)) void softplus_exp(ins_real *restrict e,
+                                                               ins_real *restrict r,
+                                                               ins_real *restrict s,
+                                                               const ins_real *p,
+                                                               ins_real beta, size_t m)
+{
+#pragma omp simd
+    for (size_t i = 0; i < m; i++) {
+        ins_real t = -r_fabs(beta * p[i]);
+        vm_exp_reduce(t < VM_EXP_MIN ? VM_EXP_MIN : t, &r[i], &s[i]);
+    }
+#pragma omp simd
+    for (size_t i = 0; i < m; i++) e[i] = vm_exp_finish(r[i], s[i]);
+}
 
 static inline size_t block_len(size_t n, size_t s)
 {
@@ -191,12 +201,11 @@ static inline size_t block_len(size_t n, size_t s)
 VECTOR_KERNEL
 void ins_softplus_forward(ins_real *out, const ins_real *pre, ins_real beta, size_t n)
 {
-    ins_real inv_beta = 1 / beta, e[SOFTPLUS_BLOCK];
+    ins_real inv_beta = 1 / beta, e[SOFTPLUS_BLOCK], r[SOFTPLUS_BLOCK], sc[SOFTPLUS_BLOCK];
     for (size_t s = 0; s < n; s += SOFTPLUS_BLOCK) {
         size_t m = block_len(n, s);
         const ins_real *p = pre + s;
-#pragma omp simd
-        for (size_t i = 0; i < m; i++) e[i] = softplus_exp(beta * p[i]);
+        softplus_exp(e, r, sc, p, beta, m);
 #pragma omp simd
         for (size_t i = 0; i < m; i++) {
             ins_real x = p[i], bx = beta * x;
@@ -211,12 +220,11 @@ VECTOR_KERNEL
 void ins_softplus_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre,
                            ins_real beta, size_t n)
 {
-    ins_real e[SOFTPLUS_BLOCK];
+    ins_real e[SOFTPLUS_BLOCK], r[SOFTPLUS_BLOCK], sc[SOFTPLUS_BLOCK];
     for (size_t s = 0; s < n; s += SOFTPLUS_BLOCK) {
         size_t m = block_len(n, s);
         const ins_real *p = pre + s;
-#pragma omp simd
-        for (size_t i = 0; i < m; i++) e[i] = softplus_exp(beta * p[i]);
+        softplus_exp(e, r, sc, p, beta, m);
 #pragma omp simd
         for (size_t i = 0; i < m; i++) {
             ins_real bx = beta * p[i];

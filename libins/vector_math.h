@@ -12,6 +12,8 @@
 #ifdef INS_DOUBLE
 #define VM_EXP_MIN (-708)
 static inline double vm_exp(double x) { return exp(x); }
+static inline void vm_exp_reduce(double x, double *r, double *s) { *r = x, *s = 1; }
+static inline double vm_exp_finish(double r, double s) { return exp(r) * s; }
 static inline double vm_sin(double x) { return sin(x); }
 static inline double vm_cos(double x) { return cos(x); }
 /* libm reduces any argument itself */
@@ -43,15 +45,20 @@ static inline uint32_t vm_to_bits(float f)
 #define VM_EXP_MIN (-87)
 
 /* exp(x) for x in [-87, 88], within 1 ulp (test_kernels): x = n ln2 + r with |r| <= ln2/2
- * (ln2 in two parts, so n ln2 is exact), e^r by Cephes' degree-7 polynomial, 2^n built in
- * the exponent bits. */
-static inline float vm_exp(float x)
+ * (ln2 in two parts, so n ln2 is exact) and s = 2^n built in the exponent bits (reduce),
+ * then e^r by Cephes' degree-7 polynomial, times s (finish). */
+static inline void vm_exp_reduce(float x, float *r, float *s)
 {
     float t = x * 1.44269504088896341f + VM_ROUNDER;
     float n = t - VM_ROUNDER;
     int32_t k = VM_ROUNDED_INT(t);
-    float r = x - n * 0.693359375f;
-    r = r - n * -2.12194440e-4f;
+    float q = x - n * 0.693359375f;
+    *r = q - n * -2.12194440e-4f;
+    *s = vm_from_bits((uint32_t)(k + 127) << 23);
+}
+
+static inline float vm_exp_finish(float r, float s)
+{
     float p = 1.9875691500e-4f;
     p = p * r + 1.3981999507e-3f;
     p = p * r + 8.3334519073e-3f;
@@ -59,7 +66,16 @@ static inline float vm_exp(float x)
     p = p * r + 1.6666665459e-1f;
     p = p * r + 5.0000001201e-1f;
     float e = (p * r * r + r) + 1.0f;
-    return e * vm_from_bits((uint32_t)(k + 127) << 23);
+    return e * s;
+}
+
+/* The two halves are separate so that a loop can run them as passes of their own: a
+ * chain this long (and longer, with what follows it) overlaps badly across iterations. */
+static inline float vm_exp(float x)
+{
+    float r, s;
+    vm_exp_reduce(x, &r, &s);
+    return vm_exp_finish(r, s);
 }
 
 /* sin(r) for |r| <= pi/2: r + r^3 q(r^2), q of degree 3 fitted to sin's relative error
