@@ -3,7 +3,10 @@
  * step, for presets and thread counts, each pass's GFLOP/s as a fraction of the same run's
  * sgemm rate at that thread count, and the PyTorch reference (bench/torch_bench.py, the
  * fast variant of bench/torch_fast.py) on the same checkpoint and inputs, with the C/PyTorch
- * ratio per pass and the largest differences between their outputs. The header says what
+ * ratio per pass and the largest differences between their outputs. At T > 1 threads
+ * PyTorch runs twice, as one process of T threads and as T processes of one thread on
+ * parts of the points (its threads do not scale on these layers; processes do), and the
+ * ratio to the faster of the two is the one to read. The header says what
  * the CPU reports at run time, OpenBLAS's build and the load average. */
 #define _DEFAULT_SOURCE /* getloadavg */
 #include <cblas.h>
