@@ -470,7 +470,7 @@ int main(int argc, char **argv)
            "| GFLOP/s | %% sgemm | train pts/s | GFLOP/s | %% sgemm | Broyden iters | valid roots |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     char checks[2 * INS_PRESET_COUNT * MAX_THREADS][256];
-    int n_checks = 0, disagree = 0;
+    int n_checks = 0, disagree = 0, failed = 0;
     for (int pi = 0; pi < n_presets; pi++)
         for (int ti = 0; ti < n_threads; ti++) {
             ins_preset p = (ins_preset)presets[pi];
@@ -489,8 +489,9 @@ int main(int argc, char **argv)
                 snprintf(impl, sizeof impl, "PyTorch (torch_fast, %s)", label);
                 row tr;
                 if (!torch_row(&tr, &r, &o, dir, p, per, procs)) {
-                    printf("| PyTorch | %s | %d | failed to run (%s with torch?) |\n",
+                    printf("| PyTorch (%s) | %s | %d | failed to run (%s with torch?) |\n", label,
                            ins_preset_name(p), t, o.python);
+                    failed++;
                     continue;
                 }
                 print_row(impl, p, t, &tr, sgemm[ti]);
@@ -522,10 +523,11 @@ int main(int argc, char **argv)
     if (disagree)
         fprintf(stderr, "ins_bench: PyTorch's outputs differ from C's beyond %g (absolute) or %g "
                         "(relative) in %d rows\n", AGREE_ABS, AGREE_REL, disagree);
+    if (failed) fprintf(stderr, "ins_bench: the PyTorch reference failed to run in %d rows\n", failed);
     if (o.torch && !keep) {
         char cmd[600];
         snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
         if (system(cmd) != 0) fprintf(stderr, "ins_bench: could not remove %s\n", dir);
     }
-    return disagree ? 1 : 0;
+    return disagree || failed ? 1 : 0;
 }

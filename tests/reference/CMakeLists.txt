@@ -29,3 +29,13 @@ add_test(NAME reference_pytorch
                  $<TARGET_FILE:reference_dump_query> ${ins_reference_python}
                  ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(reference_pytorch PROPERTIES TIMEOUT 600)
+
+# The bench's PyTorch reference against C on the bench's own model: ins_bench exits 1 when
+# a PyTorch row fails to run or its outputs (query logits, reposed points, the first
+# training step's loss and gradient norm) part from C's, in both of its 2-core layouts
+# (one process of 2 threads; 2 processes of one, whose gradients are summed over
+# torch.distributed).
+add_test(NAME bench_reference_agrees
+         COMMAND $<TARGET_FILE:ins_bench> --quick --preset small --threads 2 --seconds 0.05
+                 --python ${ins_reference_python})
+set_tests_properties(bench_reference_agrees PROPERTIES TIMEOUT 600)
