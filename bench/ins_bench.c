@@ -211,7 +211,7 @@ static row measure(ins_preset p, int threads, const bench_opts *o, const char *s
        gains 1.2-1.5x from 512 -> 4096 paper and 2048 -> 8192 small, libins nothing): 8192 is
        the small recipe's batch; the paper recipe's 60000 would take a minute a PyTorch step */
     int n = o->points ? o->points : p == INS_PRESET_PAPER ? 4096 : 8192;
-    if (o->quick) n /= 4;
+    if (o->quick && !o->points) n /= 4;
     ins_real *xc = malloc(sizeof(ins_real) * 3 * n), *xd = malloc(sizeof(ins_real) * 3 * n);
     ins_real *xd_out = malloc(sizeof(ins_real) * 3 * n);
     ins_real *logit = malloc(sizeof(ins_real) * n), *labels = malloc(sizeof(ins_real) * n);
@@ -352,7 +352,7 @@ static void usage(FILE *f)
             "usage: ins_bench [--quick] [--no-torch] [--python PATH] [--preset small|paper]...\n"
             "                 [--threads N]... [--seconds S] [--repeats R] [--torch-variants]\n"
             "                 [--points N] [--keep DIR]\n"
-            "  --quick           a quarter of the points, 0.3 s per measurement\n"
+            "  --quick           a quarter of the points (unless --points), 0.3 s per measurement\n"
             "  --points N        points a pass (default 8192 small, 4096 paper; a multiple of 4)\n"
             "  --no-torch        C only\n"
             "  --python PATH     the Python with torch (default /usr/bin/python3)\n"
