@@ -9,6 +9,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -52,6 +53,22 @@ static void fail_once(const char *fmt, ...)
 static void assert_no_failures(void)
 {
     ck_assert_msg(failures == 0, "%ld mismatches, the first: %s", failures, first_failure);
+}
+
+/* The reference of one element of a product: start + the sum over t < terms of
+ * a[t * as] b[t * bs] in long double, each operand through `round` first where it is given;
+ * *magnitude is the sum of the terms' magnitudes, the start's included (sum_tolerance's). */
+static long double ref_dot(long double start, const float *a, ptrdiff_t as, const float *b,
+                           ptrdiff_t bs, int terms, float (*round)(float), long double *magnitude)
+{
+    long double s = start, m = fabsl(start);
+    for (int t = 0; t < terms; t++) {
+        float x = a[t * as], y = b[t * bs];
+        long double p = round ? (long double)round(x) * round(y) : (long double)x * y;
+        s += p, m += fabsl(p);
+    }
+    *magnitude = m;
+    return s;
 }
 
 /* What float sums of `terms` products can lose: (terms + 2) roundings of the sum of the

@@ -43,37 +43,28 @@ static void check_linear_shape(int n, int ix, int o, int ldw)
     ins_linear_forward(out, in, w, ldw, b, n, ix, o);
     ins_linear_backward(din, dw, db, dout, in, w, ldw, n, ix, o);
 
+    long double s, m;
     for (int r = 0; r < n; r++)
         for (int j = 0; j < o; j++) {
-            long double s = b[j], m = fabsl((long double)b[j]);
-            for (int k = 0; k < ix; k++) {
-                long double p = (long double)in[r * ix + k] * w[j * ldw + k];
-                s += p, m += fabsl(p);
-            }
+            s = ref_dot(b[j], in + r * ix, 1, w + j * ldw, 1, ix, NULL, &m);
             check_sum(out[r * o + j], s, m, ix, "out", r * o + j);
         }
     for (int r = 0; r < n; r++)
         for (int k = 0; k < ix; k++) {
-            long double s = din0[r * ix + k], m = fabsl(s);
-            for (int j = 0; j < o; j++) {
-                long double p = (long double)dout[r * o + j] * w[j * ldw + k];
-                s += p, m += fabsl(p);
-            }
+            s = ref_dot(din0[r * ix + k], dout + r * o, 1, w + k, ldw, o, NULL, &m);
             check_sum(din[r * ix + k], s, m, o, "din", r * ix + k);
         }
     for (int j = 0; j < o; j++) {
         for (int k = 0; k < ldw; k++) {
-            long double s = dw0[j * ldw + k], m = fabsl(s);
-            for (int r = 0; k < ix && r < n; r++) {
-                long double p = (long double)dout[r * o + j] * in[r * ix + k];
-                s += p, m += fabsl(p);
-            }
             if (k >= ix) { /* the columns past ix (a per-call vector's) are not the product's */
                 if (dw[j * ldw + k] != dw0[j * ldw + k])
                     fail_once("dw[%d] past ix changed", j * ldw + k);
-            } else check_sum(dw[j * ldw + k], s, m, n, "dw", j * ldw + k);
+                continue;
+            }
+            s = ref_dot(dw0[j * ldw + k], dout + j, o, in + k, ix, n, NULL, &m);
+            check_sum(dw[j * ldw + k], s, m, n, "dw", j * ldw + k);
         }
-        long double s = db0[j], m = fabsl(s);
+        s = db0[j], m = fabsl(s);
         for (int r = 0; r < n; r++) s += dout[r * o + j], m += fabsl((long double)dout[r * o + j]);
         check_sum(db[j], s, m, n, "db", j);
     }
@@ -336,35 +327,24 @@ START_TEST(bf16_emulated_products)
     ins_linear_backward(din, dw, db, dout, in, w, LDW, N, IX, O);
     ins_bf16_emulation_force(0);
     int differs = 0;
+    long double s, m;
     for (int r = 0; r < N; r++)
         for (int j = 0; j < O; j++) {
-            long double s = b[j], m = fabsl((long double)b[j]);
-            for (int k = 0; k < IX; k++) {
-                long double p = (long double)bf16(in[r * IX + k]) * bf16(w[j * LDW + k]);
-                s += p, m += fabsl(p);
-            }
+            s = ref_dot(b[j], in + r * IX, 1, w + j * LDW, 1, IX, bf16, &m);
             check_sum(out[r * O + j], s, m, IX, "bf16 out", r * O + j);
             differs += fabsf(out[r * O + j] - ref_out[r * O + j]) > 1e-4f;
         }
     for (int r = 0; r < N; r++)
         for (int k = 0; k < IX; k++) {
-            long double s = 0, m = 0;
-            for (int j = 0; j < O; j++) {
-                long double p = (long double)bf16(dout[r * O + j]) * bf16(w[j * LDW + k]);
-                s += p, m += fabsl(p);
-            }
+            s = ref_dot(0, dout + r * O, 1, w + k, LDW, O, bf16, &m);
             check_sum(din[r * IX + k], s, m, O, "bf16 din", r * IX + k);
         }
     for (int j = 0; j < O; j++) {
         for (int k = 0; k < IX; k++) {
-            long double s = 0, m = 0;
-            for (int r = 0; r < N; r++) {
-                long double p = (long double)bf16(dout[r * O + j]) * bf16(in[r * IX + k]);
-                s += p, m += fabsl(p);
-            }
+            s = ref_dot(0, dout + j, O, in + k, IX, N, bf16, &m);
             check_sum(dw[j * LDW + k], s, m, N, "bf16 dw", j * LDW + k);
         }
-        long double s = 0, m = 0;
+        s = 0, m = 0;
         for (int r = 0; r < N; r++) s += dout[r * O + j], m += fabsl((long double)dout[r * O + j]);
         check_sum(db[j], s, m, N, "bf16 db", j);
     }

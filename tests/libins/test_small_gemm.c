@@ -48,22 +48,16 @@ static void check_shape(int n, int ix, int o, int ldw, int with_bias)
     ins_small_gemm_backward_in(din, dout, w, ldw, n, ix, o);
     ins_small_gemm_backward_w(dw, dout, in, ldw, n, ix, o);
 
+    long double s, m;
     for (int r = 0; r < n; r++)
         for (int j = 0; j < o; j++) {
-            long double s = bias ? bias[j] : 0, m = fabsl(s);
-            for (int k = 0; k < ix; k++) {
-                long double p = (long double)in[(size_t)r * ix + k] * w[(size_t)j * ldw + k];
-                s += p, m += fabsl(p);
-            }
+            s = ref_dot(bias ? bias[j] : 0, in + (size_t)r * ix, 1, w + (size_t)j * ldw, 1, ix,
+                        NULL, &m);
             check_sum(out[(size_t)r * o + j], s, m, ix, "out", n, ix, o, r, j);
         }
     for (int r = 0; r < n; r++)
         for (int k = 0; k < ix; k++) {
-            long double s = din0[(size_t)r * ix + k], m = fabsl(s);
-            for (int j = 0; j < o; j++) {
-                long double p = (long double)dout[(size_t)r * o + j] * w[(size_t)j * ldw + k];
-                s += p, m += fabsl(p);
-            }
+            s = ref_dot(din0[(size_t)r * ix + k], dout + (size_t)r * o, 1, w + k, ldw, o, NULL, &m);
             check_sum(din[(size_t)r * ix + k], s, m, o, "din", n, ix, o, r, k);
         }
     for (int j = 0; j < o; j++)
@@ -73,11 +67,7 @@ static void check_shape(int n, int ix, int o, int ldw, int with_bias)
                 if (dw[at] != dw0[at]) fail_once("dw[%d][%d] past ix %d changed", j, k, ix);
                 continue;
             }
-            long double s = dw0[at], m = fabsl(s);
-            for (int r = 0; r < n; r++) {
-                long double p = (long double)dout[(size_t)r * o + j] * in[(size_t)r * ix + k];
-                s += p, m += fabsl(p);
-            }
+            s = ref_dot(dw0[at], dout + j, o, in + k, ix, n, NULL, &m);
             check_sum(dw[at], s, m, n, "dw", n, ix, o, j, k);
         }
     free(in), free(w), free(bias), free(out), free(dout), free(din), free(dw);
@@ -97,7 +87,8 @@ START_TEST(random_shapes)
 END_TEST
 
 /* Every width 1-33 on both sides (each column and row position of a block and its edge),
- * rows 1-13 and a tile's 128 and 130. */
+ * rows 1-13, and 128 and 130 (either side of DIRECT_ROWS, where the weights stop being read
+ * in place). */
 START_TEST(block_edges)
 {
     static const int rows[] = {1, 2, 5, 6, 7, 11, 12, 13, 128, 130};
