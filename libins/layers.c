@@ -131,7 +131,7 @@ void ins_linear_backward(ins_real *din, ins_real *dw, ins_real *db, const ins_re
         const ins_real *w16 = ins_bf16_rounded(w, o, ix, ldw, &c);
         linear_backward(din, dw, NULL, d16, in16, w16, ldw, n, ix, o);
         free(a), free(b), free(c);
-        linear_backward(NULL, NULL, db, dout, in, w, ldw, n, ix, o);
+        if (db) ins_add_column_sums(db, dout, n, o);
         return;
     }
     linear_backward(din, dw, db, dout, in, w, ldw, n, ix, o);
@@ -244,11 +244,11 @@ void ins_sine_forward(ins_real *out, const ins_real *pre, ins_real omega, size_t
     for (size_t i = 0; i < n; i++) {
         ins_real x = omega * pre[i];
         out[i] = vm_sin(x);
-        wide |= !(r_fabs(x) <= VM_TRIG_MAX);
+        wide |= vm_trig_wide(x);
     }
     if (wide)
         for (size_t i = 0; i < n; i++)
-            if (!(r_fabs(omega * pre[i]) <= VM_TRIG_MAX)) out[i] = r_sin(omega * pre[i]);
+            if (vm_trig_wide(omega * pre[i])) out[i] = r_sin(omega * pre[i]);
 }
 
 VECTOR_KERNEL
@@ -260,11 +260,11 @@ void ins_sine_backward(ins_real *dpre, const ins_real *dout, const ins_real *pre
     for (size_t i = 0; i < n; i++) {
         ins_real x = omega * pre[i];
         dpre[i] = dout[i] * omega * vm_cos(x);
-        wide |= !(r_fabs(x) <= VM_TRIG_MAX);
+        wide |= vm_trig_wide(x);
     }
     if (wide)
         for (size_t i = 0; i < n; i++)
-            if (!(r_fabs(omega * pre[i]) <= VM_TRIG_MAX))
+            if (vm_trig_wide(omega * pre[i]))
                 dpre[i] = dout[i] * omega * r_cos(omega * pre[i]);
 }
 
@@ -276,11 +276,11 @@ void ins_sincos(ins_real *c, ins_real *s, const ins_real *a, size_t n)
     for (size_t i = 0; i < n; i++) {
         c[i] = vm_cos(a[i]);
         s[i] = vm_sin(a[i]);
-        wide |= !(r_fabs(a[i]) <= VM_TRIG_MAX);
+        wide |= vm_trig_wide(a[i]);
     }
     if (wide)
         for (size_t i = 0; i < n; i++)
-            if (!(r_fabs(a[i]) <= VM_TRIG_MAX)) c[i] = r_cos(a[i]), s[i] = r_sin(a[i]);
+            if (vm_trig_wide(a[i])) c[i] = r_cos(a[i]), s[i] = r_sin(a[i]);
 }
 
 /* exp's argument is clamped at VM_EXP_MIN: a weight below exp(-87) of the largest is 1e-38

@@ -18,6 +18,7 @@ static inline double vm_sin(double x) { return sin(x); }
 static inline double vm_cos(double x) { return cos(x); }
 /* libm reduces any argument itself */
 #define VM_TRIG_MAX INFINITY
+static inline int vm_trig_wide(double x) { return !(fabs(x) <= VM_TRIG_MAX); }
 #else
 #include <stdint.h>
 #include <string.h>
@@ -96,6 +97,12 @@ static inline float vm_sin_reduced(float r)
  * arguments (far beyond what a trained SIREN layer produces) are the caller's to redo with
  * libm. */
 #define VM_TRIG_MAX 8192.0f
+
+/* Whether x is past what the vector reduction takes (or NaN): the caller's to redo. */
+static inline int vm_trig_wide(float x)
+{
+    return !(fabsf(x) <= VM_TRIG_MAX);
+}
 #define VM_PI_1 3.140625f
 #define VM_PI_2 9.67502593994140625e-4f
 #define VM_PI_3 1.509957990978376432e-7f
