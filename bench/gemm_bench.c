@@ -12,8 +12,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
+#include "bench_machine.h"
+#include "ins_impl.h" /* INS_TILE */
 #include "small_gemm.h"
 
 static const char *usage =
@@ -30,24 +31,25 @@ typedef struct {
     int n, ix, o, ldw;
 } shape;
 
-/* n rows, ix inputs, o outputs, the weights' row length (the inputs and a per-call vector) */
+/* n rows (a tile's, INS_TILE, or a Broyden call's candidates), ix inputs, o outputs, the
+ * weights' row length (the inputs and a per-call vector) */
 static const shape shapes[] = {
-    {"paper PIN map, first layer", 128, 120, 50, 240},
-    {"paper PIN map, hidden", 128, 50, 50, 50},
-    {"paper LBS first", 128, 3, 128, 3},
-    {"paper LBS hidden", 128, 128, 128, 128},
-    {"paper LBS last", 128, 128, 24, 128},
+    {"paper PIN map, first layer", INS_TILE, 120, 50, 240},
+    {"paper PIN map, hidden", INS_TILE, 50, 50, 50},
+    {"paper LBS first", INS_TILE, 3, 128, 3},
+    {"paper LBS hidden", INS_TILE, 128, 128, 128},
+    {"paper LBS last", INS_TILE, 128, 24, 128},
     {"paper LBS hidden, Broyden", 1024, 128, 128, 128},
     {"paper LBS hidden, Broyden", 3000, 128, 128, 128},
-    {"paper occupancy first", 128, 3, 256, 3},
-    {"paper occupancy hidden", 128, 256, 256, 256},
+    {"paper occupancy first", INS_TILE, 3, 256, 3},
+    {"paper occupancy hidden", INS_TILE, 256, 256, 256},
     {"paper bone encoder", 24, 120, 256, 120},
-    {"small PIN map", 128, 32, 32, 64},
-    {"small LBS first", 128, 3, 64, 3},
-    {"small LBS hidden", 128, 64, 64, 64},
-    {"small LBS last", 128, 64, 24, 64},
+    {"small PIN map", INS_TILE, 32, 32, 64},
+    {"small LBS first", INS_TILE, 3, 64, 3},
+    {"small LBS hidden", INS_TILE, 64, 64, 64},
+    {"small LBS last", INS_TILE, 64, 24, 64},
     {"small LBS hidden, Broyden", 645, 64, 64, 64},
-    {"small occupancy hidden", 128, 128, 128, 128},
+    {"small occupancy hidden", INS_TILE, 128, 128, 128},
     {"odd widths", 130, 77, 45, 81},
     {"rows below a block", 5, 64, 64, 64},
     {"larger than libins's", 512, 512, 512, 512},
@@ -56,13 +58,6 @@ static const shape shapes[] = {
 enum { FORWARD, BACKWARD_IN, BACKWARD_W, PRODUCTS };
 static const char *product_names[PRODUCTS] = {"out = b + in w^T", "din += dout w",
                                               "dw += dout^T in"};
-
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 static float *random_array(size_t len, unsigned *seed)
 {
@@ -120,10 +115,10 @@ static size_t output_len(const shape *s, int product)
 /* Calls of `run` that take at least 20 us, found once. */
 static int batch_calls(void (*run)(const operands *, int), const operands *p, int product)
 {
-    double t0 = now();
+    double t0 = bench_now();
     int calls = 0;
     do run(p, product), calls++;
-    while (now() - t0 < 20e-6);
+    while (bench_now() - t0 < 20e-6);
     return calls;
 }
 
@@ -133,9 +128,9 @@ static double time_batch(void (*run)(const operands *, int), const operands *p, 
                          int calls)
 {
     memset(p->c, 0, sizeof(float) * output_len(p->s, product));
-    double t = now();
+    double t = bench_now();
     for (int i = 0; i < calls; i++) run(p, product);
-    return 1e9 * (now() - t) / calls;
+    return 1e9 * (bench_now() - t) / calls;
 }
 
 /* A quarter of a second of products first, so that the first row is not timed while the
@@ -150,7 +145,7 @@ static void warm_up(void)
         exit(1);
     }
     operands p = {&s, a, b, a, b, c};
-    for (double t0 = now(); now() - t0 < 0.25;)
+    for (double t0 = bench_now(); bench_now() - t0 < 0.25;)
         run_blas(&p, BACKWARD_IN), run_small(&p, BACKWARD_IN);
     free(a), free(b), free(c);
 }

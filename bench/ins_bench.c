@@ -29,13 +29,6 @@
 #define AGREE_ABS 1e-3 /* logits, reposed points: largest absolute difference */
 #define AGREE_REL 1e-3 /* loss, gradient norm: relative difference */
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
 typedef struct {
     double query_pps, iters, valid_rate, repose_pps, train_pps;
     /* floating-point operations per point of each pass (libins's GEMM counter) */
@@ -178,11 +171,11 @@ static double counted_flops(void)
     do {                                                                                     \
         double best_ = 1e30;                                                                 \
         for (int rep_ = 0; rep_ < (repeats); rep_++) {                                       \
-            double t0_ = now(), t_;                                                          \
+            double t0_ = bench_now(), t_;                                                \
             do {                                                                             \
-                double c_ = now();                                                           \
+                double c_ = bench_now();                                                 \
                 body;                                                                        \
-                t_ = now();                                                                  \
+                t_ = bench_now();                                                        \
                 if (t_ - c_ < best_) best_ = t_ - c_;                                        \
             } while (t_ - t0_ < (min_time));                                                 \
         }                                                                                    \

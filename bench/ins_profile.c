@@ -33,13 +33,6 @@ static const char *usage =
     "  --full            the paper step at the preset's full 60000 points (about a minute a\n"
     "                    step on one core)\n";
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
 static void load_average(char *buf, size_t size)
 {
     FILE *f = fopen("/proc/loadavg", "r");
@@ -88,12 +81,12 @@ static double kernel_ns(int which, ins_real *out, const ins_real *in, const ins_
     size_t n = (size_t)rows * width;
     double best = 1e30;
     for (int r = 0; r < 30; r++) {
-        double t0 = now();
+        double t0 = bench_now();
         if (which == 0) ins_softplus_forward(out, in, 100, n);
         else if (which == 1) ins_softplus_backward(out, ones, in, 100, n);
         else if (which == 2) ins_sine_forward(out, in, 30, n);
         else ins_linear_forward(out, in, w, width, NULL, rows, width, width);
-        double t = now() - t0;
+        double t = bench_now() - t0;
         best = t < best ? t : best;
     }
     return 1e9 * best / n;
@@ -415,15 +408,15 @@ static void profile_pass(workload *w, pass_kind k, int threads, int R, double sg
     sample s[MAX_REPEATS];
     for (int r = 0; r < R; r++) { /* off and on in turn, so both see the same load */
         ins_prof_enable(0);
-        double t0 = now();
+        double t0 = bench_now();
         run_pass(w, k);
-        off[r] = now() - t0;
+        off[r] = bench_now() - t0;
         ins_prof_enable(1);
         ins_prof_reset();
         memset(&w->qstats, 0, sizeof w->qstats);
-        t0 = now();
+        t0 = bench_now();
         run_pass(w, k);
-        s[r].wall = now() - t0;
+        s[r].wall = bench_now() - t0;
         ins_prof_enable(0);
         ins_prof_read(s[r].e);
     }
