@@ -11,6 +11,7 @@
  * of C, any edge, any number of rows, so the bits depend on the element's own operands
  * alone, never on threads or tiles. */
 #include "small_gemm.h"
+#include "vector_kernel.h"
 
 #include <stddef.h>
 
@@ -236,9 +237,7 @@ static const float zeros[NR];
  * columns of B at a time, KC of its rows, against every MR (MR1 at an edge 8 wide or less)
  * rows of A. Built for AVX-512 (x86-64-v4, twice the registers), AVX2 + FMA (x86-64-v3) and
  * the baseline, picked at load time as vector_kernel.h's loops are. */
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#endif
+VECTOR_KERNEL
 static void small_gemm(float *c, ptrdiff_t ldc, const float *start, int start_cs, operand a,
                        operand b, int m, int nc, int kd)
 {
@@ -270,9 +269,7 @@ static void small_gemm(float *c, ptrdiff_t ldc, const float *start, int start_cs
 /* small_gemm for an A whose elements are a row apart along k (dw's dout^T), with S = C:
  * MR1 rows of A at a time packed once (ap[k][MR1]), then every panel of B against them,
  * B's full panels in place (its rows contiguous), the last one packed once if narrower. */
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#endif
+VECTOR_KERNEL
 static void small_gemm_rows(float *c, ptrdiff_t ldc, operand a, operand b, int m, int nc,
                             int kd)
 {
